@@ -1,0 +1,25 @@
+# Two entry points for a newcomer on Debian 12 (as root); each runs the set-up it needs.
+PY := .venv/bin/python
+export OMP_NUM_THREADS := 1
+export OPENBLAS_NUM_THREADS := 1
+export MKL_NUM_THREADS := 1
+
+.PHONY: setup test figures benchmark lint
+
+setup:
+	bash scripts/setup.sh
+
+## test: the whole test suite (unit, verification, pipeline smoke)
+test: setup
+	$(PY) -m pytest -ra
+
+## figures: regenerate every figure with the Snakemake pipeline
+figures: setup
+	.venv/bin/snakemake -j2
+
+## benchmark: timings of the solver core (not a test)
+benchmark: setup
+	.venv/bin/snakemake -j1 --forcerun benchmark_alg_core results/benchmarks/alg_core.csv
+
+lint: setup
+	.venv/bin/snakemake --lint

@@ -1,0 +1,23 @@
+"""Viscoplastic granular flow (Ionescu, Mangeney, Bouchut & Roche 2015) on DOLFINx 0.5.
+
+Public API::
+
+    from solver import (Rheology, gravity_vector, ViscoplasticProblem, AlgorithmSettings,
+                        CoulombFriction, NoSlip, Velocity, FrictionlessSlip, StressFree, Traction)
+
+See README.md for an example on a user's own mesh.
+"""
+import os as _os
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    _os.environ.setdefault(_var, "1")
+
+from .boundary import (CoulombFriction, FrictionlessSlip, NoPenetration, NoSlip,  # noqa: E402
+                       StressFree, Traction, Velocity)
+from .errors import ConvergenceError, ParameterError  # noqa: E402
+from .rheology import TABLE1, Rheology, gravity_vector  # noqa: E402
+from .viscoplastic import AlgorithmSettings, SolveResult, ViscoplasticProblem  # noqa: E402
+
+__all__ = ["Rheology", "gravity_vector", "TABLE1", "ViscoplasticProblem", "AlgorithmSettings",
+           "SolveResult", "CoulombFriction", "FrictionlessSlip", "NoPenetration", "NoSlip",
+           "StressFree", "Traction", "Velocity", "ConvergenceError", "ParameterError"]

@@ -1,0 +1,109 @@
+"""Rheological parameters (Table 1 of Ionescu et al. 2015) and the two viscosity laws."""
+from __future__ import annotations
+
+from dataclasses import dataclass, asdict
+
+import numpy as np
+
+from . import constitutive as law
+from .errors import require, require_non_negative, require_positive
+
+#: Table 1 and Section 2.2 of the paper.
+TABLE1 = dict(mu_s=0.48, mu_2=0.73, I0=0.279, k=0.035, rho=1550.0, g=9.81,
+              mu_b=0.48, mu_w=0.18, eta_min=0.1, eta_f=0.1)
+
+LAWS = ("constant", "mu_i")
+
+
+@dataclass(frozen=True)
+class Rheology:
+    """Drucker–Prager viscoplastic fluid, eqs. (7), (9), with a viscosity law.
+
+    Attributes:
+        law: ``"constant"`` (Drucker–Prager fluid, eq. 18, viscosity ``eta``)
+            or ``"mu_i"`` (variable viscosity, eq. 14, equivalent to the
+            mu(I) rheology, eqs. 11-12).
+        mu_s: static friction coefficient mu_s = tan(delta_s) of the yield limit (9).
+        mu_2: limiting friction coefficient of mu(I) at large I (11).
+        I0: constant I_0 of mu(I) (dimensionless).
+        k: ``d sqrt(rho_s)`` in kg^1/2 m^-1/2.
+        eta: constant viscosity in Pa s (law ``"constant"``).
+        eta_min: viscosity floor in Pa s (law ``"mu_i"``; Section 2.4).
+        kappa0: cohesion kappa_0 in Pa (0 for dry granular matter).
+    """
+
+    law: str = "mu_i"
+    mu_s: float = TABLE1["mu_s"]
+    mu_2: float = TABLE1["mu_2"]
+    I0: float = TABLE1["I0"]
+    k: float = TABLE1["k"]
+    eta: float = 1.0
+    eta_min: float = TABLE1["eta_min"]
+    kappa0: float = 0.0
+
+    def __post_init__(self):
+        require(self.law in LAWS, "law", self.law, f"must be one of {LAWS}")
+        require_non_negative("mu_s", self.mu_s)
+        require_non_negative("kappa0", self.kappa0)
+        if self.law == "constant":
+            require_positive("eta", self.eta)
+        else:
+            require_non_negative("mu_2", self.mu_2)
+            require(self.mu_2 >= self.mu_s, "mu_2", self.mu_2,
+                    f"must be >= mu_s = {self.mu_s} (eq. 11)")
+            require_positive("I0", self.I0)
+            require_positive("k", self.k)
+            require_positive("eta_min", self.eta_min)
+
+    def yield_limit(self, p):
+        """kappa(p) in Pa, eq. (9)."""
+        return law.yield_limit(p, self.kappa0, self.mu_s)
+
+    def viscosity(self, strain_rate_norm, p):
+        """eta(||D||, p) in Pa s: eq. (18) or eq. (14) with the floor eta_min."""
+        if self.law == "constant":
+            return law.constant_viscosity(strain_rate_norm, self.eta)
+        return law.mu_i_viscosity(strain_rate_norm, p, self.mu_s, self.mu_2,
+                                  self.I0, self.k, self.eta_min)
+
+    @property
+    def reference_viscosity(self):
+        """A viscosity scale in Pa s for default augmentation parameters."""
+        return self.eta if self.law == "constant" else max(self.eta_min, 1.0)
+
+    def derived_fields(self, D, p, sigma_dev):
+        """Output fields at nodes from ``D`` (n, 3), ``p`` (n,), ``sigma'`` (n, 3).
+
+        Returns a dict with ``strain_rate_norm`` (||D||, 1/s), ``viscosity``
+        (Pa s), ``yield_limit`` (Pa), ``stress_norm`` (||sigma'||, Pa),
+        ``yield_function`` (F, Pa), ``inertial_number`` (I, eq. 10) and
+        ``friction_coefficient`` (mu(I), eq. 11; only where the law is mu(I)
+        parameterised, i.e. always computed from mu_s, mu_2, I0, k).
+        """
+        D_norm = law.tensor_norm(D)
+        kappa = self.yield_limit(p)
+        I = law.inertial_number(D_norm, p, self.k)
+        return dict(
+            strain_rate_norm=D_norm,
+            viscosity=self.viscosity(D_norm, p),
+            yield_limit=kappa,
+            stress_norm=law.tensor_norm(sigma_dev),
+            yield_function=law.yield_function(sigma_dev, kappa),
+            inertial_number=I,
+            friction_coefficient=law.friction_coefficient_mu_i(I, self.mu_s, self.mu_2, self.I0),
+        )
+
+    def as_dict(self):
+        return asdict(self)
+
+
+def gravity_vector(theta_deg=0.0, g=TABLE1["g"]):
+    """Gravity in slope-aligned coordinates (x down the bed, y normal to it), m/s^2.
+
+    ``f = g (sin theta, -cos theta)`` for a bed inclined at ``theta`` degrees.
+    """
+    require(isinstance(theta_deg, (int, float)) and -90.0 < theta_deg < 90.0,
+            "theta", theta_deg, "slope angle must be in (-90, 90) degrees")
+    require_non_negative("g", g)
+    t = np.deg2rad(theta_deg)
+    return np.array([g * np.sin(t), -g * np.cos(t)])

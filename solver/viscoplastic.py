@@ -1,0 +1,558 @@
+r"""The decomposition-coordination / augmented Lagrangian iteration (ALG), Appendix 7.
+
+One nonlinear problem -- steady (no inertia) or one backward-Euler step
+(26)-(30) -- on a fixed DOLFINx mesh, solved by the three steps of
+Appendix 7.2 at every iteration ``n``:
+
+Step 1, eqs. (31)-(32): a linear Stokes-type problem for ``(u, p)``
+
+.. math::
+
+    \int \rho\frac{u - u^{k-1}}{\Delta t}\cdot v + r D(u):D(v) - p\,\mathrm{div}\,v
+        - q\,\mathrm{div}\,u \,dx + \sum_{\Gamma_b} \int r_f u_T v_T \,ds
+    = \int \rho f\cdot v - (\sigma' - r\gamma):D(v)\,dx
+        + \sum_{\Gamma_b} \int (r_f\delta + \sigma_T) v_T\,ds + \int t\cdot v\,ds_N
+
+Step 2, eqs. (33)-(34): node-wise proximal maps for the strain-rate multiplier
+``gamma`` (DG1 nodes) and the slip multiplier ``delta`` (P2 boundary nodes),
+with ``eta(||D(u)||, p)`` and ``kappa(p)`` updated from the step-1 fields.
+
+Step 3: multiplier updates ``sigma' += r (D(u) - gamma)`` and
+``sigma_T -= r_f (u_T - delta)``.
+
+The material-derivative term ``u . grad u`` of (26) is absent: the time
+stepper moves the mesh with the material (Lagrangian/ALE frame), so the
+step-1 operator depends only on the mesh, ``dt``, ``r`` and ``r_f`` and is
+assembled and factorised (MUMPS LU) once, then reused by every iteration;
+only the right-hand side is re-assembled.
+
+Spaces (Appendix 7.2): velocity continuous P2, pressure continuous P1,
+``sigma'`` and ``gamma`` discontinuous P1 stored as ``(xx, yy, xy)``,
+``sigma_T`` and ``delta`` on the P2 nodes of each Coulomb boundary part
+(one tangential component per node in 2-D).
+
+The normal stress ``sigma_n`` of the friction law is the reaction of the
+no-penetration constraint: the residual of the unconstrained step-1
+equations at the constrained normal velocity dofs, divided by the lumped
+boundary mass of each node.  At convergence it is the normal component of
+``sigma n`` in the sense of the weak form (on a resting column it equals
+minus the weight of the column above the node per unit area).
+"""
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+from typing import Dict, Optional
+
+import numpy as np
+import ufl
+from dolfinx import fem
+from dolfinx.fem import petsc as fem_petsc
+from petsc4py import PETSc
+
+from . import boundary as bc_kinds
+from . import constitutive as law
+from .errors import ConvergenceError, ParameterError, require, require_positive
+from .rheology import Rheology
+
+logging.getLogger("FFC").setLevel(logging.WARNING)
+logging.getLogger("UFL").setLevel(logging.WARNING)
+logging.getLogger("root").setLevel(logging.WARNING)
+
+
+@dataclass
+class AlgorithmSettings:
+    """Parameters of the augmented Lagrangian iteration.
+
+    Attributes:
+        r: augmentation parameter in Pa s.  ``None``: the rheology's
+            reference viscosity (constant ``eta``, or ``max(eta_min, 1 Pa s)``
+            for mu(I)).  With a pressure-dependent yield limit the iteration
+            is a fixed point, not a convex minimisation: the step-1 pressure
+            carries an error of order ``r ||D(u) - gamma||`` into kappa(p), and
+            it diverges for ``r`` much larger than the viscosity (measured:
+            Drucker–Prager layer, eta = 1 Pa s, converges for r = 1, 10
+            (traction sides), diverges for r = 100).
+        r_f: default friction augmentation parameter in Pa s/m for Coulomb
+            parts that do not set their own.  ``None``: ``r / h_b`` with
+            ``h_b`` the mean boundary facet length of the part, so that the
+            boundary term of step 1 weighs like the volume term.
+        tol: relative tolerance of every convergence criterion.
+        max_iterations: iteration limit of one solve.
+        min_iterations: iterations always performed.
+        velocity_scale, strain_rate_scale, stress_scale: absolute floors
+            (m/s, 1/s, Pa) of the relative criteria, so that a material at
+            rest converges: ``None`` derives them from gravity and the
+            domain size ``L = sqrt(area)``: ``U = sqrt(g L)``,
+            ``D = U / L``, ``S = rho g L``.
+        raise_on_failure: raise :class:`ConvergenceError` when ``max_iterations``
+            is reached; otherwise return a result flagged ``converged=False``.
+    """
+
+    r: Optional[float] = None
+    r_f: Optional[float] = None
+    tol: float = 1e-6
+    max_iterations: int = 5000
+    min_iterations: int = 1
+    velocity_scale: Optional[float] = None
+    strain_rate_scale: Optional[float] = None
+    stress_scale: Optional[float] = None
+    raise_on_failure: bool = True
+
+    def __post_init__(self):
+        for key in ("r", "r_f", "velocity_scale", "strain_rate_scale", "stress_scale"):
+            value = getattr(self, key)
+            if value is not None:
+                require_positive(key, value)
+        require_positive("tol", self.tol)
+        require(isinstance(self.max_iterations, int) and self.max_iterations >= 1,
+                "max_iterations", self.max_iterations, "must be an integer >= 1")
+        require(isinstance(self.min_iterations, int) and 1 <= self.min_iterations <= self.max_iterations,
+                "min_iterations", self.min_iterations, "must be an integer in [1, max_iterations]")
+
+
+#: Names of the convergence criteria, in the order of the residual history.
+CRITERIA = ("strain_rate", "stress", "velocity", "slip")
+
+
+@dataclass
+class SolveResult:
+    """Outcome of one ALG solve.
+
+    ``residuals[name]`` is the history (one value per iteration) of each
+    criterion of :data:`CRITERIA`: ``strain_rate`` = ||D(u) - gamma|| /
+    (||D(u)|| + D_s), the primal residual (the change of sigma' is
+    ``r (D(u) - gamma)``, the same quantity in stress units);
+    ``stress`` = r ||gamma^n - gamma^{n-1}|| / (||sigma'|| + S_s), the
+    dual residual of the splitting (L2 norms over the domain); ``velocity`` =
+    max|u^n - u^{n-1}| / (max|u| + U_s), ``slip`` = ||sigma_T^n -
+    sigma_T^{n-1}|| / (||sigma_T|| + S_s) over the Coulomb parts.
+    """
+
+    converged: bool
+    iterations: int
+    residuals: Dict[str, np.ndarray]
+    wall_time: float
+
+    @property
+    def final_residuals(self):
+        return {k: float(v[-1]) if len(v) else 0.0 for k, v in self.residuals.items()}
+
+
+def tensor_from_components(c):
+    """UFL 2x2 symmetric tensor from a 3-vector ``(xx, yy, xy)``."""
+    return ufl.as_matrix([[c[0], c[2]], [c[2], c[1]]])
+
+
+def strain_rate(u):
+    """``D(u) = (grad u + grad u^T)/2`` (Section 2.1)."""
+    return ufl.sym(ufl.grad(u))
+
+
+def deviatoric_strain_rate(u):
+    """In-plane deviator ``D(u) - tr(D(u))/2 I``.
+
+    The discrete velocity is divergence free only weakly, so ``D(u)`` has
+    a small trace; ``sigma'`` and ``gamma`` are kept deviatoric (the
+    trace of ``sigma'`` would otherwise mix with the pressure, which sets
+    the yield limit kappa(p)).
+    """
+    D = strain_rate(u)
+    return D - 0.5 * ufl.tr(D) * ufl.Identity(2)
+
+
+def strain_rate_components(u):
+    D = deviatoric_strain_rate(u)
+    return ufl.as_vector([D[0, 0], D[1, 1], D[0, 1]])
+
+
+@dataclass
+class _CoulombPart:
+    """Per-node data of one Coulomb boundary part (serial numbering)."""
+
+    tag: int
+    mu: float
+    eta_f: float
+    r_f: float
+    normal_axis: int
+    normal_sign: int
+    nodes: np.ndarray          # P2 node indices in V
+    normal_dofs: np.ndarray    # W dofs of the normal velocity component
+    tangent_dofs: np.ndarray   # W dofs of the tangential component
+    tangent_v_dofs: np.ndarray  # V dofs of the tangential component
+    lumped_mass: np.ndarray    # int_part phi_i ds, m
+    rhs_function: fem.Function  # r_f delta + sigma_T as a V function
+    sigma_T: np.ndarray = field(default=None)
+    delta: np.ndarray = field(default=None)
+    sigma_n: np.ndarray = field(default=None)
+
+
+class ViscoplasticProblem:
+    """A viscoplastic (Drucker–Prager, constant-eta or mu(I)) flow problem on a DOLFINx mesh.
+
+    Args:
+        mesh: a 2-D ``dolfinx.mesh.Mesh`` (serial).
+        facet_tags: ``dolfinx.mesh.MeshTags`` of the boundary facets.
+        rheology: :class:`solver.rheology.Rheology`.
+        boundary_conditions: ``{tag: condition}`` with conditions from
+            :mod:`solver.boundary`; untagged exterior facets are stress free.
+        density: rho in kg/m^3.
+        gravity: body acceleration f in m/s^2 (2 numbers), e.g.
+            ``gravity_vector(theta)``; the body force is ``rho f``.
+        body_force: optional extra body force in N/m^3 (UFL expression).
+        dt: time step in s for one backward-Euler step (26) with inertia
+            ``rho (u - u_old)/dt``; ``None`` for the steady problem.
+        settings: :class:`AlgorithmSettings`.
+
+    The state (``u``, ``p``, ``sigma'``, ``gamma``, ``sigma_T``, ``delta``)
+    persists between calls of :meth:`solve`, so each solve warm-starts from
+    the previous one.
+    """
+
+    def __init__(self, mesh, facet_tags, rheology: Rheology, boundary_conditions, *,
+                 density=1550.0, gravity=(0.0, -9.81), body_force=None, dt=None,
+                 settings: Optional[AlgorithmSettings] = None):
+        require(mesh.comm.size == 1, "MPI size", mesh.comm.size, "the solver runs in serial")
+        require(mesh.topology.dim == 2, "mesh dimension", mesh.topology.dim, "must be 2")
+        require(isinstance(rheology, Rheology), "rheology", rheology, "must be a solver.Rheology")
+        require_positive("density", density)
+        gravity = np.asarray(gravity, dtype=float)
+        require(gravity.shape == (2,) and np.all(np.isfinite(gravity)), "gravity", gravity,
+                "must be two finite numbers (m/s^2)")
+        if dt is not None:
+            require_positive("dt", dt)
+        self.mesh, self.facet_tags, self.rheology = mesh, facet_tags, rheology
+        self.density = float(density)
+        self.gravity = gravity
+        self.settings = settings or AlgorithmSettings()
+        self._check_conditions(boundary_conditions)
+        self.boundary_conditions = dict(boundary_conditions)
+
+        cell = mesh.ufl_cell()
+        self.W = fem.FunctionSpace(mesh, ufl.MixedElement(
+            [ufl.VectorElement("Lagrange", cell, 2), ufl.FiniteElement("Lagrange", cell, 1)]))
+        self.V, V2W = self.W.sub(0).collapse()
+        self.P, P2W = self.W.sub(1).collapse()
+        self._V2W, self._P2W = np.asarray(V2W), np.asarray(P2W)
+        self.Q = fem.VectorFunctionSpace(mesh, ("DG", 1), dim=3)
+        self.Qs = fem.FunctionSpace(mesh, ("DG", 1))
+        # node-wise local steps pair the tensor and scalar DG1 arrays row by row
+        assert np.array_equal(self.Q.dofmap.list.array, self.Qs.dofmap.list.array)
+
+        self.w = fem.Function(self.W)
+        self.u = fem.Function(self.V, name="velocity")
+        self.p = fem.Function(self.P, name="pressure")
+        self.u_old = fem.Function(self.V, name="previous_velocity")
+        self.sigma_dev = fem.Function(self.Q, name="stress_deviator")
+        self.gamma = fem.Function(self.Q, name="strain_rate_multiplier")
+        self._D_nodes = fem.Function(self.Q)
+        self._p_nodes = fem.Function(self.Qs)
+        self._D_expr = fem.Expression(strain_rate_components(self.u),
+                                      self.Q.element.interpolation_points())
+        self._p_expr = fem.Expression(self.p, self.Qs.element.interpolation_points())
+
+        L = np.sqrt(self._area())
+        g = float(np.linalg.norm(gravity))
+        s = self.settings
+        self.r = s.r if s.r is not None else rheology.reference_viscosity
+        self.velocity_scale = s.velocity_scale or (np.sqrt(g * L) if g > 0 else 1.0)
+        self.strain_rate_scale = s.strain_rate_scale or self.velocity_scale / L
+        self.stress_scale = s.stress_scale or (
+            self.density * g * L if g > 0 else rheology.reference_viscosity * self.strain_rate_scale)
+
+        self._inv_dt = fem.Constant(mesh, PETSc.ScalarType(0.0 if dt is None else 1.0 / dt))
+        self._r = fem.Constant(mesh, PETSc.ScalarType(self.r))
+        self.dt = dt
+        self._build_boundary_data()
+        self._build_forms(body_force)
+        self._build_weights()
+        self._assemble_operator()
+
+    # ------------------------------------------------------------------ set-up
+    def _check_conditions(self, conditions):
+        require(isinstance(conditions, dict), "boundary_conditions", type(conditions).__name__,
+                "must be a dict {facet tag: condition}")
+        present = set(np.unique(self.facet_tags.values).tolist())
+        for tag, condition in conditions.items():
+            bc_kinds.check_condition(tag, condition)
+            require(tag in present, f"boundary_conditions[{tag}]", type(condition).__name__,
+                    f"facet tag {tag} is not in the mesh's facet tags {sorted(present)}")
+
+    def _area(self):
+        return fem.assemble_scalar(fem.form(fem.Constant(self.mesh, PETSc.ScalarType(1.0)) * ufl.dx))
+
+    def _facets(self, tag):
+        return self.facet_tags.indices[self.facet_tags.values == tag]
+
+    def _build_boundary_data(self):
+        fdim = self.mesh.topology.dim - 1
+        W0 = self.W.sub(0)
+        self._bcs, self._velocity_functions, self._coulomb = [], {}, []
+        self._traction_tags = []
+        normal_constrained = set()
+        for tag, condition in self.boundary_conditions.items():
+            facets = self._facets(tag)
+            if isinstance(condition, (bc_kinds.NoSlip, bc_kinds.Velocity)):
+                dofs = fem.locate_dofs_topological((W0, self.V), fdim, facets)
+                value = fem.Function(self.V)
+                if isinstance(condition, bc_kinds.Velocity):
+                    self._velocity_functions[tag] = value
+                    self._interpolate_velocity(value, condition.value, tag)
+                self._bcs.append(fem.dirichletbc(value, dofs, W0))
+                normal_constrained.update(facets.tolist())
+            elif isinstance(condition, (bc_kinds.FrictionlessSlip, bc_kinds.CoulombFriction)):
+                axis, sign = bc_kinds.axis_aligned_normal(self.mesh, facets, tag)
+                Va, _ = W0.sub(axis).collapse()
+                dofs = fem.locate_dofs_topological((W0.sub(axis), Va), fdim, facets)
+                self._bcs.append(fem.dirichletbc(fem.Function(Va), dofs, W0.sub(axis)))
+                normal_constrained.update(facets.tolist())
+                if isinstance(condition, bc_kinds.CoulombFriction):
+                    self._coulomb.append(self._coulomb_part(tag, condition, facets, axis, sign))
+            elif isinstance(condition, bc_kinds.Traction):
+                self._traction_tags.append(tag)
+        exterior = self._exterior_facets()
+        self.pressure_is_determined = not exterior.issubset(normal_constrained)
+
+    def _exterior_facets(self):
+        from dolfinx.mesh import exterior_facet_indices
+        tdim = self.mesh.topology.dim
+        self.mesh.topology.create_connectivity(tdim - 1, tdim)
+        return set(exterior_facet_indices(self.mesh.topology).tolist())
+
+    def _interpolate_velocity(self, function, value, tag):
+        if callable(value):
+            function.interpolate(value)
+        else:
+            v = np.asarray(value, dtype=float)
+            require(v.shape == (2,), f"boundary_conditions[{tag}].value", value,
+                    "must be two numbers (m/s) or a callable x -> (2, N) array")
+            function.interpolate(lambda x: np.tile(v[:, None], (1, x.shape[1])))
+
+    def _coulomb_part(self, tag, condition, facets, axis, sign):
+        fdim = self.mesh.topology.dim - 1
+        nodes = np.asarray(fem.locate_dofs_topological(self.V, fdim, facets))
+        tangent = 1 - axis
+        mean_facet_length = self._boundary_length(tag) / len(facets)
+        r_f = condition.r_f or self.settings.r_f or self.r / mean_facet_length
+        return _CoulombPart(
+            tag=tag, mu=condition.mu, eta_f=condition.eta_f, r_f=r_f,
+            normal_axis=axis, normal_sign=sign, nodes=nodes,
+            normal_dofs=self._V2W[2 * nodes + axis], tangent_dofs=self._V2W[2 * nodes + tangent],
+            tangent_v_dofs=2 * nodes + tangent, lumped_mass=None,
+            rhs_function=fem.Function(self.V),
+            sigma_T=np.zeros(len(nodes)), delta=np.zeros(len(nodes)), sigma_n=np.zeros(len(nodes)))
+
+    def _boundary_length(self, tag):
+        ds = ufl.Measure("ds", domain=self.mesh, subdomain_data=self.facet_tags)
+        one = fem.Constant(self.mesh, PETSc.ScalarType(1.0))
+        return fem.assemble_scalar(fem.form(one * ds(tag)))
+
+    def _build_forms(self, body_force):
+        (u, p), (v, q) = ufl.TrialFunctions(self.W), ufl.TestFunctions(self.W)
+        rho = fem.Constant(self.mesh, PETSc.ScalarType(self.density))
+        f = fem.Constant(self.mesh, PETSc.ScalarType(tuple(self.gravity)))
+        ds = ufl.Measure("ds", domain=self.mesh, subdomain_data=self.facet_tags)
+        Dv = strain_rate(v)
+        a = (rho * self._inv_dt * ufl.inner(u, v) + self._r * ufl.inner(deviatoric_strain_rate(u), Dv)
+             - p * ufl.div(v) - q * ufl.div(u)) * ufl.dx
+        force = rho * f if body_force is None else rho * f + body_force
+        L = (rho * self._inv_dt * ufl.inner(self.u_old, v) + ufl.inner(force, v)
+             - ufl.inner(tensor_from_components(self.sigma_dev)
+                         - self._r * tensor_from_components(self.gamma), Dv)) * ufl.dx
+        for part in self._coulomb:
+            t = 1 - part.normal_axis
+            r_f = fem.Constant(self.mesh, PETSc.ScalarType(part.r_f))
+            a += r_f * u[t] * v[t] * ds(part.tag)
+            L += part.rhs_function[t] * v[t] * ds(part.tag)
+        for tag in self._traction_tags:
+            value = self.boundary_conditions[tag].value
+            if not isinstance(value, ufl.core.expr.Expr):
+                value = fem.Constant(self.mesh, PETSc.ScalarType(tuple(np.asarray(value, float))))
+            L += ufl.inner(value, v) * ds(tag)
+        self._a, self._L = fem.form(a), fem.form(L)
+        vv = ufl.TestFunction(self.V)
+        self._boundary_mass_forms = {
+            part.tag: fem.form(vv[1 - part.normal_axis] * ds(part.tag)) for part in self._coulomb}
+        self._dg_mass_form = fem.form(ufl.TestFunction(self.Qs) * ufl.dx)
+
+    def _build_weights(self):
+        """Lumped masses: DG1 nodes (area/3 per triangle node) and Coulomb boundary nodes."""
+        self._dg_weights = fem.assemble_vector(self._dg_mass_form).array.copy()
+        for part in self._coulomb:
+            m = fem.assemble_vector(self._boundary_mass_forms[part.tag]).array
+            part.lumped_mass = m[part.tangent_v_dofs].copy()
+
+    def _assemble_operator(self):
+        """Assemble and factorise the step-1 operator (once per mesh, dt, r, r_f)."""
+        t0 = time.perf_counter()
+        self.A = fem_petsc.assemble_matrix(self._a, bcs=self._bcs)
+        self.A.assemble()
+        self.A0 = None
+        if self._coulomb:
+            self.A0 = fem_petsc.assemble_matrix(self._a)
+            self.A0.assemble()
+        self.b = fem_petsc.create_vector(self._L)
+        self.b_raw = self.b.duplicate()
+        self.reaction = self.b.duplicate()
+        self.x = self.b.duplicate()
+        ksp = PETSc.KSP().create(self.mesh.comm)
+        ksp.setOperators(self.A)
+        ksp.setType("preonly")
+        pc = ksp.getPC()
+        pc.setType("lu")
+        pc.setFactorSolverType("mumps")
+        pc.setFactorSetUpSolverType()
+        if not self.pressure_is_determined:
+            # pressure known up to a constant: let MUMPS detect the null pivot,
+            # then fix the constant by a zero mean
+            pc.getFactorMatrix().setMumpsIcntl(24, 1)
+            pc.getFactorMatrix().setMumpsIcntl(25, 0)
+        ksp.setErrorIfNotConverged(True)
+        ksp.setUp()
+        self.ksp = ksp
+        self.factorisation_time = time.perf_counter() - t0
+
+    # ------------------------------------------------------------- public API
+    def set_time_step(self, dt):
+        """Change the time step (s; ``None`` for steady) and refactorise."""
+        if dt is not None:
+            require_positive("dt", dt)
+        self.dt = dt
+        self._inv_dt.value = 0.0 if dt is None else 1.0 / dt
+        self._assemble_operator()
+
+    def set_previous_velocity(self, value):
+        """Set ``u^{k-1}`` from a V function or an array of V dof values."""
+        array = value.x.array if isinstance(value, fem.Function) else np.asarray(value)
+        self.u_old.x.array[:] = array
+
+    def accept_step(self):
+        """End a time step: ``u^{k-1} <- u^k``."""
+        self.u_old.x.array[:] = self.u.x.array
+
+    def set_boundary_velocity(self, tag, value):
+        """Change the data of a :class:`~solver.boundary.Velocity` part (no refactorisation)."""
+        require(tag in self._velocity_functions, "tag", tag, "is not a Velocity boundary part")
+        self._interpolate_velocity(self._velocity_functions[tag], value, tag)
+
+    def solve(self):
+        """Run the ALG iteration from the current state; return a :class:`SolveResult`.
+
+        Raises :class:`ConvergenceError` (with the result attached) when the
+        tolerance is not met within ``max_iterations`` and
+        ``settings.raise_on_failure`` is true.
+        """
+        s, t0 = self.settings, time.perf_counter()
+        history = {name: [] for name in CRITERIA}
+        sigma = self.sigma_dev.x.array.reshape(-1, 3)
+        gamma = self.gamma.x.array.reshape(-1, 3)
+        omega = np.sqrt(self._dg_weights.sum())
+        converged, n = False, 0
+        for n in range(1, s.max_iterations + 1):
+            u_prev = self.u.x.array.copy()
+            self._solve_stokes_step()
+            D = self._D_nodes.x.array.reshape(-1, 3)
+            p = self._p_nodes.x.array
+            eta = self.rheology.viscosity(law.tensor_norm(D), p)
+            kappa = self.rheology.yield_limit(p)
+            gamma_new = law.strain_rate_multiplier(sigma + self.r * D, eta, kappa, self.r)
+            gamma_change = gamma_new - gamma
+            sigma += self.r * (D - gamma_new)
+            gamma[:] = gamma_new
+            slip = self._friction_step()
+
+            D_norm = self._l2(D)
+            history["strain_rate"].append(
+                self._l2(D - gamma) / (D_norm + self.strain_rate_scale * omega))
+            history["stress"].append(
+                self.r * self._l2(gamma_change) / (self._l2(sigma) + self.stress_scale * omega))
+            du = np.abs(self.u.x.array - u_prev).max(initial=0.0)
+            history["velocity"].append(du / (np.abs(self.u.x.array).max(initial=0.0) + self.velocity_scale))
+            history["slip"].append(slip)
+            if n >= s.min_iterations and max(h[-1] for h in history.values()) <= s.tol:
+                converged = True
+                break
+        result = SolveResult(converged, n, {k: np.asarray(v) for k, v in history.items()},
+                             time.perf_counter() - t0)
+        if not converged and s.raise_on_failure:
+            raise ConvergenceError(
+                f"augmented Lagrangian iteration did not converge in {n} iterations "
+                f"(tol = {s.tol:g}, r = {self.r:g} Pa s); final residuals "
+                + ", ".join(f"{k} = {v:.3g}" for k, v in result.final_residuals.items()), result)
+        return result
+
+    # -------------------------------------------------------------- the steps
+    def _solve_stokes_step(self):
+        """Step 1 (31)-(32): assemble the right-hand side, back-substitute, extract u and p."""
+        with self.b_raw.localForm() as loc:
+            loc.set(0.0)
+        fem_petsc.assemble_vector(self.b_raw, self._L)
+        self.b_raw.copy(self.b)
+        fem_petsc.apply_lifting(self.b, [self._a], bcs=[self._bcs])
+        self.b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+        fem_petsc.set_bc(self.b, self._bcs)
+        self.ksp.solve(self.b, self.x)
+        x = self.x.array
+        self.w.x.array[:] = x
+        self.u.x.array[:] = x[self._V2W]
+        p = x[self._P2W]
+        if not self.pressure_is_determined:
+            p = p - self._mean_pressure(p)
+        self.p.x.array[:] = p
+        self._D_nodes.interpolate(self._D_expr)
+        self._p_nodes.interpolate(self._p_expr)
+
+    def _mean_pressure(self, p):
+        if not hasattr(self, "_p_mass"):
+            self._p_mass = fem.assemble_vector(fem.form(ufl.TestFunction(self.P) * ufl.dx)).array.copy()
+        return float(self._p_mass @ p / self._p_mass.sum())
+
+    def _friction_step(self):
+        """Steps 2-3 on the Coulomb parts: (34) and the sigma_T update; returns the slip criterion."""
+        if not self._coulomb:
+            return 0.0
+        self.A0.mult(self.x, self.reaction)
+        self.reaction.axpy(-1.0, self.b_raw)
+        R, x = self.reaction.array, self.x.array
+        change2 = norm2 = length = 0.0
+        for part in self._coulomb:
+            part.sigma_n = part.normal_sign * R[part.normal_dofs] / part.lumped_mass
+            u_T = x[part.tangent_dofs]
+            delta = law.slip_multiplier(part.sigma_T - part.r_f * u_T, part.sigma_n,
+                                        part.mu, part.eta_f, part.r_f)
+            change = -part.r_f * (u_T - delta)
+            part.sigma_T = part.sigma_T + change
+            part.delta = delta
+            part.rhs_function.x.array[part.tangent_v_dofs] = part.r_f * delta + part.sigma_T
+            change2 += part.lumped_mass @ change ** 2
+            norm2 += part.lumped_mass @ part.sigma_T ** 2
+            length += part.lumped_mass.sum()
+        return np.sqrt(change2) / (np.sqrt(norm2) + self.stress_scale * np.sqrt(length))
+
+    def _l2(self, A):
+        """L2 norm over the domain of ``||A||`` for DG1 nodal tensors (lumped quadrature)."""
+        return float(np.sqrt(self._dg_weights @ law.tensor_norm(A) ** 2))
+
+    # ----------------------------------------------------------------- output
+    def boundary_stresses(self, tag):
+        """Node coordinates (n, 2), ``sigma_n``, ``sigma_T`` and ``u_T`` (Pa, Pa, m/s) on a Coulomb part."""
+        for part in self._coulomb:
+            if part.tag == tag:
+                xy = self.V.tabulate_dof_coordinates()[part.nodes, :2]
+                return xy, part.sigma_n.copy(), part.sigma_T.copy(), self.x.array[part.tangent_dofs].copy()
+        raise ParameterError("tag", tag, "is not a CoulombFriction boundary part")
+
+    def nodal_fields(self):
+        """Fields at the DG1 nodes: coordinates ``x`` (n, 2), ``D`` and ``sigma_dev`` (n, 3),
+        ``pressure`` (n,) and the derived fields of :meth:`Rheology.derived_fields`."""
+        D = self._D_nodes.x.array.reshape(-1, 3).copy()
+        p = self._p_nodes.x.array.copy()
+        sigma = self.sigma_dev.x.array.reshape(-1, 3).copy()
+        out = dict(x=self.Qs.tabulate_dof_coordinates()[:, :2], D=D, pressure=p, sigma_dev=sigma)
+        out.update(self.rheology.derived_fields(D, p, sigma))
+        return out
+
+    @property
+    def num_dofs(self):
+        return self.W.dofmap.index_map.size_local * self.W.dofmap.index_map_bs

@@ -1,0 +1,24 @@
+"""The README's API example runs as written and reports a converged solve."""
+import contextlib
+import io
+import os
+import re
+
+import pytest
+
+pytestmark = pytest.mark.verification
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def test_readme_example_runs():
+    text = open(os.path.join(ROOT, "README.md")).read()
+    section = text.split("## Using the solver on your own mesh", 1)[1]
+    code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        exec(compile(code, "README.md", "exec"), {})
+    iterations, fraction = re.search(r"(\d+) iterations, unyielded fraction ([\d.]+)", out.getvalue()).groups()
+    # Bingham number 2 lid-driven cavity: a plug of unyielded material exists
+    assert int(iterations) < 500
+    assert 0.05 < float(fraction) < 0.6

@@ -1,0 +1,166 @@
+"""Verification of the ALG solver core against exact solutions (issue: solver core, section 3).
+
+The layers are :func:`solver.layers.uniform_layer_problem`: a strip whose
+sides carry the exact traction of the uniform layer.
+"""
+import numpy as np
+import pytest
+import ufl
+from dolfinx import fem
+
+from solver import (AlgorithmSettings, ConvergenceError, CoulombFriction, NoSlip, ParameterError,
+                    Rheology, Traction, Velocity, ViscoplasticProblem, gravity_vector)
+from solver import exact, meshes
+from solver.layers import uniform_layer_problem
+
+pytestmark = pytest.mark.verification
+
+RHO, G = 1550.0, 9.81
+
+
+def layer_problem(rheology, theta_deg, H, nx, ny, settings):
+    return uniform_layer_problem(rheology, theta_deg, H, nx, ny, settings, rho=RHO, g=G)
+
+
+def velocity_at_nodes(problem):
+    xy = problem.V.tabulate_dof_coordinates()[:, :2]
+    return xy, problem.u.x.array.reshape(-1, 2)
+
+
+def test_drucker_prager_layer_constant_viscosity():
+    """Test 1: theta = 30 deg, mu_s = 0.48, eta = 1 Pa s; u quadratic in y."""
+    H, theta, eta = 0.1, 30.0, 1.0
+    problem = layer_problem(Rheology(law="constant", eta=eta, mu_s=0.48), theta, H, 4, 16,
+                            AlgorithmSettings(r=1.0, tol=1e-8))
+    result = problem.solve()
+    xy, u = velocity_at_nodes(problem)
+    u_exact = exact.drucker_prager_layer(xy[:, 1], H, np.deg2rad(theta), RHO, G, eta, 0.48)
+    assert np.abs(u[:, 0] - u_exact).max() / u_exact.max() < 1e-3
+    assert np.abs(u[:, 1]).max() / u_exact.max() < 1e-3
+    fields = problem.nodal_fields()
+    p_exact = exact.layer_pressure(fields["x"][:, 1], H, np.deg2rad(theta), RHO, G)
+    assert np.abs(fields["pressure"] - p_exact).max() / p_exact.max() < 1e-3
+    assert result.iterations < 200
+
+
+def test_bagnold_layer_mu_i():
+    """Test 2: mu(I) layer at 28 deg, negligible eta_min: the Bagnold profile within 1 %."""
+    H, theta = 0.05, 28.0
+    rheology = Rheology(law="mu_i", eta_min=1e-4)
+    problem = layer_problem(rheology, theta, H, 2, 16, AlgorithmSettings(r=1.0, tol=1e-6))
+    problem.solve()
+    xy, u = velocity_at_nodes(problem)
+    u_exact = exact.bagnold_layer(xy[:, 1], H, np.deg2rad(theta), RHO, G,
+                                  rheology.mu_s, rheology.mu_2, rheology.I0, rheology.k)
+    below = (xy[:, 1] < 0.9 * H) & (xy[:, 1] > 0)
+    relative = np.abs(u[below, 0] - u_exact[below]) / u_exact[below]
+    assert relative.max() < 0.01
+    # the whole profile, surface included, within 1 % of the surface speed
+    assert np.abs(u[:, 0] - u_exact).max() / u_exact.max() < 0.01
+
+
+def test_bingham_layer_plug_within_one_cell():
+    """Test 3: mu_s = 0, kappa0 = 200 Pa, eta = 10 Pa s: sheared base, rigid plug above y_p."""
+    H, theta, eta, kappa0, ny = 0.1, 30.0, 10.0, 200.0, 20
+    rheology = Rheology(law="constant", eta=eta, mu_s=0.0, kappa0=kappa0)
+    problem = layer_problem(rheology, theta, H, 2, ny, AlgorithmSettings(r=10.0, tol=1e-8))
+    problem.solve()
+    y_p = exact.bingham_plug_height(H, np.deg2rad(theta), RHO, G, kappa0)
+    fields = problem.nodal_fields()
+    rigid = np.all(problem.gamma.x.array.reshape(-1, 3) == 0.0, axis=1)
+    y_plug = fields["x"][rigid, 1].min()
+    assert abs(y_plug - y_p) <= H / ny
+    xy, u = velocity_at_nodes(problem)
+    u_exact = exact.bingham_layer(xy[:, 1], H, np.deg2rad(theta), RHO, G, eta, kappa0)
+    assert np.abs(u[:, 0] - u_exact).max() / u_exact.max() < 0.01
+
+
+@pytest.mark.parametrize("theta_deg", [30.0, 20.0])
+def test_rigid_block_slides_or_sticks(theta_deg):
+    """Test 4: a rigid block (kappa0 = 1e5 Pa) on a Coulomb bed, one backward-Euler step from rest.
+
+    A thin block (H/L = 0.04) keeps the tipping couple of the basal friction
+    small: it concentrates normal stress at the block's ends and can put
+    the rear end in tension, where [-sigma_n]_+ = 0 (about mu^2 H/(2L) of
+    extra friction, 0.5 % here).
+    """
+    dt, mu_b = 0.01, 0.48
+    msh, tags = meshes.rectangle(0.5, 0.02, 25, 2)
+    problem = ViscoplasticProblem(
+        msh, tags, Rheology(law="constant", eta=1.0, mu_s=0.0, kappa0=1e5),
+        {meshes.BOTTOM: CoulombFriction(mu=mu_b)}, density=RHO,
+        gravity=gravity_vector(theta_deg, G), dt=dt, settings=AlgorithmSettings(r=100.0, tol=1e-8))
+    problem.solve()
+    u = problem.u.x.array.reshape(-1, 2)
+    theta = np.deg2rad(theta_deg)
+    acceleration = G * (np.sin(theta) - mu_b * np.cos(theta))
+    if acceleration > 0:
+        assert u[:, 0].mean() / dt == pytest.approx(acceleration, rel=0.01)
+        assert np.ptp(u[:, 0]) / u[:, 0].mean() < 1e-4      # rigid translation
+    else:
+        assert np.abs(u).max() < 1e-7                       # m/s, vs 8e-3 when sliding
+
+
+def test_resting_column_is_hydrostatic():
+    """Test 5: mu(I) column between Coulomb walls on a Coulomb bed stays at rest."""
+    H, L = 0.14, 0.2
+    msh, tags = meshes.rectangle(L, H, 10, 7)
+    problem = ViscoplasticProblem(
+        msh, tags, Rheology(law="mu_i"),
+        {meshes.LEFT: CoulombFriction(mu=0.18), meshes.RIGHT: CoulombFriction(mu=0.18),
+         meshes.BOTTOM: CoulombFriction(mu=0.48)},
+        density=RHO, gravity=gravity_vector(0.0, G), dt=1e-3)
+    result = problem.solve()
+    assert result.iterations <= 3
+    assert np.abs(problem.u.x.array).max() < 1e-10
+    fields = problem.nodal_fields()
+    p_exact = RHO * G * (H - fields["x"][:, 1])
+    assert np.abs(fields["pressure"] - p_exact).max() < 1e-8 * RHO * G * H
+    xy, sigma_n, sigma_T, u_T = problem.boundary_stresses(meshes.BOTTOM)
+    np.testing.assert_allclose(sigma_n, -RHO * G * H, rtol=1e-8)
+    assert np.abs(sigma_T).max() < 1e-8 * RHO * G * H
+
+
+def _manufactured_errors(n):
+    msh, tags = meshes.rectangle(1.0, 1.0, n, n)
+    eta = 1.0
+    force, stress = exact.manufactured_stokes_data(msh, eta)
+    u_exact = lambda x: np.stack(exact.manufactured_velocity(x[0], x[1]))  # noqa: E731
+    problem = ViscoplasticProblem(
+        msh, tags, Rheology(law="constant", eta=eta, mu_s=0.0),
+        {meshes.LEFT: Velocity(u_exact), meshes.RIGHT: Velocity(u_exact), meshes.BOTTOM: Velocity(u_exact),
+         meshes.TOP: Traction(stress * ufl.as_vector([0.0, 1.0]))},
+        density=1.0, gravity=(0.0, 0.0), body_force=force,
+        settings=AlgorithmSettings(r=50.0, tol=1e-12, velocity_scale=1.0, strain_rate_scale=1.0,
+                                   stress_scale=1.0))
+    problem.solve()
+    X = ufl.SpatialCoordinate(msh)
+    e = problem.u - ufl.as_vector(exact.manufactured_velocity(X[0], X[1], exact.UFL))
+    l2 = np.sqrt(fem.assemble_scalar(fem.form(ufl.inner(e, e) * ufl.dx)))
+    h1 = np.sqrt(fem.assemble_scalar(fem.form(ufl.inner(ufl.grad(e), ufl.grad(e)) * ufl.dx)))
+    return l2, h1
+
+
+def test_newtonian_manufactured_solution_convergence_orders():
+    """Test 6: kappa = 0, P2 velocity converges at order 3 in L2 and 2 in H1."""
+    sizes = np.array([4, 8, 16])
+    errors = np.array([_manufactured_errors(n) for n in sizes])
+    h = 1.0 / sizes
+    order_l2 = np.polyfit(np.log(h), np.log(errors[:, 0]), 1)[0]
+    order_h1 = np.polyfit(np.log(h), np.log(errors[:, 1]), 1)[0]
+    assert order_l2 == pytest.approx(3.0, abs=0.25)
+    assert order_h1 == pytest.approx(2.0, abs=0.2)
+
+
+def test_non_convergence_raises_with_the_residuals():
+    problem = layer_problem(Rheology(law="constant", eta=1.0), 30.0, 0.1, 2, 4,
+                            AlgorithmSettings(r=1.0, tol=1e-12, max_iterations=3))
+    with pytest.raises(ConvergenceError, match="did not converge in 3 iterations") as err:
+        problem.solve()
+    assert err.value.result.iterations == 3 and not err.value.result.converged
+
+
+def test_unknown_boundary_tag_is_rejected():
+    msh, tags = meshes.rectangle(1.0, 1.0, 2, 2)
+    with pytest.raises(ParameterError, match=r"boundary_conditions\[9\]"):
+        ViscoplasticProblem(msh, tags, Rheology(), {9: NoSlip()})

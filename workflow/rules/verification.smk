@@ -1,0 +1,20 @@
+rule verification_layers:
+    """Uniform layers (Drucker–Prager, mu(I), Bingham) against their exact profiles."""
+    output:
+        csv="results/verification/layers.csv",
+        png="paper_figures/verification_layers.png",
+    params:
+        python=PYTHON,
+        ny=config["verification"]["ny"],
+        tol=config["verification"]["tol"],
+    log:
+        "logs/verification_layers.log",
+    benchmark:
+        "results/benchmarks/verification_layers.tsv"
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=15,
+    shell:
+        "OMP_NUM_THREADS={threads} {params.python} workflow/scripts/verification_layers.py "
+        "--ny {params.ny} --tol {params.tol} --csv {output.csv} --png {output.png} > {log} 2>&1"
