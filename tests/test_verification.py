@@ -44,9 +44,13 @@ def test_drucker_prager_layer_constant_viscosity():
 
 
 def test_bagnold_layer_mu_i():
-    """Test 2: mu(I) layer at 28 deg, negligible eta_min: the Bagnold profile within 1 %."""
+    """Test 2: mu(I) layer at 28 deg, negligible eta_min: the Bagnold profile within 1 %.
+
+    eta_min = 0.01 Pa s binds only where p < 0.2 Pa, the top 15 micrometres
+    of the 5 cm layer (eta of eq. 14 is about 0.025 sqrt(p) here).
+    """
     H, theta = 0.05, 28.0
-    rheology = Rheology(law="mu_i", eta_min=1e-4)
+    rheology = Rheology(law="mu_i", eta_min=1e-2)
     problem = layer_problem(rheology, theta, H, 2, 16, AlgorithmSettings(r=1.0, tol=1e-6))
     problem.solve()
     xy, u = velocity_at_nodes(problem)

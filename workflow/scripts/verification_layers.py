@@ -20,12 +20,12 @@ RHO, G = TABLE1["rho"], TABLE1["g"]
 
 
 def cases():
-    mu_i = Rheology(law="mu_i", eta_min=1e-4)
+    mu_i = Rheology(law="mu_i", eta_min=1e-2)
     return [
         dict(name="drucker_prager", title="Drucker–Prager, η = 1 Pa s, θ = 30°", theta=30.0, H=0.1, r=1.0,
              rheology=Rheology(law="constant", eta=1.0, mu_s=0.48),
              exact=lambda y: exact.drucker_prager_layer(y, 0.1, np.deg2rad(30), RHO, G, 1.0, 0.48)),
-        dict(name="bagnold", title="μ(I), η_min = 1e-4 Pa s, θ = 28°", theta=28.0, H=0.05, r=1.0,
+        dict(name="bagnold", title="μ(I), η_min = 0.01 Pa s, θ = 28°", theta=28.0, H=0.05, r=1.0,
              rheology=mu_i,
              exact=lambda y: exact.bagnold_layer(y, 0.05, np.deg2rad(28), RHO, G, mu_i.mu_s, mu_i.mu_2,
                                                  mu_i.I0, mu_i.k)),
