@@ -108,24 +108,13 @@ def axis_aligned_normal(mesh, facets, tag):
     with x or y, since its no-penetration condition is imposed on one
     velocity component.
     """
-    tdim = mesh.topology.dim
-    facets = np.asarray(facets, dtype=np.int32)
-    for d0, d1 in ((tdim - 1, tdim), (tdim - 1, 0), (tdim, 0)):
-        mesh.topology.create_connectivity(d0, d1)
-    f2c = mesh.topology.connectivity(tdim - 1, tdim)
-    f2v = mesh.topology.connectivity(tdim - 1, 0)
-    c2v = mesh.topology.connectivity(tdim, 0)
-    # affine cells: the geometry dofmap lists a cell's nodes in the order of its vertices
-    vertex_to_node = np.empty(mesh.topology.index_map(0).size_local
-                              + mesh.topology.index_map(0).num_ghosts, dtype=np.int64)
-    vertex_to_node[c2v.array] = mesh.geometry.dofmap.array
+    from .meshtools import cell_nodes, facet_cells, facet_nodes
     x = mesh.geometry.x[:, :2]
-    coords = x[vertex_to_node[f2v.array.reshape(-1, 2)[facets]]]
+    coords = x[facet_nodes(mesh, facets)]
     edge = coords[:, 1, :] - coords[:, 0, :]
     normal = np.stack([edge[:, 1], -edge[:, 0]], axis=1) / np.linalg.norm(edge, axis=1)[:, None]
     # an exterior facet has one cell: orient the normal away from its midpoint
-    cells = f2c.array[f2c.offsets[facets]]
-    cell_mid = x[vertex_to_node[c2v.array.reshape(-1, tdim + 1)[cells]]].mean(axis=1)
+    cell_mid = x[cell_nodes(mesh)[facet_cells(mesh, facets)]].mean(axis=1)
     normal *= np.sign(np.einsum("ij,ij->i", normal, coords.mean(axis=1) - cell_mid))[:, None]
     for axis in (0, 1):
         if np.all(np.abs(normal[:, axis]) > 1.0 - 1e-10):

@@ -88,6 +88,11 @@ class AlgorithmSettings:
             ``D = U / L``, ``S = rho g L``.
         raise_on_failure: raise :class:`ConvergenceError` when ``max_iterations``
             is reached; otherwise return a result flagged ``converged=False``.
+        pressure_relaxation: omega in (0, 1]: step 2 evaluates kappa and
+            eta at ``p_bar <- p_bar + omega (p^{k,n} - p_bar)`` instead of
+            ``p^{k,n}``.  1 is the paper's scheme; a converged iteration has
+            ``p_bar = p^k`` for any omega, so the fixed point is the same,
+            but omega < 1 damps the feedback of the pressure on the yield limit.
     """
 
     r: Optional[float] = None
@@ -99,6 +104,7 @@ class AlgorithmSettings:
     strain_rate_scale: Optional[float] = None
     stress_scale: Optional[float] = None
     raise_on_failure: bool = True
+    pressure_relaxation: float = 1.0
 
     def __post_init__(self):
         for key in ("r", "r_f", "velocity_scale", "strain_rate_scale", "stress_scale"):
@@ -108,12 +114,14 @@ class AlgorithmSettings:
         require_positive("tol", self.tol)
         require(isinstance(self.max_iterations, int) and self.max_iterations >= 1,
                 "max_iterations", self.max_iterations, "must be an integer >= 1")
+        require(isinstance(self.pressure_relaxation, (int, float)) and 0 < self.pressure_relaxation <= 1,
+                "pressure_relaxation", self.pressure_relaxation, "must be in (0, 1]")
         require(isinstance(self.min_iterations, int) and 1 <= self.min_iterations <= self.max_iterations,
                 "min_iterations", self.min_iterations, "must be an integer in [1, max_iterations]")
 
 
 #: Names of the convergence criteria, in the order of the residual history.
-CRITERIA = ("strain_rate", "stress", "velocity", "slip")
+CRITERIA = ("strain_rate", "stress", "velocity", "slip", "pressure")
 
 
 @dataclass
@@ -127,7 +135,9 @@ class SolveResult:
     ``stress`` = r ||gamma^n - gamma^{n-1}|| / (||sigma'|| + S_s), the
     dual residual of the splitting (L2 norms over the domain); ``velocity`` =
     max|u^n - u^{n-1}| / (max|u| + U_s), ``slip`` = ||sigma_T^n -
-    sigma_T^{n-1}|| / (||sigma_T|| + S_s) over the Coulomb parts.
+    sigma_T^{n-1}|| / (||sigma_T|| + S_s) over the Coulomb parts;
+    ``pressure`` = ||p^{k,n} - p_bar|| / (||p_bar|| + S_s), zero unless the
+    pressure is relaxed (``pressure_relaxation < 1``).
     """
 
     converged: bool
@@ -247,6 +257,7 @@ class ViscoplasticProblem:
         self.sigma_dev = fem.Function(self.Q, name="stress_deviator")
         self.gamma = fem.Function(self.Q, name="strain_rate_multiplier")
         self._D_nodes = fem.Function(self.Q)
+        self._p_relaxed = None
         self._p_nodes = fem.Function(self.Qs)
         self._D_expr = fem.Expression(strain_rate_components(self.u),
                                       self.Q.element.interpolation_points())
@@ -283,36 +294,54 @@ class ViscoplasticProblem:
         return fem.assemble_scalar(fem.form(fem.Constant(self.mesh, PETSc.ScalarType(1.0)) * ufl.dx))
 
     def _facets(self, tag):
+        if tag in getattr(self, "_facet_override", {}):
+            return self._facet_override[tag]
         return self.facet_tags.indices[self.facet_tags.values == tag]
 
     def _build_boundary_data(self):
-        fdim = self.mesh.topology.dim - 1
-        W0 = self.W.sub(0)
-        self._bcs, self._velocity_functions, self._coulomb = [], {}, []
+        self._dirichlet, self._velocity_functions, self._coulomb = {}, {}, []
+        self._normal_axis = {}
         self._traction_tags = []
-        normal_constrained = set()
         for tag, condition in self.boundary_conditions.items():
             facets = self._facets(tag)
-            if isinstance(condition, (bc_kinds.NoSlip, bc_kinds.Velocity)):
-                dofs = fem.locate_dofs_topological((W0, self.V), fdim, facets)
+            if isinstance(condition, bc_kinds.CONSTRAINS_NORMAL):
+                self._dirichlet[tag] = self._dirichlet_bc(tag, condition, facets)
+            if isinstance(condition, bc_kinds.CoulombFriction):
+                axis, sign = self._normal_axis[tag]
+                self._coulomb.append(self._coulomb_part(tag, condition, facets, axis, sign))
+            elif isinstance(condition, bc_kinds.Traction):
+                self._traction_tags.append(tag)
+        self._update_pressure_determination()
+
+    def _dirichlet_bc(self, tag, condition, facets):
+        """The Dirichlet condition of a part: both components, or the normal one."""
+        fdim = self.mesh.topology.dim - 1
+        W0 = self.W.sub(0)
+        if isinstance(condition, (bc_kinds.NoSlip, bc_kinds.Velocity)):
+            dofs = fem.locate_dofs_topological((W0, self.V), fdim, facets)
+            value = self._velocity_functions.get(tag)
+            if value is None:
                 value = fem.Function(self.V)
                 if isinstance(condition, bc_kinds.Velocity):
                     self._velocity_functions[tag] = value
                     self._interpolate_velocity(value, condition.value, tag)
-                self._bcs.append(fem.dirichletbc(value, dofs, W0))
-                normal_constrained.update(facets.tolist())
-            elif isinstance(condition, (bc_kinds.FrictionlessSlip, bc_kinds.CoulombFriction)):
-                axis, sign = bc_kinds.axis_aligned_normal(self.mesh, facets, tag)
-                Va, _ = W0.sub(axis).collapse()
-                dofs = fem.locate_dofs_topological((W0.sub(axis), Va), fdim, facets)
-                self._bcs.append(fem.dirichletbc(fem.Function(Va), dofs, W0.sub(axis)))
-                normal_constrained.update(facets.tolist())
-                if isinstance(condition, bc_kinds.CoulombFriction):
-                    self._coulomb.append(self._coulomb_part(tag, condition, facets, axis, sign))
-            elif isinstance(condition, bc_kinds.Traction):
-                self._traction_tags.append(tag)
-        exterior = self._exterior_facets()
-        self.pressure_is_determined = not exterior.issubset(normal_constrained)
+            return fem.dirichletbc(value, dofs, W0)
+        if len(facets):
+            self._normal_axis[tag] = bc_kinds.axis_aligned_normal(self.mesh, facets, tag)
+        axis = self._normal_axis.get(tag, (0, 1))[0]  # an empty part constrains nothing
+        Va, _ = W0.sub(axis).collapse()
+        dofs = fem.locate_dofs_topological((W0.sub(axis), Va), fdim, facets)
+        return fem.dirichletbc(fem.Function(Va), dofs, W0.sub(axis))
+
+    @property
+    def _bcs(self):
+        return list(self._dirichlet.values())
+
+    def _update_pressure_determination(self):
+        constrained = set()
+        for tag in self._dirichlet:
+            constrained.update(self._facets(tag).tolist())
+        self.pressure_is_determined = not self._exterior_facets().issubset(constrained)
 
     def _exterior_facets(self):
         from dolfinx.mesh import exterior_facet_indices
@@ -384,33 +413,34 @@ class ViscoplasticProblem:
             part.lumped_mass = m[part.tangent_v_dofs].copy()
 
     def _assemble_operator(self):
-        """Assemble and factorise the step-1 operator (once per mesh, dt, r, r_f)."""
+        """Assemble and factorise the step-1 operator (once per mesh geometry, dt, r, r_f, constraints)."""
         t0 = time.perf_counter()
-        self.A = fem_petsc.assemble_matrix(self._a, bcs=self._bcs)
+        if not hasattr(self, "A"):
+            self.A = fem_petsc.create_matrix(self._a)
+            self.A0 = fem_petsc.create_matrix(self._a) if self._coulomb else None
+            self.b = fem_petsc.create_vector(self._L)
+            self.b_raw, self.reaction, self.x = self.b.duplicate(), self.b.duplicate(), self.b.duplicate()
+            self.ksp = PETSc.KSP().create(self.mesh.comm)
+            self.ksp.setType("preonly")
+            self.ksp.getPC().setType("lu")
+            self.ksp.getPC().setFactorSolverType("mumps")
+            self.ksp.setErrorIfNotConverged(True)
+        self.A.zeroEntries()
+        fem_petsc.assemble_matrix(self.A, self._a, bcs=self._bcs)
         self.A.assemble()
-        self.A0 = None
-        if self._coulomb:
-            self.A0 = fem_petsc.assemble_matrix(self._a)
+        if self.A0 is not None:
+            self.A0.zeroEntries()
+            fem_petsc.assemble_matrix(self.A0, self._a)
             self.A0.assemble()
-        self.b = fem_petsc.create_vector(self._L)
-        self.b_raw = self.b.duplicate()
-        self.reaction = self.b.duplicate()
-        self.x = self.b.duplicate()
-        ksp = PETSc.KSP().create(self.mesh.comm)
-        ksp.setOperators(self.A)
-        ksp.setType("preonly")
-        pc = ksp.getPC()
-        pc.setType("lu")
-        pc.setFactorSolverType("mumps")
-        pc.setFactorSetUpSolverType()
+        self.ksp.setOperators(self.A)
+        pc = self.ksp.getPC()
         if not self.pressure_is_determined:
             # pressure known up to a constant: let MUMPS detect the null pivot,
             # then fix the constant by a zero mean
+            pc.setFactorSetUpSolverType()
             pc.getFactorMatrix().setMumpsIcntl(24, 1)
             pc.getFactorMatrix().setMumpsIcntl(25, 0)
-        ksp.setErrorIfNotConverged(True)
-        ksp.setUp()
-        self.ksp = ksp
+        self.ksp.setUp()
         self.factorisation_time = time.perf_counter() - t0
 
     # ------------------------------------------------------------- public API
@@ -421,6 +451,33 @@ class ViscoplasticProblem:
         self.dt = dt
         self._inv_dt.value = 0.0 if dt is None else 1.0 / dt
         self._assemble_operator()
+
+    def update_geometry(self):
+        """Re-assemble everything that depends on the node positions, after the mesh moved.
+
+        The topology and the boundary parts are unchanged (same forms, no
+        recompilation); the operator is re-assembled and refactorised.
+        """
+        self._build_weights()
+        self._assemble_operator()
+
+    def set_part_facets(self, tag, facets, refactorise=True):
+        """Change the facets of a Dirichlet-type part (``NoSlip``, ``Velocity``, ``FrictionlessSlip``).
+
+        This is how a moving constraint such as the lifted gate is imposed:
+        the part shrinks as the gate rises.  Coulomb and traction parts carry
+        boundary integrals fixed at construction and cannot be changed.
+        """
+        condition = self.boundary_conditions.get(tag)
+        require(isinstance(condition, (bc_kinds.NoSlip, bc_kinds.Velocity, bc_kinds.FrictionlessSlip)),
+                "tag", tag, "set_part_facets applies to NoSlip, Velocity or FrictionlessSlip parts")
+        if not hasattr(self, "_facet_override"):
+            self._facet_override = {}
+        self._facet_override[tag] = np.asarray(facets, dtype=np.int32)
+        self._dirichlet[tag] = self._dirichlet_bc(tag, condition, self._facet_override[tag])
+        self._update_pressure_determination()
+        if refactorise:
+            self._assemble_operator()
 
     def set_previous_velocity(self, value):
         """Set ``u^{k-1}`` from a V function or an array of V dof values."""
@@ -453,7 +510,11 @@ class ViscoplasticProblem:
             u_prev = self.u.x.array.copy()
             self._solve_stokes_step()
             D = self._D_nodes.x.array.reshape(-1, 3)
-            p = self._p_nodes.x.array
+            if self._p_relaxed is None:
+                self._p_relaxed = self._p_nodes.x.array.copy()
+            else:
+                self._p_relaxed += s.pressure_relaxation * (self._p_nodes.x.array - self._p_relaxed)
+            p = self._p_relaxed
             eta = self.rheology.viscosity(law.tensor_norm(D), p)
             kappa = self.rheology.yield_limit(p)
             gamma_new = law.strain_rate_multiplier(sigma + self.r * D, eta, kappa, self.r)
@@ -470,6 +531,8 @@ class ViscoplasticProblem:
             du = np.abs(self.u.x.array - u_prev).max(initial=0.0)
             history["velocity"].append(du / (np.abs(self.u.x.array).max(initial=0.0) + self.velocity_scale))
             history["slip"].append(slip)
+            history["pressure"].append(float(np.sqrt(self._dg_weights @ (self._p_nodes.x.array - p) ** 2))
+                                       / (float(np.sqrt(self._dg_weights @ p ** 2)) + self.stress_scale * omega))
             if n >= s.min_iterations and max(h[-1] for h in history.values()) <= s.tol:
                 converged = True
                 break
@@ -541,6 +604,22 @@ class ViscoplasticProblem:
             if part.tag == tag:
                 xy = self.V.tabulate_dof_coordinates()[part.nodes, :2]
                 return xy, part.sigma_n.copy(), part.sigma_T.copy(), self.x.array[part.tangent_dofs].copy()
+        raise ParameterError("tag", tag, "is not a CoulombFriction boundary part")
+
+    def coulomb_parts(self):
+        """``{tag: (normal_axis, node coordinates (n, 2), sigma_T, delta)}`` of the Coulomb parts."""
+        xy = self.V.tabulate_dof_coordinates()[:, :2]
+        return {part.tag: (part.normal_axis, xy[part.nodes], part.sigma_T.copy(), part.delta.copy())
+                for part in self._coulomb}
+
+    def set_coulomb_state(self, tag, sigma_T, delta):
+        """Set the tangential stress sigma_T (Pa) and slip multiplier delta (m/s) of a Coulomb part."""
+        for part in self._coulomb:
+            if part.tag == tag:
+                part.sigma_T = np.array(sigma_T, dtype=float).reshape(len(part.nodes))
+                part.delta = np.array(delta, dtype=float).reshape(len(part.nodes))
+                part.rhs_function.x.array[part.tangent_v_dofs] = part.r_f * part.delta + part.sigma_T
+                return
         raise ParameterError("tag", tag, "is not a CoulombFriction boundary part")
 
     def nodal_fields(self):

@@ -17,3 +17,24 @@ rule benchmark_alg_core:
     shell:
         "OMP_NUM_THREADS={threads} {params.python} benchmarks/alg_core.py --nx {params.nx} --ny {params.ny} "
         "--out {output} > {log} 2>&1"
+
+
+rule benchmark_collapse_paper:
+    """The paper's horizontal collapse at paper resolution, release to rest, one core."""
+    output:
+        "results/benchmarks/collapse_paper_{law}.json",
+    wildcard_constraints:
+        law="constant|mu_i",
+    params:
+        python=PYTHON,
+    log:
+        "logs/benchmark_collapse_paper_{law}.log",
+    benchmark:
+        "results/benchmarks/benchmark_collapse_paper_{law}.tsv"
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=30,
+    shell:
+        "OMP_NUM_THREADS={threads} {params.python} benchmarks/collapse_paper.py --law {wildcards.law} "
+        "--out {output} > {log} 2>&1"

@@ -1,0 +1,47 @@
+"""Benchmark: the paper's horizontal collapse at paper resolution (issue: collapse in time).
+
+theta = 0, constant eta = 1 Pa s (or --law mu_i), gate at 2.3 m/s, mu_b = 0.48,
+mu_w = 0.18, h_min = 3.3 mm, h_max = 1 cm, dt = 1 ms, run from release to
+rest on one core.  Writes the metrics and the wall time as JSON and prints
+them next to the paper's statements (Section 3.1).  Goal: under 3 minutes
+for constant eta = 1 (a benchmark, never a test).
+
+Usage: python benchmarks/collapse_paper.py [--law constant|mu_i] [--theta 0] [--out FILE.json]
+"""
+import argparse
+import json
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+from solver.__main__ import Progress  # noqa: E402
+from solver.collapse import run_collapse  # noqa: E402
+from solver.scenario import Scenario  # noqa: E402
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--law", default="constant", choices=["constant", "mu_i"])
+    parser.add_argument("--theta", type=float, default=0.0)
+    parser.add_argument("--out", default="results/benchmarks/collapse_paper.json")
+    args = parser.parse_args(argv)
+    scenario = Scenario(name=f"paper_{args.law}_theta{args.theta:g}", law=args.law, eta=1.0,
+                        theta=args.theta, snapshot_times=())
+    result = run_collapse(scenario, progress=Progress(scenario, every=10.0))
+    m = dict(result.metrics, stop_reason=result.stop_reason)
+    out = dict(scenario=scenario.as_dict(), metrics=m)
+    os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
+    with open(args.out + ".part", "w") as fh:
+        json.dump(out, fh, indent=2)
+    os.replace(args.out + ".part", args.out)
+    print(f"{scenario.name}: r_f = {m['runout']:.4f} m, h_f = {m['final_height']:.4f} m, "
+          f"t_f = {m['front_stop_time']:.3f} s (end {m['end_time']:.3f} s), mass drift {100 * m['mass_drift']:+.3f} %, "
+          f"{m['steps']} steps, {m['total_iterations']} iterations, {m['remeshes']} remeshes, "
+          f"wall time {m['wall_time']:.1f} s")
+    print("paper (Section 3.1): mu(I) reaches equilibrium at t_f = 1.02 s (max |u| < 0.03 m/s at 0.76 s); "
+          "constant eta = 1 gives a runout about 5 % smaller than mu(I)")
+
+
+if __name__ == "__main__":
+    main()

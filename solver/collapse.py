@@ -1,0 +1,447 @@
+"""Granular column collapse in time: the moving material domain, the lifted gate, diagnostics.
+
+Each time step ``k`` (backward Euler, eqs. 26-30):
+
+1. the gate's lower edge is at ``y_b = V_b t^k``: the column face above it
+   is a frictionless no-penetration boundary, below it the face is free;
+2. the ALG iteration (:mod:`solver.viscoplastic`) gives ``u^k`` on the
+   current domain, warm-started from the previous step;
+3. the mesh moves with the material, ``x^k = x^{k-1} + dt u^k`` at the
+   vertices (Lagrangian frame, so the convective term of (26) vanishes
+   from the step-1 operator); nodes pushed through the bed or the upper
+   wall are put back on it;
+4. when the worst triangle degrades below ``remesh_quality``, or every
+   ``remesh_every`` steps, the domain is remeshed with gmsh (size field of
+   Section 3) and every state field is transferred.
+
+The run ends when the whole mass is at rest (max |u| below ``rest_speed``
+after the flow has started) or at ``t_max``.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Dict, List, Optional
+
+import numpy as np
+import ufl
+from dolfinx import fem
+from petsc4py import PETSc
+
+from . import meshtools, motion, remesh
+from .boundary import CoulombFriction, FrictionlessSlip, NoSlip
+from .errors import ConvergenceError
+from .remesh import BED, FREE_SURFACE, GATE, WALL
+from .rheology import gravity_vector
+from .scenario import Scenario
+from .viscoplastic import AlgorithmSettings, ViscoplasticProblem
+
+#: Per-step diagnostics: name -> (units, long name).
+TIME_SERIES = {
+    "time": ("s", "time"),
+    "dt": ("s", "time step"),
+    "iterations": ("1", "augmented Lagrangian iterations"),
+    "residual_strain_rate": ("1", "final relative primal residual ||D(u) - gamma||"),
+    "residual_stress": ("1", "final relative dual residual r ||gamma^n - gamma^(n-1)||"),
+    "residual_velocity": ("1", "final relative velocity change"),
+    "residual_slip": ("1", "final relative change of sigma_T"),
+    "front_position": ("m", "front position x_f from the upper wall"),
+    "wall_thickness": ("m", "thickness at the upper wall"),
+    "kinetic_energy": ("J m-1", "kinetic energy per unit channel width"),
+    "max_speed": ("m s-1", "maximum velocity norm"),
+    "area": ("m2", "area of the material domain (mass / rho per unit width)"),
+    "gate_height": ("m", "height of the gate's lower edge"),
+    "remeshed": ("1", "1 if the domain was remeshed after this step"),
+    "wall_time": ("s", "elapsed wall time"),
+}
+
+
+class SimulationError(RuntimeError):
+    """A collapse run cannot go on; the message names scenario, step, time and cause."""
+
+
+@dataclass
+class Snapshot:
+    """State at one time on the mesh of that time (P1 values on vertices, cell means on triangles)."""
+
+    time: float
+    vertices: np.ndarray                 # (N, 2) m
+    triangles: np.ndarray                # (M, 3)
+    node_fields: Dict[str, np.ndarray]   # velocity (N, 2), speed, pressure, material_coordinates (N, 2)
+    cell_fields: Dict[str, np.ndarray]   # strain_rate_norm, viscosity, inertial_number, ...
+    surface_x: np.ndarray                # m
+    surface_h: np.ndarray                # m, free-surface height h(x)
+
+
+@dataclass
+class CollapseResult:
+    scenario: Scenario
+    time_series: Dict[str, np.ndarray]
+    snapshots: List[Snapshot]
+    metrics: Dict[str, float]
+    stop_reason: str = ""
+
+
+def front_stop_time(times, front, threshold, window):
+    """t_f (s): from this time on, the front's mean speed over every ``window`` (s) stays below ``threshold`` (m/s).
+
+    The speed of window ``[t_i, t_i + window]`` is a forward difference; t_f
+    is the start of the first window after the last one faster than the
+    threshold.
+    """
+    times, front = np.asarray(times), np.asarray(front)
+    if len(times) < 2:
+        return float(times[-1]) if len(times) else 0.0
+    lag = max(1, int(round(window / max(np.diff(times).mean(), 1e-12))))
+    lag = min(lag, len(times) - 1)
+    speed = (front[lag:] - front[:-lag]) / (times[lag:] - times[:-lag])
+    moving = np.flatnonzero(speed > threshold)
+    return float(times[moving[-1] + 1]) if len(moving) else float(times[0])
+
+
+def surface_profile(mesh, x_grid):
+    """Free-surface height h(x) (m): the upper envelope of the non-bed boundary edges at ``x_grid``."""
+    facets = meshtools.exterior_facets(mesh)
+    ends = mesh.geometry.x[meshtools.facet_nodes(mesh, facets), :2]
+    not_bed = ~np.all(np.abs(ends[:, :, 1]) < 1e-9, axis=1)
+    a, b = ends[not_bed, 0], ends[not_bed, 1]
+    x0, x1 = np.minimum(a[:, 0], b[:, 0]), np.maximum(a[:, 0], b[:, 0])
+    X = x_grid[None, :]
+    inside = (X >= x0[:, None]) & (X <= x1[:, None])
+    s = np.clip((X - a[:, 0:1]) / np.where(b[:, 0:1] != a[:, 0:1], b[:, 0:1] - a[:, 0:1], 1.0), 0, 1)
+    y = a[:, 1:2] + s * (b[:, 1:2] - a[:, 1:2])
+    return np.where(inside, y, 0.0).max(axis=0, initial=0.0)
+
+
+class CollapseSimulation:
+    """One collapse run of a :class:`~solver.scenario.Scenario`.
+
+    ``run()`` steps to the end and returns a :class:`CollapseResult`;
+    ``step()`` advances one time step (for users who drive the loop).
+    """
+
+    def __init__(self, scenario: Scenario, progress: Optional[Callable[[dict], None]] = None,
+                 initial_polygon=None):
+        self.scenario = s = scenario
+        self.progress = progress
+        self.gravity = gravity_vector(s.theta, s.g)
+        self.t, self.k = 0.0, 0
+        self.series = {name: [] for name in TIME_SERIES}
+        self.snapshots: List[Snapshot] = []
+        self._pending_snapshots = list(s.snapshot_times)
+        self.remesh_count = 0
+        self.total_iterations = 0
+        self._flow_started = False
+        self._wall0 = time.perf_counter()
+        mesh, tags = self._initial_mesh(initial_polygon)
+        self._setup(mesh, tags)
+        self.area0 = self.area()
+
+    # ----------------------------------------------------------------- meshes
+    def _initial_mesh(self, polygon=None):
+        """The column ``[0, r0] x [0, h0]``, or ``polygon = (points, kinds)`` (counter-clockwise,
+        kinds as in :func:`solver.remesh.mesh_polygon`), at rest under a lithostatic pressure."""
+        s = self.scenario
+        if polygon is None:
+            points = np.array([[0.0, 0.0], [s.r0, 0.0], [s.r0, s.h0], [0.0, s.h0]])
+            kinds = np.array([BED, GATE if s.gate else FREE_SURFACE, FREE_SURFACE, WALL])
+        else:
+            points, kinds = np.asarray(polygon[0], dtype=float), np.asarray(polygon[1])
+        top = points[:, 1].max()
+        cos = math.cos(math.radians(s.theta))
+        size = remesh.SizeField.from_fields(
+            pressure=lambda p: s.rho * s.g * cos * np.clip(top - p[:, 1], 0, None),
+            speed=lambda p: np.zeros(len(p)), h_min=s.h_min, h_max=s.h_max,
+            p_ref=s.pressure_scale, u_ref=s.size_speed,
+            bounds=(points.min(axis=0), points.max(axis=0)), spacing=s.h_min / 2)
+        return remesh.mesh_polygon(points, kinds, size)
+
+    def _conditions(self, tags):
+        s = self.scenario
+        present = set(np.unique(tags.values).tolist())
+        conditions = {BED: CoulombFriction(mu=s.mu_b, eta_f=s.eta_f) if s.bed == "coulomb" else NoSlip(),
+                      WALL: CoulombFriction(mu=s.mu_w, eta_f=s.eta_f)}
+        if self._gate_active(self.t + s.dt) and GATE in present:
+            conditions[GATE] = FrictionlessSlip()
+        return {tag: c for tag, c in conditions.items() if tag in present}
+
+    def _setup(self, mesh, tags, previous=None):
+        """Build the problem on a (new) mesh; transfer the state from ``previous`` if given."""
+        s = self.scenario
+        self.mesh, self.tags = mesh, tags
+        self.problem = ViscoplasticProblem(
+            mesh, tags, s.rheology, self._conditions(tags), density=s.rho, gravity=self.gravity, dt=s.dt,
+            settings=AlgorithmSettings(r=s.r, tol=s.tol, max_iterations=s.max_iterations,
+                                       pressure_relaxation=s.pressure_relaxation,
+                                       velocity_scale=math.sqrt(s.g * s.h0),
+                                       strain_rate_scale=math.sqrt(s.g / s.h0),
+                                       stress_scale=s.rho * s.g * s.h0))
+        P1v = fem.VectorFunctionSpace(mesh, ("Lagrange", 1))
+        self.material_coordinates = fem.Function(P1v, name="material_coordinates")
+        gdm = meshtools.cell_nodes(mesh)
+        ncells = len(gdm)
+        self._node_to_V = np.empty(len(mesh.geometry.x), dtype=np.int64)
+        self._node_to_V[gdm] = self.problem.V.dofmap.list.array.reshape(ncells, -1)[:, :3]
+        self._node_to_P = np.empty(len(mesh.geometry.x), dtype=np.int64)
+        self._node_to_P[gdm] = self.problem.P.dofmap.list.array.reshape(ncells, -1)
+        self._node_to_X = np.empty(len(mesh.geometry.x), dtype=np.int64)
+        self._node_to_X[gdm] = P1v.dofmap.list.array.reshape(ncells, -1)
+        self._kinetic_energy = fem.form(
+            0.5 * fem.Constant(mesh, PETSc.ScalarType(s.rho)) * ufl.inner(self.problem.u, self.problem.u) * ufl.dx)
+        self._boundary_motion = motion.BoundaryMotion(
+            meshtools.boundary_loop(mesh), mesh.geometry.x[:, :2], self.problem.V.tabulate_dof_coordinates()[:, :2],
+            tolerance=1e-7 * s.h0)
+        if previous is None:
+            self.material_coordinates.interpolate(lambda x: x[:2])
+        else:
+            self._transfer_state(previous)
+
+    def _transfer_state(self, previous):
+        old_problem, old_X, old_mesh = previous
+        locator = remesh.PointLocator(old_mesh)
+        p = self.problem
+        remesh.transfer(old_problem.u, p.u, locator)
+        p.set_previous_velocity(p.u)
+        remesh.transfer(old_problem.sigma_dev, p.sigma_dev, locator)
+        remesh.transfer(old_problem.gamma, p.gamma, locator)
+        remesh.transfer(old_X, self.material_coordinates, locator)
+        old_parts = old_problem.coulomb_parts()
+        for tag, (axis, xy, _, _) in p.coulomb_parts().items():
+            if tag not in old_parts:
+                continue
+            _, old_xy, sigma_T, delta = old_parts[tag]
+            along = 1 - axis
+            order = np.argsort(old_xy[:, along])
+            coordinate = old_xy[order, along]
+            p.set_coulomb_state(tag, np.interp(xy[:, along], coordinate, sigma_T[order]),
+                                np.interp(xy[:, along], coordinate, delta[order]))
+
+    def remesh(self):
+        """Remesh the current domain with the adaptive size field and transfer every state field."""
+        s = self.scenario
+        mesh = self.mesh
+        loop = meshtools.boundary_loop(mesh)
+        points = mesh.geometry.x[loop, :2].copy()
+        locator = remesh.PointLocator(mesh)
+        speed_of = lambda pts: np.linalg.norm(locator.evaluate(self.problem.u, pts), axis=1)  # noqa: E731
+        pressure_of = lambda pts: locator.evaluate(self.problem.p, pts)[:, 0]  # noqa: E731
+        lo, hi = points.min(axis=0), points.max(axis=0)
+        size = remesh.SizeField.from_fields(pressure_of, speed_of, s.h_min, s.h_max, s.pressure_scale,
+                                            s.size_speed, (lo, hi), s.h_min / 2)
+        kinds = self._segment_kinds(points)
+        # straight parts keep their end points only; gmsh subdivides them
+        # with the size field; the free surface keeps its vertices, thinned
+        points, kinds = self._simplify_boundary(points, kinds, size)
+        new_mesh, new_tags = remesh.mesh_polygon(points, kinds, size)
+        previous = (self.problem, self.material_coordinates, mesh)
+        self._setup(new_mesh, new_tags, previous)
+        self.remesh_count += 1
+
+    def _segment_kinds(self, points):
+        s = self.scenario
+        eps = 1e-7 * s.h0
+        nxt = np.roll(points, -1, axis=0)
+        kinds = np.full(len(points), FREE_SURFACE)
+        kinds[(points[:, 1] <= eps) & (nxt[:, 1] <= eps)] = BED
+        kinds[(points[:, 0] <= eps) & (nxt[:, 0] <= eps)] = WALL
+        if self._gate_active(self.t + s.dt):
+            y_gate = self._gate_height(self.t + s.dt)
+            on_gate = (np.abs(points[:, 0] - s.r0) <= eps) & (np.abs(nxt[:, 0] - s.r0) <= eps)
+            kinds[on_gate & (np.minimum(points[:, 1], nxt[:, 1]) >= y_gate - eps)] = GATE
+        return kinds
+
+    def _simplify_boundary(self, points, kinds, size):
+        n = len(points)
+        # rotate so that the loop starts at a change of kind
+        changes = np.flatnonzero(kinds != np.roll(kinds, 1))
+        start = changes[0] if len(changes) else 0
+        points, kinds = np.roll(points, -start, axis=0), np.roll(kinds, -start)
+        out_points, out_kinds = [], []
+        i = 0
+        while i < n:
+            j = i
+            while j + 1 < n and kinds[j + 1] == kinds[i]:
+                j += 1
+            run = np.vstack([points[i:j + 1], points[(j + 1) % n]])
+            if kinds[i] == FREE_SURFACE:
+                run = remesh.coarsen_polyline(run, size)
+            else:
+                run = run[[0, -1]]
+            out_points.extend(run[:-1])
+            out_kinds.extend([kinds[i]] * (len(run) - 1))
+            i = j + 1
+        return np.array(out_points), np.array(out_kinds)
+
+    # ------------------------------------------------------------------- gate
+    def _gate_active(self, t):
+        s = self.scenario
+        return s.gate and t < s.gate_lift_time
+
+    def _gate_height(self, t):
+        return self.scenario.gate_speed * t
+
+    def _gate_facets(self, t):
+        s = self.scenario
+        eps = 1e-7 * s.h0
+        facets = meshtools.exterior_facets(self.mesh)
+        ends = self.mesh.geometry.x[meshtools.facet_nodes(self.mesh, facets), :2]
+        on_plane = np.all(np.abs(ends[:, :, 0] - s.r0) <= eps, axis=1)
+        covered = ends[:, :, 1].min(axis=1) >= self._gate_height(t) - eps
+        return facets[on_plane & covered].astype(np.int32)
+
+    # ------------------------------------------------------------ diagnostics
+    def area(self):
+        return float(np.abs(meshtools.signed_areas(self.mesh)).sum())
+
+    def vertex_velocity(self):
+        return self.problem.u.x.array.reshape(-1, 2)[self._node_to_V]
+
+    def _record(self, result, remeshed, dt):
+        x = self.mesh.geometry.x
+        on_wall = x[:, 0] <= 1e-7 * self.scenario.h0
+        u = self.problem.u.x.array.reshape(-1, 2)
+        values = dict(
+            time=self.t, dt=dt, iterations=result.iterations,
+            residual_strain_rate=result.final_residuals["strain_rate"],
+            residual_stress=result.final_residuals["stress"],
+            residual_velocity=result.final_residuals["velocity"],
+            residual_slip=result.final_residuals["slip"],
+            front_position=float(x[:, 0].max()),
+            wall_thickness=float(x[on_wall, 1].max()) if on_wall.any() else 0.0,
+            kinetic_energy=float(fem.assemble_scalar(self._kinetic_energy)),
+            max_speed=float(np.linalg.norm(u, axis=1).max()),
+            area=self.area(), gate_height=min(self._gate_height(self.t), self.scenario.h0)
+            if self.scenario.gate else 0.0,
+            remeshed=int(remeshed), wall_time=time.perf_counter() - self._wall0)
+        for name, value in values.items():
+            self.series[name].append(value)
+        return values
+
+    def snapshot(self):
+        """The current state as a :class:`Snapshot` (vertex values and cell means)."""
+        p = self.problem
+        u = self.vertex_velocity()
+        fields = p.nodal_fields()
+        cells = p.Qs.dofmap.list.array.reshape(-1, 3)
+        cell_fields = {name: fields[name][cells].mean(axis=1) for name in (
+            "strain_rate_norm", "viscosity", "inertial_number", "friction_coefficient",
+            "yield_function", "stress_norm", "yield_limit")}
+        X = self.material_coordinates.x.array.reshape(-1, 2)[self._node_to_X]
+        x_grid = np.linspace(0.0, self.scenario.bed_length, 801)
+        return Snapshot(
+            time=self.t, vertices=self.mesh.geometry.x[:, :2].copy(),
+            triangles=meshtools.cell_nodes(self.mesh).copy(),
+            node_fields=dict(velocity=u, speed=np.linalg.norm(u, axis=1),
+                             pressure=p.p.x.array[self._node_to_P].copy(), material_coordinates=X.copy()),
+            cell_fields=cell_fields, surface_x=x_grid, surface_h=surface_profile(self.mesh, x_grid))
+
+    # ------------------------------------------------------------------ steps
+    def _fail(self, cause):
+        raise SimulationError(f"scenario '{self.scenario.name}', step {self.k}, t = {self.t:.4f} s: {cause}")
+
+    def step(self):
+        """Advance one time step; returns the diagnostics of the step."""
+        s = self.scenario
+        dt = s.dt
+        self.k += 1
+        self.t = self.k * dt
+        p = self.problem
+        if GATE in p.boundary_conditions:
+            facets = self._gate_facets(self.t) if self._gate_active(self.t) else np.zeros(0, np.int32)
+            p.set_part_facets(GATE, facets, refactorise=False)
+        p.update_geometry()
+        try:
+            result = p.solve()
+        except ConvergenceError as err:
+            self._fail(f"the augmented Lagrangian iteration did not converge ({err})")
+        if not np.all(np.isfinite(p.u.x.array)) or not np.all(np.isfinite(p.p.x.array)):
+            self._fail("NaN or inf in the velocity or pressure")
+        self.total_iterations += result.iterations
+        p.accept_step()
+        self._take_due_snapshots()
+        remeshed = self._move_mesh(dt)
+        values = self._record(result, remeshed, dt)
+        if values["front_position"] >= s.bed_length - s.h_min:
+            self._fail(f"the front (x_f = {values['front_position']:.4f} m) reached the end of the bed "
+                       f"(bed_length = {s.bed_length} m); lengthen the bed")
+        if values["max_speed"] > 10 * s.rest_speed:
+            self._flow_started = True
+        if self.progress:
+            self.progress(values)
+        return values
+
+    def _take_due_snapshots(self):
+        while self._pending_snapshots and self.t >= self._pending_snapshots[0] - 0.5 * self.scenario.dt:
+            self._pending_snapshots.pop(0)
+            self.snapshots.append(self.snapshot())
+
+    def _moved_positions(self, dt):
+        """Vertex positions after one step: Lagrangian, with the area-consistent boundary correction."""
+        x = self.mesh.geometry.x[:, :2]
+        u = self.vertex_velocity()
+        on_gate = np.zeros(len(x), dtype=bool)
+        if GATE in self.problem.boundary_conditions and self._gate_active(self.t):
+            on_gate[meshtools.facet_nodes(self.mesh, self._gate_facets(self.t)).ravel()] = True
+        x_new = x + dt * u + self._boundary_motion.correction(
+            x, u, self.problem.u.x.array.reshape(-1, 2), dt, fixed_x=on_gate)
+        # material cannot cross the bed or the upper wall
+        x_new[:, 1] = np.maximum(x_new[:, 1], 0.0)
+        x_new[:, 0] = np.maximum(x_new[:, 0], 0.0)
+        return x_new
+
+    def _move_mesh(self, dt):
+        """Move the mesh with the material; remesh on degraded quality or on cadence."""
+        s = self.scenario
+        x_new = self._moved_positions(dt)
+        quality = meshtools.shape_quality(self.mesh, x_new)
+        if quality.min() <= 0.0:
+            # remesh the current (valid) domain, then move the new mesh
+            self.remesh()
+            x_new = self._moved_positions(dt)
+            quality = meshtools.shape_quality(self.mesh, x_new)
+            if quality.min() <= 0.0:
+                self._fail(f"{np.sum(quality <= 0)} triangles invert within one step even after remeshing "
+                           f"(dt = {dt} s too large for the mesh)")
+            self.mesh.geometry.x[:, :2] = x_new
+            return True
+        self.mesh.geometry.x[:, :2] = x_new
+        if quality.min() < s.remesh_quality or (s.remesh_every and self.k % s.remesh_every == 0):
+            self.remesh()
+            return True
+        return False
+
+    def at_rest(self):
+        return self._flow_started and self.series["max_speed"][-1] < self.scenario.rest_speed
+
+    def run(self):
+        """Step until rest or t_max; return a :class:`CollapseResult`."""
+        s = self.scenario
+        reason = f"t_max = {s.t_max} s reached"
+        while self.t < s.t_max - 0.5 * s.dt:
+            self.step()
+            if self.at_rest():
+                reason = f"at rest (max |u| < {s.rest_speed} m/s)"
+                break
+        self.snapshots.append(self.snapshot())
+        return CollapseResult(s, {k: np.asarray(v) for k, v in self.series.items()}, self.snapshots,
+                              self.metrics(), reason)
+
+    def metrics(self):
+        s, ts = self.scenario, self.series
+        times, front = np.asarray(ts["time"]), np.asarray(ts["front_position"])
+        area = np.asarray(ts["area"])
+        return dict(
+            runout=float(front[-1] - s.r0),
+            final_height=float(ts["wall_thickness"][-1]),
+            front_stop_time=front_stop_time(times, front, s.front_stop_speed, window=0.02),
+            end_time=float(times[-1]),
+            mass_drift=float(area[-1] / self.area0 - 1.0),
+            max_mass_deviation=float(np.abs(area / self.area0 - 1.0).max()),
+            steps=int(self.k), total_iterations=int(self.total_iterations),
+            remeshes=int(self.remesh_count), wall_time=float(time.perf_counter() - self._wall0))
+
+
+def run_collapse(scenario: Scenario, progress=None) -> CollapseResult:
+    """Run one scenario from release to rest (or t_max)."""
+    return CollapseSimulation(scenario, progress).run()

@@ -1,0 +1,99 @@
+"""Mesh geometry helpers for affine triangle meshes (serial): coordinates, maps, quality."""
+from __future__ import annotations
+
+import numpy as np
+from dolfinx.mesh import exterior_facet_indices
+
+
+def vertex_to_node(mesh):
+    """Map topology vertex -> geometry node (affine cells list their nodes in vertex order)."""
+    tdim = mesh.topology.dim
+    mesh.topology.create_connectivity(tdim, 0)
+    c2v = mesh.topology.connectivity(tdim, 0)
+    imap = mesh.topology.index_map(0)
+    out = np.empty(imap.size_local + imap.num_ghosts, dtype=np.int64)
+    out[c2v.array] = mesh.geometry.dofmap.array
+    return out
+
+
+def cell_nodes(mesh):
+    """Geometry node indices of each triangle, shape (cells, 3)."""
+    return mesh.geometry.dofmap.array.reshape(-1, 3)
+
+
+def facet_nodes(mesh, facets):
+    """Geometry node indices of the two ends of each facet, shape (len(facets), 2)."""
+    tdim = mesh.topology.dim
+    mesh.topology.create_connectivity(tdim - 1, 0)
+    f2v = mesh.topology.connectivity(tdim - 1, 0)
+    return vertex_to_node(mesh)[f2v.array.reshape(-1, 2)[np.asarray(facets, dtype=np.int64)]]
+
+
+def exterior_facets(mesh):
+    tdim = mesh.topology.dim
+    mesh.topology.create_connectivity(tdim - 1, tdim)
+    return exterior_facet_indices(mesh.topology)
+
+
+def facet_cells(mesh, facets):
+    """The (single) cell of each exterior facet."""
+    tdim = mesh.topology.dim
+    mesh.topology.create_connectivity(tdim - 1, tdim)
+    f2c = mesh.topology.connectivity(tdim - 1, tdim)
+    return f2c.array[f2c.offsets[np.asarray(facets, dtype=np.int64)]]
+
+
+def signed_areas(mesh, x=None):
+    """Signed area (m^2) of each triangle; ``x`` overrides the node coordinates (N, 2)."""
+    x = mesh.geometry.x[:, :2] if x is None else x
+    c = x[cell_nodes(mesh)]
+    e1, e2 = c[:, 1] - c[:, 0], c[:, 2] - c[:, 0]
+    return 0.5 * (e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
+
+
+def shape_quality(mesh, x=None):
+    """Triangle quality ``4 sqrt(3) A / (l1^2 + l2^2 + l3^2)``: 1 equilateral, 0 degenerate, < 0 inverted
+    (relative to the orientation of ``mesh.geometry.x``)."""
+    x0 = mesh.geometry.x[:, :2]
+    x = x0 if x is None else x
+    c = x[cell_nodes(mesh)]
+    lengths2 = ((c[:, 1] - c[:, 0]) ** 2 + (c[:, 2] - c[:, 1]) ** 2 + (c[:, 0] - c[:, 2]) ** 2).sum(axis=1)
+    orientation = np.sign(signed_areas(mesh, x0))
+    return 4.0 * np.sqrt(3.0) * orientation * signed_areas(mesh, x) / lengths2
+
+
+def boundary_loop(mesh):
+    """Ordered exterior boundary nodes of a simply connected mesh, counter-clockwise: (n,) node indices.
+
+    Raises ValueError if the boundary is not a single closed loop (the
+    material has split into pieces).
+    """
+    ends = facet_nodes(mesh, exterior_facets(mesh))
+    successor = {}
+    for a, b in ends:
+        successor.setdefault(a, []).append(b)
+        successor.setdefault(b, []).append(a)
+    if any(len(v) != 2 for v in successor.values()):
+        raise ValueError("the boundary is not a simple closed curve (a node has more than two boundary edges)")
+    start = ends[0, 0]
+    loop, previous, current = [start], None, start
+    while True:
+        a, b = successor[current]
+        nxt = b if a == previous else a
+        if nxt == start:
+            break
+        loop.append(nxt)
+        previous, current = current, nxt
+    if len(loop) != len(successor):
+        raise ValueError(f"the boundary has several loops ({len(loop)} of {len(successor)} boundary nodes "
+                         "in the first): the material has split into pieces")
+    loop = np.array(loop)
+    x = mesh.geometry.x[loop, :2]
+    area2 = np.sum(x[:, 0] * np.roll(x[:, 1], -1) - np.roll(x[:, 0], -1) * x[:, 1])
+    return loop if area2 > 0 else loop[::-1]
+
+
+def polygon_area(points):
+    """Area of a closed polygon (n, 2), positive if counter-clockwise."""
+    x, y = points[:, 0], points[:, 1]
+    return 0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)

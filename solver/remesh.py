@@ -1,0 +1,163 @@
+"""Adaptive remeshing of the material domain with gmsh, and transfer of fields between meshes.
+
+DOLFINx 0.5 has no interpolation between non-matching meshes: a field is
+moved to a new mesh by evaluating the old function at the new space's
+interpolation points (dof coordinates of Lagrange/DG spaces) with a
+bounding-box tree and ``Function.eval``.  A point that falls just outside
+the old domain (the new boundary is a resampled copy of the old one) is
+evaluated in its closest old cell, by extrapolating that cell's
+polynomial, so fields the new mesh can represent are transferred exactly.
+"""
+from __future__ import annotations
+
+import numpy as np
+from dolfinx import geometry
+from mpi4py import MPI
+
+from . import meshtools
+
+#: Facet tags of a collapse mesh.
+BED, WALL, GATE, FREE_SURFACE = 1, 2, 3, 4
+PART_NAMES = {BED: "bed", WALL: "wall", GATE: "gate", FREE_SURFACE: "free_surface"}
+
+
+class PointLocator:
+    """Cells containing points of one (fixed) mesh, with a closest-cell fallback."""
+
+    def __init__(self, mesh):
+        self.mesh = mesh
+        tdim = mesh.topology.dim
+        self.tree = geometry.BoundingBoxTree(mesh, tdim)
+        ncells = mesh.topology.index_map(tdim).size_local
+        self.midpoint_tree = geometry.create_midpoint_tree(mesh, tdim, np.arange(ncells, dtype=np.int32))
+
+    def cells(self, points):
+        """One cell index per point (N, 2 or 3): containing it, or closest to it."""
+        pts = _as3d(points)
+        candidates = geometry.compute_collisions(self.tree, pts)
+        colliding = geometry.compute_colliding_cells(self.mesh, candidates, pts)
+        offsets = colliding.offsets
+        found = offsets[1:] > offsets[:-1]
+        cells = np.full(len(pts), -1, dtype=np.int32)
+        cells[found] = colliding.array[offsets[:-1][found]]
+        if not np.all(found):
+            missing = np.flatnonzero(~found)
+            cells[missing] = geometry.compute_closest_entity(self.tree, self.midpoint_tree, self.mesh,
+                                                             pts[missing])
+        return cells
+
+    def evaluate(self, function, points, cells=None):
+        """Values (N, value size) of a DOLFINx function at points."""
+        pts = _as3d(points)
+        cells = self.cells(pts) if cells is None else cells
+        return function.eval(pts, cells)
+
+
+def _as3d(points):
+    points = np.asarray(points, dtype=np.float64)
+    if points.shape[1] == 3:
+        return np.ascontiguousarray(points)
+    return np.ascontiguousarray(np.column_stack([points, np.zeros(len(points))]))
+
+
+def transfer(old_function, new_function, locator):
+    """Interpolate ``old_function`` (on the locator's mesh) into ``new_function`` (any mesh)."""
+    space = new_function.function_space
+    points = space.tabulate_dof_coordinates()
+    values = locator.evaluate(old_function, points)
+    new_function.x.array[:] = values.reshape(-1)
+
+
+class SizeField:
+    """Element size h(x, y) in m on a background grid, for gmsh's size callback.
+
+    The paper (Section 3) refines where the pressure is small and the
+    velocity high (free surface, front) and coarsens in deep static zones:
+    ``h = h_min + (h_max - h_min) min(p/p_ref, 1) (1 - min(|u|/u_ref, 1))``.
+    """
+
+    def __init__(self, x_grid, y_grid, values):
+        self.x_grid, self.y_grid, self.values = x_grid, y_grid, values
+        self.dx, self.dy = x_grid[1] - x_grid[0], y_grid[1] - y_grid[0]
+
+    @classmethod
+    def from_fields(cls, pressure, speed, h_min, h_max, p_ref, u_ref, bounds, spacing):
+        """``pressure`` and ``speed`` are callables on points (N, 2) -> (N,)."""
+        (x0, y0), (x1, y1) = bounds
+        x_grid = np.arange(x0 - spacing, x1 + 2 * spacing, spacing)
+        y_grid = np.arange(y0 - spacing, y1 + 2 * spacing, spacing)
+        X, Y = np.meshgrid(x_grid, y_grid, indexing="ij")
+        pts = np.column_stack([X.ravel(), Y.ravel()])
+        deep = np.clip(pressure(pts) / p_ref, 0.0, 1.0)
+        still = 1.0 - np.clip(speed(pts) / u_ref, 0.0, 1.0)
+        h = h_min + (h_max - h_min) * deep * still
+        return cls(x_grid, y_grid, h.reshape(X.shape))
+
+    def __call__(self, x, y):
+        i = min(max(int(round((x - self.x_grid[0]) / self.dx)), 0), len(self.x_grid) - 1)
+        j = min(max(int(round((y - self.y_grid[0]) / self.dy)), 0), len(self.y_grid) - 1)
+        return float(self.values[i, j])
+
+    def at(self, points):
+        i = np.clip(np.rint((points[:, 0] - self.x_grid[0]) / self.dx).astype(int), 0, len(self.x_grid) - 1)
+        j = np.clip(np.rint((points[:, 1] - self.y_grid[0]) / self.dy).astype(int), 0, len(self.y_grid) - 1)
+        return self.values[i, j]
+
+
+def coarsen_polyline(points, size, keep_fraction=0.25):
+    """Drop interior vertices of an open polyline closer than ``keep_fraction * h`` to the last kept one.
+
+    The ends are kept.  Long segments are left to gmsh, which subdivides
+    them on the chord (area preserving); only dropping a vertex changes the
+    enclosed area, by the small triangle it spans.
+    """
+    if len(points) <= 2:
+        return points
+    h = size.at(points)
+    kept = [0]
+    for i in range(1, len(points) - 1):
+        if np.linalg.norm(points[i] - points[kept[-1]]) >= keep_fraction * h[i]:
+            kept.append(i)
+    if len(kept) > 1 and np.linalg.norm(points[-1] - points[kept[-1]]) < keep_fraction * h[-1]:
+        kept.pop()
+    kept.append(len(points) - 1)
+    return points[kept]
+
+
+def mesh_polygon(points, kinds, size, algorithm=6):
+    """Triangulate a closed polygon with gmsh.
+
+    Args:
+        points: (n, 2) vertices, counter-clockwise.
+        kinds: (n,) facet tag of the segment from vertex i to vertex i+1
+            (:data:`BED`, :data:`WALL`, :data:`GATE`, :data:`FREE_SURFACE`).
+        size: a :class:`SizeField`.
+    Returns ``(mesh, facet_tags)``.
+    """
+    import gmsh
+    from dolfinx.io import gmshio
+
+    if not gmsh.isInitialized():
+        gmsh.initialize()
+    gmsh.option.setNumber("General.Terminal", 0)
+    gmsh.model.add("domain")
+    try:
+        geo = gmsh.model.geo
+        tags = [geo.addPoint(x, y, 0.0, size(x, y)) for x, y in points]
+        lines = [geo.addLine(tags[i], tags[(i + 1) % len(tags)]) for i in range(len(tags))]
+        loop = geo.addCurveLoop(lines)
+        surface = geo.addPlaneSurface([loop])
+        geo.synchronize()
+        for kind in np.unique(kinds):
+            gmsh.model.addPhysicalGroup(1, [lines[i] for i in np.flatnonzero(kinds == kind)], int(kind))
+        gmsh.model.addPhysicalGroup(2, [surface], 1)
+        gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 0)
+        gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 0)
+        gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 0)
+        gmsh.option.setNumber("Mesh.Algorithm", algorithm)
+        gmsh.model.mesh.setSizeCallback(lambda dim, tag, x, y, z, lc: size(x, y))
+        gmsh.model.mesh.generate(2)
+        msh, _, facet_tags = gmshio.model_to_mesh(gmsh.model, MPI.COMM_SELF, 0, gdim=2)
+    finally:
+        gmsh.model.remove()
+    return msh, facet_tags

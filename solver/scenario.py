@@ -1,0 +1,146 @@
+"""A granular-collapse scenario: every setting of one run, with the paper's values as defaults.
+
+Units are SI (m, s, Pa, Pa s, kg/m^3) and angles in degrees.  A scenario is
+built from a flat mapping (one config entry) with :meth:`Scenario.from_dict`;
+an unknown key or a value that breaks a rule raises
+:class:`~solver.errors.ParameterError` naming the key, the value and the rule.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, fields
+from typing import Optional
+
+from .errors import ParameterError, require, require_non_negative, require_positive
+from .rheology import TABLE1, Rheology
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Settings of one collapse run (Sections 2.2-2.4 and 3 of the paper).
+
+    Geometry: the column fills ``0 <= x <= r0``, ``0 <= y <= h0`` in
+    slope-aligned coordinates (x along the bed from the upper wall, y
+    normal to it), on a bed inclined at ``theta`` degrees that extends to
+    ``x = bed_length``.
+
+    The augmented Lagrangian settings are not in the paper.  ``r = 100 Pa s``
+    is of the order of the stress scale over the strain-rate scale,
+    ``rho g h0 / sqrt(g/h0)`` = 250 Pa s: with ``r`` of the order of the
+    viscosity (1 Pa s) the stress needs hundreds of iterations to build up
+    when the gate opens.  ``pressure_relaxation = 0.3`` damps the feedback
+    of the step-1 pressure on kappa(p) (same converged solution); with 1
+    the iteration stalls near the yield surface within the first 20 steps.
+    """
+
+    name: str = "collapse"
+    # geometry (m, degrees)
+    r0: float = 0.20
+    h0: float = 0.14
+    theta: float = 0.0
+    bed_length: float = 1.0
+    # material (Table 1)
+    rho: float = TABLE1["rho"]
+    g: float = TABLE1["g"]
+    law: str = "mu_i"
+    mu_s: float = TABLE1["mu_s"]
+    mu_2: float = TABLE1["mu_2"]
+    I0: float = TABLE1["I0"]
+    k: float = TABLE1["k"]
+    eta: float = 1.0
+    eta_min: float = TABLE1["eta_min"]
+    kappa0: float = 0.0
+    # boundaries
+    bed: str = "coulomb"            # "coulomb" or "adherence"
+    mu_b: float = TABLE1["mu_b"]
+    mu_w: float = TABLE1["mu_w"]
+    eta_f: float = TABLE1["eta_f"]
+    gate: bool = True
+    gate_speed: float = 2.3         # V_b, m/s
+    # mesh (Section 3)
+    h_min: float = 0.0033
+    h_max: float = 0.01
+    remesh_every: int = 25          # steps; 0 = only on quality
+    remesh_quality: float = 0.25    # remesh when the worst triangle is below this shape quality
+    size_pressure: Optional[float] = None   # p_ref of the size field, Pa (default rho g h0 / 2)
+    size_speed: float = 0.2         # u_ref of the size field, m/s
+    # time (s)
+    dt: float = 1e-3
+    t_max: float = 2.0
+    snapshot_times: tuple = (0.06, 0.18, 0.3, 0.5, 0.76)
+    # stop rules (m/s)
+    front_stop_speed: float = 0.01
+    rest_speed: float = 0.005
+    # augmented Lagrangian (see the docstring)
+    r: float = 100.0
+    tol: float = 1e-3
+    max_iterations: int = 1000
+    pressure_relaxation: float = 0.3
+
+    def __post_init__(self):
+        for key in ("r0", "h0", "bed_length", "rho", "g", "h_min", "h_max", "dt", "t_max",
+                    "gate_speed", "size_speed", "front_stop_speed", "rest_speed", "tol", "eta_f"):
+            require_positive(key, getattr(self, key))
+        for key in ("mu_b", "mu_w"):
+            require_non_negative(key, getattr(self, key))
+        require(isinstance(self.theta, (int, float)) and -90 < self.theta < 90, "theta", self.theta,
+                "slope angle must be in (-90, 90) degrees")
+        require(self.bed in ("coulomb", "adherence"), "bed", self.bed, "must be 'coulomb' or 'adherence'")
+        require(isinstance(self.gate, bool), "gate", self.gate, "must be true or false")
+        require(self.bed_length > self.r0, "bed_length", self.bed_length, f"must exceed r0 = {self.r0} m")
+        require(self.h_max >= self.h_min, "h_max", self.h_max, f"must be >= h_min = {self.h_min} m")
+        require(self.h_min <= min(self.r0, self.h0) / 4, "h_min", self.h_min,
+                "must resolve the column: h_min <= min(r0, h0)/4")
+        require(self.dt < self.t_max, "dt", self.dt, f"must be smaller than t_max = {self.t_max} s")
+        require(isinstance(self.remesh_every, int) and self.remesh_every >= 0, "remesh_every",
+                self.remesh_every, "must be an integer >= 0")
+        require(0 < self.remesh_quality < 1, "remesh_quality", self.remesh_quality, "must be in (0, 1)")
+        require(isinstance(self.max_iterations, int) and self.max_iterations > 0, "max_iterations",
+                self.max_iterations, "must be an integer > 0")
+        if self.size_pressure is not None:
+            require_positive("size_pressure", self.size_pressure)
+        require_positive("r", self.r)
+        times = tuple(float(t) for t in self.snapshot_times)
+        for t in times:
+            require(0 < t <= self.t_max, "snapshot_times", list(self.snapshot_times),
+                    f"every time must be in (0, t_max = {self.t_max} s]")
+        object.__setattr__(self, "snapshot_times", tuple(sorted(times)))
+        self.rheology  # validates the rheology keys
+
+    @property
+    def rheology(self) -> Rheology:
+        return Rheology(law=self.law, mu_s=self.mu_s, mu_2=self.mu_2, I0=self.I0, k=self.k,
+                        eta=self.eta, eta_min=self.eta_min, kappa0=self.kappa0)
+
+    @property
+    def gate_lift_time(self):
+        """t_b = h0 / V_b (s): when the gate's lower edge clears the column (0 without gate)."""
+        return self.h0 / self.gate_speed if self.gate else 0.0
+
+    @property
+    def pressure_scale(self):
+        return self.size_pressure or self.rho * self.g * math.cos(math.radians(self.theta)) * self.h0 / 2
+
+    @classmethod
+    def from_dict(cls, entries, name=None):
+        """Build from a mapping; unknown keys are rejected with the list of known ones."""
+        known = {f.name for f in fields(cls)}
+        for key in entries:
+            if key not in known:
+                raise ParameterError(key, entries[key], "unknown scenario key; known keys: "
+                                     + ", ".join(sorted(known)))
+        values = dict(entries)
+        if name is not None:
+            values["name"] = name
+        if "snapshot_times" in values:
+            values["snapshot_times"] = tuple(values["snapshot_times"])
+        return cls(**values)
+
+    def as_dict(self):
+        out = dataclasses.asdict(self)
+        out["snapshot_times"] = list(self.snapshot_times)
+        return out
+
+    def replace(self, **changes):
+        return dataclasses.replace(self, **changes)

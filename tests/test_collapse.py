@@ -1,0 +1,138 @@
+"""Collapse solver on coarse meshes and short times (issue: granular column collapse in time)."""
+import numpy as np
+import pytest
+from dolfinx import fem
+
+from solver import ParameterError
+from solver import meshtools, remesh
+from solver.collapse import CollapseSimulation, SimulationError, front_stop_time
+from solver.remesh import BED, FREE_SURFACE, GATE, WALL
+from solver.scenario import Scenario
+
+pytestmark = pytest.mark.verification
+
+COARSE = dict(law="constant", eta=1.0, h_min=0.01, h_max=0.02, dt=2e-3, snapshot_times=())
+
+
+@pytest.fixture(scope="module")
+def early_collapse():
+    """20 steps (t = 0.04 s) of the coarse constant-eta collapse with the gate, remeshing every 5."""
+    sim = CollapseSimulation(Scenario(t_max=0.04, remesh_every=5, **COARSE))
+    for _ in range(20):
+        sim.step()
+    return sim
+
+
+def test_gate_allows_no_penetration_above_its_edge(early_collapse):
+    sim = early_collapse
+    s, x = sim.scenario, sim.mesh.geometry.x[:, :2]
+    y_gate = s.gate_speed * sim.t
+    assert y_gate == pytest.approx(0.092, rel=1e-12)
+    # vertices on the column face above the gate edge never crossed x = r0 ...
+    face = np.abs(x[:, 0] - s.r0) < 1e-9
+    assert np.all(x[x[:, 1] > y_gate + s.h_min, 0] <= s.r0 + 1e-12)
+    assert np.any(face & (x[:, 1] > y_gate))
+    # ... while material has left the column below it
+    assert x[:, 0].max() > s.r0 + 1e-3
+    assert x[x[:, 0] > s.r0 + 1e-6, 1].max() < y_gate
+
+
+def test_area_is_conserved_through_remeshes(early_collapse):
+    sim = early_collapse
+    area = np.asarray(sim.series["area"])
+    assert sim.remesh_count >= 4
+    # paper: < 0.8 % over the whole run; here < 0.05 % after 4 remeshes
+    assert np.abs(area / sim.area0 - 1).max() < 5e-4
+
+
+def test_no_nan_in_series_and_snapshot(early_collapse):
+    snap = early_collapse.snapshot()
+    for name, values in early_collapse.series.items():
+        assert np.all(np.isfinite(values)), name
+    for name, values in {**snap.node_fields, **snap.cell_fields}.items():
+        assert np.all(np.isfinite(values)) or name == "inertial_number", name
+    assert np.all(np.isfinite(snap.node_fields["velocity"]))
+    assert snap.surface_h.max() == pytest.approx(0.14, abs=0.002)
+
+
+def test_field_transfer_is_exact_for_linear_fields():
+    sim = CollapseSimulation(Scenario(t_max=0.1, gate=False, **COARSE))
+    p = sim.problem
+    linear = lambda x: np.stack([0.3 + 2.0 * x[0] - 1.0 * x[1], -0.1 + 0.5 * x[0] + 3.0 * x[1]])  # noqa: E731
+    p.u.interpolate(linear)
+    p.sigma_dev.interpolate(lambda x: np.stack([10 * x[0], -10 * x[0], 5 + 7 * x[1]]))
+    bed_axis, bed_xy, _, _ = p.coulomb_parts()[BED]
+    p.set_coulomb_state(BED, 100.0 - 50.0 * bed_xy[:, 0], 0.01 * bed_xy[:, 0])
+    sim.material_coordinates.interpolate(lambda x: x[:2] * 2.0)
+    old_cells = len(meshtools.cell_nodes(sim.mesh))
+    sim.remesh()
+    p = sim.problem
+    assert len(meshtools.cell_nodes(sim.mesh)) != old_cells or sim.remesh_count == 1
+    xy = p.V.tabulate_dof_coordinates()
+    np.testing.assert_allclose(p.u.x.array.reshape(-1, 2), linear(xy.T).T, atol=1e-12)
+    xq = p.Q.tabulate_dof_coordinates()
+    np.testing.assert_allclose(p.sigma_dev.x.array.reshape(-1, 3)[:, 2], 5 + 7 * xq[:, 1], atol=1e-11)
+    _, bed_xy, sigma_T, delta = p.coulomb_parts()[BED]
+    np.testing.assert_allclose(sigma_T, 100.0 - 50.0 * bed_xy[:, 0], atol=1e-10)
+    X = sim.material_coordinates
+    np.testing.assert_allclose(X.x.array.reshape(-1, 2),
+                               2.0 * X.function_space.tabulate_dof_coordinates()[:, :2], atol=1e-12)
+    assert sim.area() == pytest.approx(sim.area0, rel=1e-12)
+
+
+@pytest.fixture(scope="module")
+def deposit():
+    """The coarse constant-eta collapse without gate, run to rest."""
+    sim = CollapseSimulation(Scenario(t_max=1.5, gate=False, **COARSE))
+    result = sim.run()
+    return sim, result
+
+
+def test_collapse_runs_to_rest_with_small_mass_drift(deposit):
+    sim, result = deposit
+    m = result.metrics
+    assert result.stop_reason.startswith("at rest")
+    assert abs(m["mass_drift"]) < 0.008                 # the paper's bound; measured 0.1-0.2 %
+    assert 0.1 < m["runout"] < 0.4                      # m, from the gate position
+    assert m["final_height"] <= sim.scenario.h0 + 1e-3
+    assert 0.2 < m["front_stop_time"] <= m["end_time"] < 1.5
+
+
+def test_resting_deposit_stays_at_rest(deposit):
+    """Once at rest, the heap stays: 20 more steps move nothing and converge in a few iterations."""
+    sim, _ = deposit
+    front = sim.series["front_position"][-1]
+    for _ in range(20):
+        values = sim.step()
+        assert values["max_speed"] < sim.scenario.rest_speed
+        assert values["iterations"] <= 5
+    assert abs(sim.series["front_position"][-1] - front) < 1e-4     # m
+    assert abs(sim.series["area"][-1] / sim.series["area"][-21] - 1) < 1e-6
+
+
+def test_front_stop_time_from_a_known_front():
+    t = np.arange(0, 1.0, 1e-3)
+    front = np.where(t < 0.6, 0.2 + 0.5 * t, 0.5)
+    assert front_stop_time(t, front, threshold=0.01, window=0.02) == pytest.approx(0.6, abs=2e-3)
+
+
+def test_front_reaching_the_end_of_the_bed_stops_the_run():
+    with pytest.raises(SimulationError, match=r"step \d+, t = .* reached the end of the bed"):
+        sim = CollapseSimulation(Scenario(t_max=1.0, gate=False, bed_length=0.215, **COARSE))
+        sim.run()
+
+
+@pytest.mark.parametrize("entries, key", [
+    (dict(theta=95.0), "theta"),
+    (dict(h0=-0.1), "h0"),
+    (dict(dt=0.0), "dt"),
+    (dict(h_max=0.001), "h_max"),
+    (dict(bed="glue"), "bed"),
+    (dict(snapshot_times=[3.0]), "snapshot_times"),
+    (dict(mu_2=0.1), "mu_2"),
+    (dict(gate_sped=2.3), "gate_sped"),
+])
+def test_bad_scenario_names_the_key(entries, key):
+    with pytest.raises(ParameterError) as err:
+        Scenario.from_dict(entries)
+    assert err.value.key == key
