@@ -19,7 +19,7 @@ figures: setup
 
 ## benchmark: timings of the solver core (not a test)
 benchmark: setup
-	.venv/bin/snakemake -j1 --forcerun benchmark_alg_core results/benchmarks/alg_core.csv
+	.venv/bin/snakemake -j2 --forcerun benchmark_alg_core benchmark_collapse_paper -- results/benchmarks/alg_core.csv results/benchmarks/collapse_paper_constant.json
 
 lint: setup
 	.venv/bin/snakemake --lint

@@ -173,6 +173,7 @@ class CollapseSimulation:
         self.problem = ViscoplasticProblem(
             mesh, tags, s.rheology, self._conditions(tags), density=s.rho, gravity=self.gravity, dt=s.dt,
             settings=AlgorithmSettings(r=s.r, tol=s.tol, max_iterations=s.max_iterations,
+                                       min_iterations=s.min_iterations,
                                        pressure_relaxation=s.pressure_relaxation,
                                        velocity_scale=math.sqrt(s.g * s.h0),
                                        strain_rate_scale=math.sqrt(s.g / s.h0),

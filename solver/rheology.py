@@ -1,7 +1,7 @@
 """Rheological parameters (Table 1 of Ionescu et al. 2015) and the two viscosity laws."""
 from __future__ import annotations
 
-from dataclasses import dataclass, asdict
+from dataclasses import asdict, dataclass, fields
 
 import numpy as np
 
@@ -16,8 +16,8 @@ LAWS = ("constant", "mu_i")
 
 
 @dataclass(frozen=True)
-class Rheology:
-    """Drucker–Prager viscoplastic fluid, eqs. (7), (9), with a viscosity law.
+class RheologyParameters:
+    """Parameters of the Drucker–Prager viscoplastic fluid, eqs. (7), (9), and its viscosity law.
 
     Attributes:
         law: ``"constant"`` (Drucker–Prager fluid, eq. 18, viscosity ``eta``)
@@ -54,6 +54,14 @@ class Rheology:
             require_positive("I0", self.I0)
             require_positive("k", self.k)
             require_positive("eta_min", self.eta_min)
+
+    def rheology_parameters(self):
+        return {f.name: getattr(self, f.name) for f in fields(RheologyParameters)}
+
+
+@dataclass(frozen=True)
+class Rheology(RheologyParameters):
+    """The constitutive law of Ionescu et al. (2015) for given :class:`RheologyParameters`."""
 
     def yield_limit(self, p):
         """kappa(p) in Pa, eq. (9)."""

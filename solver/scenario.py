@@ -13,11 +13,11 @@ from dataclasses import dataclass, fields
 from typing import Optional
 
 from .errors import ParameterError, require, require_non_negative, require_positive
-from .rheology import TABLE1, Rheology
+from .rheology import TABLE1, Rheology, RheologyParameters
 
 
 @dataclass(frozen=True)
-class Scenario:
+class Scenario(RheologyParameters):
     """Settings of one collapse run (Sections 2.2-2.4 and 3 of the paper).
 
     Geometry: the column fills ``0 <= x <= r0``, ``0 <= y <= h0`` in
@@ -40,17 +40,10 @@ class Scenario:
     h0: float = 0.14
     theta: float = 0.0
     bed_length: float = 1.0
-    # material (Table 1)
+    # material (Table 1); the rheology keys law, mu_s, mu_2, I0, k, eta,
+    # eta_min, kappa0 come from RheologyParameters
     rho: float = TABLE1["rho"]
     g: float = TABLE1["g"]
-    law: str = "mu_i"
-    mu_s: float = TABLE1["mu_s"]
-    mu_2: float = TABLE1["mu_2"]
-    I0: float = TABLE1["I0"]
-    k: float = TABLE1["k"]
-    eta: float = 1.0
-    eta_min: float = TABLE1["eta_min"]
-    kappa0: float = 0.0
     # boundaries
     bed: str = "coulomb"            # "coulomb" or "adherence"
     mu_b: float = TABLE1["mu_b"]
@@ -76,9 +69,11 @@ class Scenario:
     r: float = 100.0
     tol: float = 1e-3
     max_iterations: int = 1000
+    min_iterations: int = 1
     pressure_relaxation: float = 0.3
 
     def __post_init__(self):
+        super().__post_init__()
         for key in ("r0", "h0", "bed_length", "rho", "g", "h_min", "h_max", "dt", "t_max",
                     "gate_speed", "size_speed", "front_stop_speed", "rest_speed", "tol", "eta_f"):
             require_positive(key, getattr(self, key))
@@ -98,6 +93,8 @@ class Scenario:
         require(0 < self.remesh_quality < 1, "remesh_quality", self.remesh_quality, "must be in (0, 1)")
         require(isinstance(self.max_iterations, int) and self.max_iterations > 0, "max_iterations",
                 self.max_iterations, "must be an integer > 0")
+        require(isinstance(self.min_iterations, int) and 1 <= self.min_iterations <= self.max_iterations,
+                "min_iterations", self.min_iterations, "must be an integer in [1, max_iterations]")
         if self.size_pressure is not None:
             require_positive("size_pressure", self.size_pressure)
         require_positive("r", self.r)
@@ -106,12 +103,10 @@ class Scenario:
             require(0 < t <= self.t_max, "snapshot_times", list(self.snapshot_times),
                     f"every time must be in (0, t_max = {self.t_max} s]")
         object.__setattr__(self, "snapshot_times", tuple(sorted(times)))
-        self.rheology  # validates the rheology keys
 
     @property
     def rheology(self) -> Rheology:
-        return Rheology(law=self.law, mu_s=self.mu_s, mu_2=self.mu_2, I0=self.I0, k=self.k,
-                        eta=self.eta, eta_min=self.eta_min, kappa0=self.kappa0)
+        return Rheology(**self.rheology_parameters())
 
     @property
     def gate_lift_time(self):
