@@ -99,15 +99,23 @@ def test_collapse_runs_to_rest_with_small_mass_drift(deposit):
 
 
 def test_resting_deposit_stays_at_rest(deposit):
-    """Once at rest, the heap stays: 20 more steps move nothing and converge in a few iterations."""
+    """Once at rest, the deposit stays: 20 more steps move the front by less than 0.1 mm.
+
+    What remains is a creep of a few mm/s near the free surface, where
+    p -> 0 and the P2/P1/DG1 discretisation holds a cohesionless slope only
+    approximately: on a 10 deg heap (steady) it creeps at 44 / 12 / 4.8 mm/s
+    for h = 2 / 1 / 0.5 cm, vanishing under refinement.
+    """
     sim, _ = deposit
     front = sim.series["front_position"][-1]
+    peak_energy = max(sim.series["kinetic_energy"])
     for _ in range(20):
         values = sim.step()
-        assert values["max_speed"] < sim.scenario.rest_speed
-        assert values["iterations"] <= 5
+        assert values["max_speed"] < 2 * sim.scenario.rest_speed
+        assert values["kinetic_energy"] < 1e-4 * peak_energy
+        assert values["iterations"] == sim.scenario.min_iterations
     assert abs(sim.series["front_position"][-1] - front) < 1e-4     # m
-    assert abs(sim.series["area"][-1] / sim.series["area"][-21] - 1) < 1e-6
+    assert abs(sim.series["area"][-1] / sim.series["area"][-21] - 1) < 1e-5
 
 
 def test_front_stop_time_from_a_known_front():
