@@ -32,12 +32,15 @@ class Scenario(RheologyParameters):
     when the gate opens.  ``pressure_relaxation = 0.3`` damps the feedback
     of the step-1 pressure on kappa(p) (same converged solution); with 1
     the iteration stalls near the yield surface within the first 20 steps.
-    ``min_iterations = 20``: the ALG converges linearly with a rate close to
+    ``min_iterations = 60``: the ALG converges linearly with a rate close to
     1, so a small increment (the ``tol`` test) does not mean a small error.
     With fewer iterations the thin front is under-converged and does not
-    stop: on a coarse 16 deg collapse (h_min 1 cm, dt 2 ms) the runout was
-    1.35 / 1.03 / 0.758 / 0.748 m for at least 5 / 10 / 20 / 40 iterations
-    per step, still flowing at t = 2 s for 5 and 10.
+    stop.  Measured on coarse collapses (h_min 1 cm, dt 2 ms), runout r_f
+    against the minimum number of iterations per step:
+    16 deg, eta = 1: 1.35 / 1.03 / 0.758 / 0.748 m for 5 / 10 / 20 / 40
+    (still flowing at t = 2 s for 5 and 10); 0 deg, eta = 1: 0.2306 /
+    0.2218 / 0.2208 m for 20 / 60 / 120; 0 deg, mu(I): still flowing at
+    1.5 s (0.51 m) for 20, 0.2802 / 0.2799 m for 60 / 120.
     """
 
     name: str = "collapse"
@@ -75,7 +78,7 @@ class Scenario(RheologyParameters):
     r: float = 100.0
     tol: float = 1e-3
     max_iterations: int = 1000
-    min_iterations: int = 20
+    min_iterations: int = 60
     pressure_relaxation: float = 0.3
 
     def __post_init__(self):
