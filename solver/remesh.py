@@ -14,7 +14,6 @@ import numpy as np
 from dolfinx import geometry
 from mpi4py import MPI
 
-from . import meshtools
 
 #: Facet tags of a collapse mesh.
 BED, WALL, GATE, FREE_SURFACE = 1, 2, 3, 4

@@ -1,12 +1,11 @@
 """Collapse solver on coarse meshes and short times (issue: granular column collapse in time)."""
 import numpy as np
 import pytest
-from dolfinx import fem
 
 from solver import ParameterError
-from solver import meshtools, remesh
+from solver import meshtools
 from solver.collapse import CollapseSimulation, SimulationError, front_stop_time
-from solver.remesh import BED, FREE_SURFACE, GATE, WALL
+from solver.remesh import BED
 from solver.scenario import Scenario
 
 pytestmark = pytest.mark.verification
