@@ -188,6 +188,7 @@ class CollapseSimulation:
         self._node_to_P[gdm] = self.problem.P.dofmap.list.array.reshape(ncells, -1)
         self._node_to_X = np.empty(len(mesh.geometry.x), dtype=np.int64)
         self._node_to_X[gdm] = P1v.dofmap.list.array.reshape(ncells, -1)
+        self._operator_stale = False
         self._kinetic_energy = fem.form(
             0.5 * fem.Constant(mesh, PETSc.ScalarType(s.rho)) * ufl.inner(self.problem.u, self.problem.u) * ufl.dx)
         self._boundary_motion = motion.BoundaryMotion(
@@ -351,7 +352,11 @@ class CollapseSimulation:
         if GATE in p.boundary_conditions:
             facets = self._gate_facets(self.t) if self._gate_active(self.t) else np.zeros(0, np.int32)
             p.set_part_facets(GATE, facets, refactorise=False)
-        p.update_geometry()
+            self._operator_stale = True
+        if self._operator_stale:
+            # a new problem (after remeshing) is assembled already
+            p.update_geometry()
+            self._operator_stale = False
         try:
             result = p.solve()
         except ConvergenceError as err:
@@ -405,8 +410,10 @@ class CollapseSimulation:
                 self._fail(f"{np.sum(quality <= 0)} triangles invert within one step even after remeshing "
                            f"(dt = {dt} s too large for the mesh)")
             self.mesh.geometry.x[:, :2] = x_new
+            self._operator_stale = True
             return True
         self.mesh.geometry.x[:, :2] = x_new
+        self._operator_stale = True
         if quality.min() < s.remesh_quality or (s.remesh_every and self.k % s.remesh_every == 0):
             self.remesh()
             return True
