@@ -180,20 +180,16 @@ class CollapseSimulation:
                                        stress_scale=s.rho * s.g * s.h0))
         P1v = fem.VectorFunctionSpace(mesh, ("Lagrange", 1))
         self.material_coordinates = fem.Function(P1v, name="material_coordinates")
-        gdm = meshtools.cell_nodes(mesh)
-        ncells = len(gdm)
-        self._node_to_V = np.empty(len(mesh.geometry.x), dtype=np.int64)
-        self._node_to_V[gdm] = self.problem.V.dofmap.list.array.reshape(ncells, -1)[:, :3]
-        self._node_to_P = np.empty(len(mesh.geometry.x), dtype=np.int64)
-        self._node_to_P[gdm] = self.problem.P.dofmap.list.array.reshape(ncells, -1)
-        self._node_to_X = np.empty(len(mesh.geometry.x), dtype=np.int64)
-        self._node_to_X[gdm] = P1v.dofmap.list.array.reshape(ncells, -1)
+        self._node_to_V = meshtools.vertex_dofs(mesh, self.problem.V)
+        self._node_to_P = meshtools.vertex_dofs(mesh, self.problem.P)
+        self._node_to_X = meshtools.vertex_dofs(mesh, P1v)
+        self._gate_facets_now = np.zeros(0, np.int32)
         self._operator_stale = False
         self._kinetic_energy = fem.form(
             0.5 * fem.Constant(mesh, PETSc.ScalarType(s.rho)) * ufl.inner(self.problem.u, self.problem.u) * ufl.dx)
         self._boundary_motion = motion.BoundaryMotion(
             meshtools.boundary_loop(mesh), mesh.geometry.x[:, :2], self.problem.V.tabulate_dof_coordinates()[:, :2],
-            tolerance=1e-7 * s.h0)
+            tolerance=self.boundary_tolerance)
         if previous is None:
             self.material_coordinates.interpolate(lambda x: x[:2])
         else:
@@ -208,23 +204,23 @@ class CollapseSimulation:
         remesh.transfer(old_problem.sigma_dev, p.sigma_dev, locator)
         remesh.transfer(old_problem.gamma, p.gamma, locator)
         remesh.transfer(old_X, self.material_coordinates, locator)
-        old_parts = old_problem.coulomb_parts()
-        for tag, (axis, xy, _, _) in p.coulomb_parts().items():
+        old_parts = old_problem.coulomb_state()
+        for tag, new in p.coulomb_state().items():
             if tag not in old_parts:
                 continue
-            _, old_xy, sigma_T, delta = old_parts[tag]
-            along = 1 - axis
-            order = np.argsort(old_xy[:, along])
-            coordinate = old_xy[order, along]
-            p.set_coulomb_state(tag, np.interp(xy[:, along], coordinate, sigma_T[order]),
-                                np.interp(xy[:, along], coordinate, delta[order]))
+            old = old_parts[tag]
+            along = 1 - new.normal_axis
+            order = np.argsort(old.xy[:, along])
+            coordinate = old.xy[order, along]
+            p.set_coulomb_state(tag, np.interp(new.xy[:, along], coordinate, old.sigma_T[order]),
+                                np.interp(new.xy[:, along], coordinate, old.delta[order]))
 
     def remesh(self):
         """Remesh the current domain with the adaptive size field and transfer every state field."""
         s = self.scenario
         mesh = self.mesh
-        loop = meshtools.boundary_loop(mesh)
-        points = mesh.geometry.x[loop, :2].copy()
+        # the topology has not changed since set-up: the loop is still valid
+        points = mesh.geometry.x[self._boundary_motion.loop, :2].copy()
         locator = remesh.PointLocator(mesh)
         speed_of = lambda pts: np.linalg.norm(locator.evaluate(self.problem.u, pts), axis=1)  # noqa: E731
         pressure_of = lambda pts: locator.evaluate(self.problem.p, pts)[:, 0]  # noqa: E731
@@ -240,9 +236,14 @@ class CollapseSimulation:
         self._setup(new_mesh, new_tags, previous)
         self.remesh_count += 1
 
+    @property
+    def boundary_tolerance(self):
+        """Distance (m) within which a node counts as on the bed, the wall or the gate plane."""
+        return 1e-7 * self.scenario.h0
+
     def _segment_kinds(self, points):
         s = self.scenario
-        eps = 1e-7 * s.h0
+        eps = self.boundary_tolerance
         nxt = np.roll(points, -1, axis=0)
         kinds = np.full(len(points), FREE_SURFACE)
         kinds[(points[:, 1] <= eps) & (nxt[:, 1] <= eps)] = BED
@@ -285,7 +286,7 @@ class CollapseSimulation:
 
     def _gate_facets(self, t):
         s = self.scenario
-        eps = 1e-7 * s.h0
+        eps = self.boundary_tolerance
         facets = meshtools.exterior_facets(self.mesh)
         ends = self.mesh.geometry.x[meshtools.facet_nodes(self.mesh, facets), :2]
         on_plane = np.all(np.abs(ends[:, :, 0] - s.r0) <= eps, axis=1)
@@ -301,7 +302,7 @@ class CollapseSimulation:
 
     def _record(self, result, remeshed, dt):
         x = self.mesh.geometry.x
-        on_wall = x[:, 0] <= 1e-7 * self.scenario.h0
+        on_wall = x[:, 0] <= self.boundary_tolerance
         u = self.problem.u.x.array.reshape(-1, 2)
         values = dict(
             time=self.t, dt=dt, iterations=result.iterations,
@@ -350,8 +351,9 @@ class CollapseSimulation:
         self.t = self.k * dt
         p = self.problem
         if GATE in p.boundary_conditions:
-            facets = self._gate_facets(self.t) if self._gate_active(self.t) else np.zeros(0, np.int32)
-            p.set_part_facets(GATE, facets, refactorise=False)
+            self._gate_facets_now = (self._gate_facets(self.t) if self._gate_active(self.t)
+                                     else np.zeros(0, np.int32))
+            p.set_part_facets(GATE, self._gate_facets_now, refactorise=False)
             self._operator_stale = True
         if self._operator_stale:
             # a new problem (after remeshing) is assembled already
@@ -387,8 +389,7 @@ class CollapseSimulation:
         x = self.mesh.geometry.x[:, :2]
         u = self.vertex_velocity()
         on_gate = np.zeros(len(x), dtype=bool)
-        if GATE in self.problem.boundary_conditions and self._gate_active(self.t):
-            on_gate[meshtools.facet_nodes(self.mesh, self._gate_facets(self.t)).ravel()] = True
+        on_gate[meshtools.facet_nodes(self.mesh, self._gate_facets_now).ravel()] = True
         x_new = x + dt * u + self._boundary_motion.correction(
             x, u, self.problem.u.x.array.reshape(-1, 2), dt, fixed_x=on_gate)
         # material cannot cross the bed or the upper wall

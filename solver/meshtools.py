@@ -21,6 +21,18 @@ def cell_nodes(mesh):
     return mesh.geometry.dofmap.array.reshape(-1, 3)
 
 
+def vertex_dofs(mesh, space):
+    """Map geometry node -> block index of the Lagrange dof at that vertex in ``space`` (P1 or P2).
+
+    A cell's vertex dofs come first in its dof list, in the order of its
+    geometry nodes (affine cells).
+    """
+    nodes = cell_nodes(mesh)
+    out = np.empty(len(mesh.geometry.x), dtype=np.int64)
+    out[nodes] = space.dofmap.list.array.reshape(len(nodes), -1)[:, :3]
+    return out
+
+
 def facet_nodes(mesh, facets):
     """Geometry node indices of the two ends of each facet, shape (len(facets), 2)."""
     tdim = mesh.topology.dim

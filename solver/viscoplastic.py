@@ -43,7 +43,7 @@ from __future__ import annotations
 import logging
 import time
 from dataclasses import dataclass, field
-from typing import Dict, Optional
+from typing import Dict, NamedTuple, Optional
 
 import numpy as np
 import ufl
@@ -177,6 +177,17 @@ def strain_rate_components(u):
     return ufl.as_vector([D[0, 0], D[1, 1], D[0, 1]])
 
 
+class CoulombState(NamedTuple):
+    """State of one Coulomb part at its P2 nodes (see :meth:`ViscoplasticProblem.coulomb_state`)."""
+
+    normal_axis: int
+    xy: np.ndarray
+    sigma_n: np.ndarray
+    sigma_T: np.ndarray
+    delta: np.ndarray
+    u_T: np.ndarray
+
+
 @dataclass
 class _CoulombPart:
     """Per-node data of one Coulomb boundary part (serial numbering)."""
@@ -258,6 +269,7 @@ class ViscoplasticProblem:
         self.gamma = fem.Function(self.Q, name="strain_rate_multiplier")
         self._D_nodes = fem.Function(self.Q)
         self._p_relaxed = None
+        self._facet_override = {}
         self._p_nodes = fem.Function(self.Qs)
         self._D_expr = fem.Expression(strain_rate_components(self.u),
                                       self.Q.element.interpolation_points())
@@ -294,7 +306,7 @@ class ViscoplasticProblem:
         return fem.assemble_scalar(fem.form(fem.Constant(self.mesh, PETSc.ScalarType(1.0)) * ufl.dx))
 
     def _facets(self, tag):
-        if tag in getattr(self, "_facet_override", {}):
+        if tag in self._facet_override:
             return self._facet_override[tag]
         return self.facet_tags.indices[self.facet_tags.values == tag]
 
@@ -471,8 +483,6 @@ class ViscoplasticProblem:
         condition = self.boundary_conditions.get(tag)
         require(isinstance(condition, (bc_kinds.NoSlip, bc_kinds.Velocity, bc_kinds.FrictionlessSlip)),
                 "tag", tag, "set_part_facets applies to NoSlip, Velocity or FrictionlessSlip parts")
-        if not hasattr(self, "_facet_override"):
-            self._facet_override = {}
         self._facet_override[tag] = np.asarray(facets, dtype=np.int32)
         self._dirichlet[tag] = self._dirichlet_bc(tag, condition, self._facet_override[tag])
         self._update_pressure_determination()
@@ -598,18 +608,13 @@ class ViscoplasticProblem:
         return float(np.sqrt(self._dg_weights @ law.tensor_norm(A) ** 2))
 
     # ----------------------------------------------------------------- output
-    def boundary_stresses(self, tag):
-        """Node coordinates (n, 2), ``sigma_n``, ``sigma_T`` and ``u_T`` (Pa, Pa, m/s) on a Coulomb part."""
-        for part in self._coulomb:
-            if part.tag == tag:
-                xy = self.V.tabulate_dof_coordinates()[part.nodes, :2]
-                return xy, part.sigma_n.copy(), part.sigma_T.copy(), self.x.array[part.tangent_dofs].copy()
-        raise ParameterError("tag", tag, "is not a CoulombFriction boundary part")
-
-    def coulomb_parts(self):
-        """``{tag: (normal_axis, node coordinates (n, 2), sigma_T, delta)}`` of the Coulomb parts."""
+    def coulomb_state(self):
+        """``{tag: CoulombState}`` of the Coulomb parts: normal axis, node coordinates (n, 2),
+        ``sigma_n``, ``sigma_T`` (Pa), ``delta`` and ``u_T`` (m/s) at the part's P2 nodes."""
         xy = self.V.tabulate_dof_coordinates()[:, :2]
-        return {part.tag: (part.normal_axis, xy[part.nodes], part.sigma_T.copy(), part.delta.copy())
+        return {part.tag: CoulombState(part.normal_axis, xy[part.nodes], part.sigma_n.copy(),
+                                       part.sigma_T.copy(), part.delta.copy(),
+                                       self.x.array[part.tangent_dofs].copy())
                 for part in self._coulomb}
 
     def set_coulomb_state(self, tag, sigma_T, delta):

@@ -60,7 +60,7 @@ def test_field_transfer_is_exact_for_linear_fields():
     linear = lambda x: np.stack([0.3 + 2.0 * x[0] - 1.0 * x[1], -0.1 + 0.5 * x[0] + 3.0 * x[1]])  # noqa: E731
     p.u.interpolate(linear)
     p.sigma_dev.interpolate(lambda x: np.stack([10 * x[0], -10 * x[0], 5 + 7 * x[1]]))
-    bed_axis, bed_xy, _, _ = p.coulomb_parts()[BED]
+    bed_xy = p.coulomb_state()[BED].xy
     p.set_coulomb_state(BED, 100.0 - 50.0 * bed_xy[:, 0], 0.01 * bed_xy[:, 0])
     sim.material_coordinates.interpolate(lambda x: x[:2] * 2.0)
     old_cells = len(meshtools.cell_nodes(sim.mesh))
@@ -71,8 +71,8 @@ def test_field_transfer_is_exact_for_linear_fields():
     np.testing.assert_allclose(p.u.x.array.reshape(-1, 2), linear(xy.T).T, atol=1e-12)
     xq = p.Q.tabulate_dof_coordinates()
     np.testing.assert_allclose(p.sigma_dev.x.array.reshape(-1, 3)[:, 2], 5 + 7 * xq[:, 1], atol=1e-11)
-    _, bed_xy, sigma_T, delta = p.coulomb_parts()[BED]
-    np.testing.assert_allclose(sigma_T, 100.0 - 50.0 * bed_xy[:, 0], atol=1e-10)
+    bed = p.coulomb_state()[BED]
+    np.testing.assert_allclose(bed.sigma_T, 100.0 - 50.0 * bed.xy[:, 0], atol=1e-10)
     X = sim.material_coordinates
     np.testing.assert_allclose(X.x.array.reshape(-1, 2),
                                2.0 * X.function_space.tabulate_dof_coordinates()[:, :2], atol=1e-12)

@@ -120,9 +120,9 @@ def test_resting_column_is_hydrostatic():
     fields = problem.nodal_fields()
     p_exact = RHO * G * (H - fields["x"][:, 1])
     assert np.abs(fields["pressure"] - p_exact).max() < 1e-8 * RHO * G * H
-    xy, sigma_n, sigma_T, u_T = problem.boundary_stresses(meshes.BOTTOM)
-    np.testing.assert_allclose(sigma_n, -RHO * G * H, rtol=1e-8)
-    assert np.abs(sigma_T).max() < 1e-8 * RHO * G * H
+    bed = problem.coulomb_state()[meshes.BOTTOM]
+    np.testing.assert_allclose(bed.sigma_n, -RHO * G * H, rtol=1e-8)
+    assert np.abs(bed.sigma_T).max() < 1e-8 * RHO * G * H
 
 
 def _manufactured_errors(n):
