@@ -1,20 +1,25 @@
-# Reproduction study of Ionescu, Mangeney, Bouchut & Roche (2015).
-# `snakemake -j2` regenerates every figure; rules live in workflow/rules/.
-import sys
-
+# Reproduction study of Ionescu, Mangeney, Bouchut & Roche (2015), J. Non-Newtonian Fluid Mech. 219.
+# `snakemake -j2` runs every scenario of config/config.yaml and regenerates the figures;
+# rules: workflow/rules/*.smk (mesh -> simulate -> metrics -> figures), scripts: workflow/scripts/.
 from snakemake.utils import min_version, validate
 
 min_version("9.0")
 
 
-configfile: "config/config.yaml"
+# A config given with --configfile replaces this one (it is not merged into it,
+# so a small config does not inherit the full study's scenarios).
+if not config:
+
+    configfile: "config/config.yaml"
 
 
-validate(config, "config/schema.yaml")
-
-PYTHON = sys.executable
+validate(config, "config/schema.yaml", set_default=False)
 
 
+include: "workflow/rules/common.smk"
+include: "workflow/rules/collapse.smk"
+include: "workflow/rules/postprocess.smk"
+include: "workflow/rules/figures.smk"
 include: "workflow/rules/verification.smk"
 include: "workflow/rules/benchmarks.smk"
 
@@ -22,5 +27,8 @@ include: "workflow/rules/benchmarks.smk"
 rule all:
     default_target: True
     input:
+        "results/metrics.csv",
+        "results/metrics.nc",
+        "paper_figures/deposits.png",
         "paper_figures/verification_layers.png",
         "results/verification/layers.csv",

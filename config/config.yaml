@@ -1,5 +1,83 @@
-# Study configuration. Validated against config/schema.yaml before any job runs.
-# (The collapse scenarios of the paper are added by the pipeline issue.)
+# The study of Ionescu, Mangeney, Bouchut & Roche (2015): every scenario of the paper.
+# Validated against config/schema.yaml (units, ranges, defaults) before any job runs.
+# A scenario sets only what differs from `defaults`, which override the paper's values
+# (Table 1, Section 3: h_min 3.3 mm, h_max 1 cm, dt 1 ms, gate at 2.3 m/s, mu_b 0.48,
+# mu_w 0.18, mu(I) with eta_min 0.1 Pa s, theta 0). Results: results/<name>/collapse.nc.
+# To add a scenario, add an entry here; `snakemake -j2` runs only what is new or changed.
+
+defaults: {}
+
+scenarios:
+  # Section 3.1, Figures 2-8: theta = 0 with the gate, mu(I) against constant eta
+  mu_i_theta0:
+    law: mu_i
+    snapshot_times: &times_theta0 [0.06, 0.12, 0.18, 0.22, 0.3, 0.35, 0.42, 0.5, 0.76, 1.02]
+  eta1_theta0:
+    law: constant
+    eta: 1.0
+    snapshot_times: *times_theta0
+  eta0p1_theta0:
+    law: constant
+    eta: 0.1
+    snapshot_times: *times_theta0
+  eta10_theta0:
+    law: constant
+    eta: 10.0
+    snapshot_times: *times_theta0
+
+  # Section 3.2, Figures 9-13: theta = 16 deg (the front passes 0.9 m: bed of 2 m)
+  mu_i_theta16:
+    law: mu_i
+    theta: 16.0
+    bed_length: 2.0
+    t_max: 2.5
+    snapshot_times: &times_theta16 [0.06, 0.15, 0.23, 0.3, 0.4, 0.56, 0.8, 1.0, 1.3]
+  eta1_theta16:
+    law: constant
+    eta: 1.0
+    theta: 16.0
+    bed_length: 2.0
+    t_max: 2.5
+    snapshot_times: *times_theta16
+
+  # Section 4.1, Figures 14-15: instantaneous release (no gate), eta = 1
+  eta1_theta0_nogate:
+    law: constant
+    eta: 1.0
+    gate: false
+    snapshot_times: *times_theta0
+  eta1_theta16_nogate:
+    law: constant
+    eta: 1.0
+    theta: 16.0
+    bed_length: 2.0
+    t_max: 2.5
+    gate: false
+    snapshot_times: *times_theta16
+
+  # Section 4.2, Figure 16: adherence (no slip) at the bed, no gate (compare eta1_theta0_nogate)
+  eta1_theta0_nogate_adherence:
+    law: constant
+    eta: 1.0
+    gate: false
+    bed: adherence
+    snapshot_times: *times_theta0
+  # Figure 17: very high bed friction, with the gate (compare eta1_theta0)
+  eta1_theta0_mub4p8:
+    law: constant
+    eta: 1.0
+    mu_b: 4.8
+    snapshot_times: *times_theta0
+  # Section 4.2: wall friction tan 25.5 deg instead of tan 10.5 deg (compare eta1_theta0)
+  eta1_theta0_wall25p5:
+    law: constant
+    eta: 1.0
+    mu_w: 0.477
+    snapshot_times: *times_theta0
+
+figures:
+  dpi: 150
+
 verification:
   ny: 32          # cells across each uniform layer
   tol: 1.0e-7     # ALG tolerance

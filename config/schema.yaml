@@ -1,9 +1,34 @@
 $schema: "https://json-schema.org/draft/2020-12/schema"
-description: Configuration of the granular-collapse study
+title: Configuration of the granular-collapse study
+description: >
+  Scenarios of Ionescu, Mangeney, Bouchut & Roche (2015). Each scenario sets only
+  what differs from `defaults`, which override the paper's values given here as
+  `default` (the same values as solver/scenario.py; a test keeps them equal).
+  SI units; angles in degrees. Rules that relate two keys (h_max >= h_min,
+  mu_2 >= mu_s, snapshot times <= t_max, ...) are checked by solver.scenario
+  when the Snakefile loads the config, before any job runs.
 type: object
 additionalProperties: false
-required: [verification, benchmark]
+required: [scenarios, verification, benchmark]
 properties:
+  defaults:
+    description: settings shared by every scenario
+    $ref: "#/$defs/scenario"
+  scenarios:
+    description: named scenarios; a name becomes a folder results/<name>/
+    type: object
+    minProperties: 1
+    propertyNames: {pattern: "^[A-Za-z][A-Za-z0-9_]*$"}
+    additionalProperties:
+      anyOf:
+        - $ref: "#/$defs/scenario"
+        - type: "null"
+  figures:
+    description: settings of the figures
+    type: object
+    additionalProperties: false
+    properties:
+      dpi: {type: integer, minimum: 50, maximum: 600, default: 150, description: "resolution of the PNG figures"}
   verification:
     type: object
     additionalProperties: false
@@ -18,3 +43,56 @@ properties:
     properties:
       nx: {type: integer, minimum: 1, maximum: 256}
       ny: {type: integer, minimum: 1, maximum: 512}
+$defs:
+  positive: {type: number, exclusiveMinimum: 0}
+  scenario:
+    type: object
+    additionalProperties: false
+    properties:
+      # geometry
+      r0: {type: number, exclusiveMinimum: 0, maximum: 100, default: 0.2, description: "column length along the bed, m"}
+      h0: {type: number, exclusiveMinimum: 0, maximum: 100, default: 0.14, description: "column height, m"}
+      theta: {type: number, minimum: 0, exclusiveMaximum: 90, default: 0.0, description: "bed inclination, degrees"}
+      bed_length: {type: number, exclusiveMinimum: 0, maximum: 1000, default: 1.0, description: "length of the simulated bed from the upper wall, m"}
+      # material (Table 1)
+      law: {enum: [constant, mu_i], default: mu_i, description: "viscosity law: constant eta (eq. 18) or mu(I) (eq. 14)"}
+      mu_s: {type: number, minimum: 0, maximum: 5, default: 0.48, description: "static friction coefficient of the yield limit (9)"}
+      mu_2: {type: number, minimum: 0, maximum: 5, default: 0.73, description: "limiting friction coefficient of mu(I) (11)"}
+      I0: {type: number, exclusiveMinimum: 0, maximum: 10, default: 0.279, description: "I_0 of mu(I) (11)"}
+      k: {type: number, exclusiveMinimum: 0, maximum: 10, default: 0.035, description: "d sqrt(rho_s), kg^1/2 m^-1/2"}
+      eta: {type: number, exclusiveMinimum: 0, maximum: 1.0e+4, default: 1.0, description: "constant viscosity, Pa s"}
+      eta_min: {type: number, exclusiveMinimum: 0, maximum: 1.0e+4, default: 0.1, description: "viscosity floor of mu(I), Pa s"}
+      kappa0: {type: number, minimum: 0, maximum: 1.0e+6, default: 0.0, description: "cohesion, Pa"}
+      rho: {type: number, exclusiveMinimum: 0, maximum: 2.0e+4, default: 1550.0, description: "bulk density, kg m-3"}
+      g: {type: number, exclusiveMinimum: 0, maximum: 100, default: 9.81, description: "gravity, m s-2"}
+      # boundaries
+      bed: {enum: [coulomb, adherence], default: coulomb, description: "bed condition: Coulomb friction mu_b or no slip"}
+      mu_b: {type: number, minimum: 0, maximum: 100, default: 0.48, description: "bed friction coefficient (20)"}
+      mu_w: {type: number, minimum: 0, maximum: 100, default: 0.18, description: "upper-wall friction coefficient (20)"}
+      eta_f: {type: number, exclusiveMinimum: 0, maximum: 1.0e+4, default: 0.1, description: "regularising friction viscosity of (20), Pa s m-1"}
+      gate: {type: boolean, default: true, description: "release by a gate lifted at gate_speed (else instantaneous)"}
+      gate_speed: {type: number, exclusiveMinimum: 0, maximum: 1000, default: 2.3, description: "gate lifting speed V_b, m s-1"}
+      # mesh
+      h_min: {type: number, exclusiveMinimum: 0, maximum: 10, default: 0.0033, description: "smallest edge length, m"}
+      h_max: {type: number, exclusiveMinimum: 0, maximum: 10, default: 0.01, description: "largest edge length, m"}
+      remesh_every: {type: integer, minimum: 0, default: 25, description: "remesh every this many steps (0: only on quality)"}
+      remesh_quality: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.25, description: "remesh when a triangle's shape quality falls below"}
+      size_pressure: {type: ["number", "null"], exclusiveMinimum: 0, default: null, description: "p_ref of the mesh size field, Pa (null: rho g h0 cos(theta) / 2)"}
+      size_speed: {type: number, exclusiveMinimum: 0, default: 0.2, description: "u_ref of the mesh size field, m s-1"}
+      # time
+      dt: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.001, description: "time step, s"}
+      t_max: {type: number, exclusiveMinimum: 0, maximum: 1000, default: 2.0, description: "end time if not at rest before, s"}
+      snapshot_times:
+        type: array
+        items: {type: number, exclusiveMinimum: 0}
+        maxItems: 200
+        default: [0.06, 0.18, 0.3, 0.5, 0.76]
+        description: "times of the stored states (the final state is always stored), s"
+      front_stop_speed: {type: number, exclusiveMinimum: 0, default: 0.01, description: "front speed below which the front counts as stopped (t_f), m s-1"}
+      rest_speed: {type: number, exclusiveMinimum: 0, default: 0.005, description: "the run ends when max |u| falls below, m s-1"}
+      # augmented Lagrangian
+      r: {type: number, exclusiveMinimum: 0, default: 100.0, description: "augmentation parameter, Pa s"}
+      tol: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.001, description: "ALG relative tolerance"}
+      max_iterations: {type: integer, minimum: 1, default: 1000, description: "ALG iterations per step at most"}
+      min_iterations: {type: integer, minimum: 1, default: 60, description: "ALG iterations per step at least"}
+      pressure_relaxation: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.3, description: "relaxation of the pressure in kappa(p)"}

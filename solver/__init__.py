@@ -12,6 +12,14 @@ import os as _os
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     _os.environ.setdefault(_var, "1")
 
+# dolfinx sets RTLD_GLOBAL when imported (and leaves it set): the netCDF4
+# wheel's own HDF5 would then bind to the system HDF5 that dolfinx loads,
+# and writing a compressed file segfaults.  Loaded first, it keeps its own.
+try:
+    import netCDF4 as _netCDF4  # noqa: F401
+except ImportError:  # the archive is optional for the solver itself
+    pass
+
 from .boundary import (CoulombFriction, FrictionlessSlip, NoPenetration, NoSlip,  # noqa: E402
                        StressFree, Traction, Velocity)
 from .errors import ConvergenceError, ParameterError  # noqa: E402

@@ -22,28 +22,7 @@ import yaml
 
 from .errors import ParameterError
 from .scenario import Scenario
-
-
-def load_scenarios(path):
-    """``{name: Scenario}`` from a config file; errors name the file, the scenario and the key."""
-    with open(path) as fh:
-        data = yaml.safe_load(fh) or {}
-    if not isinstance(data, dict):
-        raise ParameterError(path, type(data).__name__, "a config file must be a mapping")
-    if "scenarios" not in data:
-        return {data.get("name", "collapse"): _scenario(path, data.get("name", "collapse"), data)}
-    defaults = data.get("defaults") or {}
-    out = {}
-    for name, entries in (data["scenarios"] or {}).items():
-        out[name] = _scenario(path, name, {**defaults, **(entries or {})})
-    return out
-
-
-def _scenario(path, name, entries):
-    try:
-        return Scenario.from_dict({k: v for k, v in entries.items() if k != "name"}, name=name)
-    except ParameterError as err:
-        raise ParameterError(f"{path}: scenario '{name}': {err.key}", err.value, err.rule) from None
+from .study import load_scenarios, select_scenario
 
 
 def parse_assignment(text):
@@ -78,7 +57,10 @@ class Progress:
 
 
 def write_outputs(result, out):
+    """timeseries.csv, metrics.json and the archive collapse.nc in ``out``, each written atomically."""
     import pandas as pd
+
+    from .archive import write_result
     os.makedirs(out, exist_ok=True)
     series = pd.DataFrame(result.time_series)
     for name, write in (("timeseries.csv", lambda p: series.to_csv(p, index=False)),
@@ -88,6 +70,7 @@ def write_outputs(result, out):
         path = os.path.join(out, name)
         write(path + ".part")
         os.replace(path + ".part", path)
+    write_result(result, os.path.join(out, "collapse.nc"))
 
 
 def main(argv=None):
@@ -98,7 +81,7 @@ def main(argv=None):
     run.add_argument("--scenario", help="name of the scenario (needed if the file has several)")
     run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                      help="override a scenario key, e.g. --set dt=5e-4")
-    run.add_argument("--out", help="folder for timeseries.csv and metrics.json")
+    run.add_argument("--out", help="folder for timeseries.csv, metrics.json and collapse.nc (NetCDF)")
     run.add_argument("--progress-every", type=float, default=2.0, help="seconds between progress lines")
     listing = sub.add_parser("list", help="list the scenarios of a config file")
     listing.add_argument("config")
@@ -109,13 +92,7 @@ def main(argv=None):
             for name in scenarios:
                 print(name)
             return 0
-        if args.scenario is None and len(scenarios) != 1:
-            raise ParameterError("--scenario", None, "the file has several scenarios: "
-                                 + ", ".join(scenarios))
-        name = args.scenario or next(iter(scenarios))
-        if name not in scenarios:
-            raise ParameterError("--scenario", name, "not in the file; known: " + ", ".join(scenarios))
-        scenario = scenarios[name]
+        scenario = select_scenario(scenarios, args.scenario, args.config)
         overrides = dict(parse_assignment(a) for a in args.set)
         if overrides:
             scenario = Scenario.from_dict({**scenario.as_dict(), **overrides})

@@ -30,6 +30,8 @@ from dolfinx import fem
 from petsc4py import PETSc
 
 from . import meshtools, motion, remesh
+from .diagnostics import deposit_metrics, surface_profile
+from .fields import CELL_FIELDS, TIME_SERIES
 from .boundary import CoulombFriction, FrictionlessSlip, NoSlip
 from .errors import ConvergenceError
 from .remesh import BED, FREE_SURFACE, GATE, WALL
@@ -37,39 +39,27 @@ from .rheology import gravity_vector
 from .scenario import Scenario
 from .viscoplastic import AlgorithmSettings, ViscoplasticProblem
 
-#: Per-step diagnostics: name -> (units, long name).
-TIME_SERIES = {
-    "time": ("s", "time"),
-    "dt": ("s", "time step"),
-    "iterations": ("1", "augmented Lagrangian iterations"),
-    "residual_strain_rate": ("1", "final relative primal residual ||D(u) - gamma||"),
-    "residual_stress": ("1", "final relative dual residual r ||gamma^n - gamma^(n-1)||"),
-    "residual_velocity": ("1", "final relative velocity change"),
-    "residual_slip": ("1", "final relative change of sigma_T"),
-    "front_position": ("m", "front position x_f from the upper wall"),
-    "wall_thickness": ("m", "thickness at the upper wall"),
-    "kinetic_energy": ("J m-1", "kinetic energy per unit channel width"),
-    "max_speed": ("m s-1", "maximum velocity norm"),
-    "area": ("m2", "area of the material domain (mass / rho per unit width)"),
-    "gate_height": ("m", "height of the gate's lower edge"),
-    "remeshed": ("1", "1 if the domain was remeshed after this step"),
-    "wall_time": ("s", "elapsed wall time"),
-}
-
-
 class SimulationError(RuntimeError):
     """A collapse run cannot go on; the message names scenario, step, time and cause."""
 
 
 @dataclass
 class Snapshot:
-    """State at one time on the mesh of that time (P1 values on vertices, cell means on triangles)."""
+    """State at one time on the mesh of that time.
+
+    Only what lives on the P1 mesh is stored as such: P1 values at vertices
+    (:data:`~solver.fields.NODE_FIELDS`; the P2 velocity is sampled at the
+    vertices) and cell means of the DG1 fields
+    (:data:`~solver.fields.CELL_FIELDS`).
+    """
 
     time: float
     vertices: np.ndarray                 # (N, 2) m
     triangles: np.ndarray                # (M, 3)
-    node_fields: Dict[str, np.ndarray]   # velocity (N, 2), speed, pressure, material_coordinates (N, 2)
-    cell_fields: Dict[str, np.ndarray]   # strain_rate_norm, viscosity, inertial_number, ...
+    node_fields: Dict[str, np.ndarray]   # NODE_FIELDS names -> (N,)
+    cell_fields: Dict[str, np.ndarray]   # CELL_FIELDS names -> (M,)
+    boundary_edges: np.ndarray           # (K, 2) vertex pairs
+    boundary_kinds: np.ndarray           # (K,) BED, WALL, GATE or FREE_SURFACE
     surface_x: np.ndarray                # m
     surface_h: np.ndarray                # m, free-surface height h(x)
 
@@ -81,37 +71,29 @@ class CollapseResult:
     snapshots: List[Snapshot]
     metrics: Dict[str, float]
     stop_reason: str = ""
+    initial_area: float = float("nan")   # m2
 
 
-def front_stop_time(times, front, threshold, window):
-    """t_f (s): from this time on, the front's mean speed over every ``window`` (s) stays below ``threshold`` (m/s).
+def initial_column_mesh(scenario: Scenario, polygon=None, msh_path=None):
+    """Mesh of the column ``[0, r0] x [0, h0]`` (or ``polygon = (points, kinds)``, counter-clockwise,
+    kinds as in :func:`solver.remesh.mesh_polygon`) with the size field of a lithostatic pressure.
 
-    The speed of window ``[t_i, t_i + window]`` is a forward difference; t_f
-    is the start of the first window after the last one faster than the
-    threshold.
+    Returns ``(mesh, facet_tags)``; ``msh_path`` also writes it as a gmsh file.
     """
-    times, front = np.asarray(times), np.asarray(front)
-    if len(times) < 2:
-        return float(times[-1]) if len(times) else 0.0
-    lag = max(1, int(round(window / max(np.diff(times).mean(), 1e-12))))
-    lag = min(lag, len(times) - 1)
-    speed = (front[lag:] - front[:-lag]) / (times[lag:] - times[:-lag])
-    moving = np.flatnonzero(speed > threshold)
-    return float(times[moving[-1] + 1]) if len(moving) else float(times[0])
-
-
-def surface_profile(mesh, x_grid):
-    """Free-surface height h(x) (m): the upper envelope of the non-bed boundary edges at ``x_grid``."""
-    facets = meshtools.exterior_facets(mesh)
-    ends = mesh.geometry.x[meshtools.facet_nodes(mesh, facets), :2]
-    not_bed = ~np.all(np.abs(ends[:, :, 1]) < 1e-9, axis=1)
-    a, b = ends[not_bed, 0], ends[not_bed, 1]
-    x0, x1 = np.minimum(a[:, 0], b[:, 0]), np.maximum(a[:, 0], b[:, 0])
-    X = x_grid[None, :]
-    inside = (X >= x0[:, None]) & (X <= x1[:, None])
-    s = np.clip((X - a[:, 0:1]) / np.where(b[:, 0:1] != a[:, 0:1], b[:, 0:1] - a[:, 0:1], 1.0), 0, 1)
-    y = a[:, 1:2] + s * (b[:, 1:2] - a[:, 1:2])
-    return np.where(inside, y, 0.0).max(axis=0, initial=0.0)
+    s = scenario
+    if polygon is None:
+        points = np.array([[0.0, 0.0], [s.r0, 0.0], [s.r0, s.h0], [0.0, s.h0]])
+        kinds = np.array([BED, GATE if s.gate else FREE_SURFACE, FREE_SURFACE, WALL])
+    else:
+        points, kinds = np.asarray(polygon[0], dtype=float), np.asarray(polygon[1])
+    top = points[:, 1].max()
+    cos = math.cos(math.radians(s.theta))
+    size = remesh.SizeField.from_fields(
+        pressure=lambda p: s.rho * s.g * cos * np.clip(top - p[:, 1], 0, None),
+        speed=lambda p: np.zeros(len(p)), h_min=s.h_min, h_max=s.h_max,
+        p_ref=s.pressure_scale, u_ref=s.size_speed,
+        bounds=(points.min(axis=0), points.max(axis=0)), spacing=s.h_min / 2)
+    return remesh.mesh_polygon(points, kinds, size, msh_path=msh_path)
 
 
 class CollapseSimulation:
@@ -119,10 +101,13 @@ class CollapseSimulation:
 
     ``run()`` steps to the end and returns a :class:`CollapseResult`;
     ``step()`` advances one time step (for users who drive the loop).
+    The initial domain is the scenario's column, ``initial_polygon``, or a
+    ready ``initial_mesh = (mesh, facet_tags)`` (e.g. from
+    :func:`solver.remesh.read_mesh`), tagged as :func:`initial_column_mesh` does.
     """
 
     def __init__(self, scenario: Scenario, progress: Optional[Callable[[dict], None]] = None,
-                 initial_polygon=None):
+                 initial_polygon=None, initial_mesh=None):
         self.scenario = s = scenario
         self.progress = progress
         self.gravity = gravity_vector(s.theta, s.g)
@@ -134,29 +119,11 @@ class CollapseSimulation:
         self.total_iterations = 0
         self._flow_started = False
         self._wall0 = time.perf_counter()
-        mesh, tags = self._initial_mesh(initial_polygon)
+        mesh, tags = initial_mesh if initial_mesh is not None else initial_column_mesh(s, initial_polygon)
         self._setup(mesh, tags)
         self.area0 = self.area()
 
     # ----------------------------------------------------------------- meshes
-    def _initial_mesh(self, polygon=None):
-        """The column ``[0, r0] x [0, h0]``, or ``polygon = (points, kinds)`` (counter-clockwise,
-        kinds as in :func:`solver.remesh.mesh_polygon`), at rest under a lithostatic pressure."""
-        s = self.scenario
-        if polygon is None:
-            points = np.array([[0.0, 0.0], [s.r0, 0.0], [s.r0, s.h0], [0.0, s.h0]])
-            kinds = np.array([BED, GATE if s.gate else FREE_SURFACE, FREE_SURFACE, WALL])
-        else:
-            points, kinds = np.asarray(polygon[0], dtype=float), np.asarray(polygon[1])
-        top = points[:, 1].max()
-        cos = math.cos(math.radians(s.theta))
-        size = remesh.SizeField.from_fields(
-            pressure=lambda p: s.rho * s.g * cos * np.clip(top - p[:, 1], 0, None),
-            speed=lambda p: np.zeros(len(p)), h_min=s.h_min, h_max=s.h_max,
-            p_ref=s.pressure_scale, u_ref=s.size_speed,
-            bounds=(points.min(axis=0), points.max(axis=0)), spacing=s.h_min / 2)
-        return remesh.mesh_polygon(points, kinds, size)
-
     def _conditions(self, tags):
         s = self.scenario
         present = set(np.unique(tags.values).tolist())
@@ -327,17 +294,19 @@ class CollapseSimulation:
         u = self.vertex_velocity()
         fields = p.nodal_fields()
         cells = p.Qs.dofmap.list.array.reshape(-1, 3)
-        cell_fields = {name: fields[name][cells].mean(axis=1) for name in (
-            "strain_rate_norm", "viscosity", "inertial_number", "friction_coefficient",
-            "yield_function", "stress_norm", "yield_limit")}
         X = self.material_coordinates.x.array.reshape(-1, 2)[self._node_to_X]
+        loop = self._boundary_motion.loop
+        x = self.mesh.geometry.x[:, :2]
         x_grid = np.linspace(0.0, self.scenario.bed_length, 801)
         return Snapshot(
-            time=self.t, vertices=self.mesh.geometry.x[:, :2].copy(),
-            triangles=meshtools.cell_nodes(self.mesh).copy(),
-            node_fields=dict(velocity=u, speed=np.linalg.norm(u, axis=1),
-                             pressure=p.p.x.array[self._node_to_P].copy(), material_coordinates=X.copy()),
-            cell_fields=cell_fields, surface_x=x_grid, surface_h=surface_profile(self.mesh, x_grid))
+            time=self.t, vertices=x.copy(), triangles=meshtools.cell_nodes(self.mesh).copy(),
+            node_fields=dict(velocity_x=u[:, 0].copy(), velocity_y=u[:, 1].copy(),
+                             speed=np.linalg.norm(u, axis=1), pressure=p.p.x.array[self._node_to_P].copy(),
+                             material_x=X[:, 0].copy(), material_y=X[:, 1].copy()),
+            cell_fields={name: fields[name][cells].mean(axis=1) for name in CELL_FIELDS},
+            boundary_edges=np.column_stack([loop, np.roll(loop, -1)]),
+            boundary_kinds=self._segment_kinds(x[loop]),
+            surface_x=x_grid, surface_h=surface_profile(self.mesh, x_grid))
 
     # ------------------------------------------------------------------ steps
     def _fail(self, cause):
@@ -434,19 +403,13 @@ class CollapseSimulation:
                 break
         self.snapshots.append(self.snapshot())
         return CollapseResult(s, {k: np.asarray(v) for k, v in self.series.items()}, self.snapshots,
-                              self.metrics(), reason)
+                              self.metrics(), reason, self.area0)
 
     def metrics(self):
         s, ts = self.scenario, self.series
-        times, front = np.asarray(ts["time"]), np.asarray(ts["front_position"])
-        area = np.asarray(ts["area"])
         return dict(
-            runout=float(front[-1] - s.r0),
-            final_height=float(ts["wall_thickness"][-1]),
-            front_stop_time=front_stop_time(times, front, s.front_stop_speed, window=0.02),
-            end_time=float(times[-1]),
-            mass_drift=float(area[-1] / self.area0 - 1.0),
-            max_mass_deviation=float(np.abs(area / self.area0 - 1.0).max()),
+            deposit_metrics(ts["time"], ts["front_position"], ts["wall_thickness"], ts["area"], self.area0,
+                            s.r0, s.front_stop_speed),
             steps=int(self.k), total_iterations=int(self.total_iterations),
             remeshes=int(self.remesh_count), wall_time=float(time.perf_counter() - self._wall0))
 

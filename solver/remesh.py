@@ -10,6 +10,8 @@ polynomial, so fields the new mesh can represent are transferred exactly.
 """
 from __future__ import annotations
 
+import os
+
 import numpy as np
 from dolfinx import geometry
 from mpi4py import MPI
@@ -123,7 +125,27 @@ def coarsen_polyline(points, size, keep_fraction=0.25):
     return points[kept]
 
 
-def mesh_polygon(points, kinds, size, algorithm=6):
+def read_mesh(path):
+    """``(mesh, facet_tags)`` from a gmsh file written by :func:`mesh_polygon`."""
+    import gmsh
+    from dolfinx.io import gmshio
+
+    if not os.path.isfile(path):
+        raise FileNotFoundError(f"mesh file {path} does not exist")
+    # dolfinx 0.5.2's gmshio.read_from_msh returns an undefined name: merge and convert here
+    if not gmsh.isInitialized():
+        gmsh.initialize()
+    gmsh.option.setNumber("General.Terminal", 0)
+    gmsh.model.add("from_file")
+    try:
+        gmsh.merge(path)
+        msh, _, facet_tags = gmshio.model_to_mesh(gmsh.model, MPI.COMM_SELF, 0, gdim=2)
+    finally:
+        gmsh.model.remove()
+    return msh, facet_tags
+
+
+def mesh_polygon(points, kinds, size, algorithm=6, msh_path=None):
     """Triangulate a closed polygon with gmsh.
 
     Args:
@@ -131,6 +153,8 @@ def mesh_polygon(points, kinds, size, algorithm=6):
         kinds: (n,) facet tag of the segment from vertex i to vertex i+1
             (:data:`BED`, :data:`WALL`, :data:`GATE`, :data:`FREE_SURFACE`).
         size: a :class:`SizeField`.
+        msh_path: if given, the mesh is also written there in gmsh's format
+            (atomically: a partial file never has the final name).
     Returns ``(mesh, facet_tags)``.
     """
     import gmsh
@@ -156,6 +180,10 @@ def mesh_polygon(points, kinds, size, algorithm=6):
         gmsh.option.setNumber("Mesh.Algorithm", algorithm)
         gmsh.model.mesh.setSizeCallback(lambda dim, tag, x, y, z, lc: size(x, y))
         gmsh.model.mesh.generate(2)
+        if msh_path is not None:
+            partial = msh_path + ".part.msh"
+            gmsh.write(partial)
+            os.replace(partial, msh_path)
         msh, _, facet_tags = gmshio.model_to_mesh(gmsh.model, MPI.COMM_SELF, 0, gdim=2)
     finally:
         gmsh.model.remove()

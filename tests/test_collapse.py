@@ -4,7 +4,8 @@ import pytest
 
 from solver import ParameterError
 from solver import meshtools
-from solver.collapse import CollapseSimulation, SimulationError, front_stop_time
+from solver.collapse import CollapseSimulation, SimulationError
+from solver.diagnostics import front_stop_time
 from solver.remesh import BED
 from solver.scenario import Scenario
 
@@ -50,7 +51,7 @@ def test_no_nan_in_series_and_snapshot(early_collapse):
         assert np.all(np.isfinite(values)), name
     for name, values in {**snap.node_fields, **snap.cell_fields}.items():
         assert np.all(np.isfinite(values)) or name == "inertial_number", name
-    assert np.all(np.isfinite(snap.node_fields["velocity"]))
+    assert np.all(np.isfinite(snap.node_fields["velocity_x"]))
     assert snap.surface_h.max() == pytest.approx(0.14, abs=0.002)
 
 

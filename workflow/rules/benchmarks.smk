@@ -3,19 +3,20 @@ rule benchmark_alg_core:
     output:
         "results/benchmarks/alg_core.csv",
     params:
-        python=PYTHON,
         nx=config["benchmark"]["nx"],
         ny=config["benchmark"]["ny"],
     log:
         "logs/benchmark_alg_core.log",
     benchmark:
         "results/benchmarks/benchmark_alg_core.tsv"
+    conda:
+        "../envs/study.yaml"
     threads: 1
     resources:
         mem_mb=4000,
         runtime=30,
     shell:
-        "OMP_NUM_THREADS={threads} {params.python} benchmarks/alg_core.py --nx {params.nx} --ny {params.ny} "
+        "OMP_NUM_THREADS={threads} python benchmarks/alg_core.py --nx {params.nx} --ny {params.ny} "
         "--out {output} > {log} 2>&1"
 
 
@@ -26,15 +27,16 @@ rule benchmark_collapse_paper:
     wildcard_constraints:
         law="constant|mu_i",
     params:
-        python=PYTHON,
     log:
         "logs/benchmark_collapse_paper_{law}.log",
     benchmark:
         "results/benchmarks/benchmark_collapse_paper_{law}.tsv"
+    conda:
+        "../envs/study.yaml"
     threads: 1
     resources:
         mem_mb=4000,
         runtime=30,
     shell:
-        "OMP_NUM_THREADS={threads} {params.python} benchmarks/collapse_paper.py --law {wildcards.law} "
+        "OMP_NUM_THREADS={threads} python benchmarks/collapse_paper.py --law {wildcards.law} "
         "--out {output} > {log} 2>&1"

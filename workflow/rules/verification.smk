@@ -4,17 +4,18 @@ rule verification_layers:
         csv="results/verification/layers.csv",
         png="paper_figures/verification_layers.png",
     params:
-        python=PYTHON,
         ny=config["verification"]["ny"],
         tol=config["verification"]["tol"],
     log:
         "logs/verification_layers.log",
     benchmark:
         "results/benchmarks/verification_layers.tsv"
+    conda:
+        "../envs/study.yaml"
     threads: 1
     resources:
         mem_mb=2000,
         runtime=15,
     shell:
-        "OMP_NUM_THREADS={threads} {params.python} workflow/scripts/verification_layers.py "
+        "OMP_NUM_THREADS={threads} python workflow/scripts/verification_layers.py "
         "--ny {params.ny} --tol {params.tol} --csv {output.csv} --png {output.png} > {log} 2>&1"

@@ -1,0 +1,72 @@
+"""Registry of every output quantity: name -> (units, long name).
+
+One place for the units and descriptions used by the NetCDF writer
+(:mod:`solver.archive`), the metrics table and the figures, in the manner of
+Thetis' ``field_defs``.  Units follow UDUNITS ("m s-1", "Pa s").
+"""
+from __future__ import annotations
+
+from typing import Dict, NamedTuple
+
+
+class Field(NamedTuple):
+    units: str
+    long_name: str
+
+
+#: Per-step diagnostics of a collapse run (one value per time step).
+TIME_SERIES: Dict[str, Field] = {
+    "time": Field("s", "time since release"),
+    "dt": Field("s", "time step"),
+    "iterations": Field("1", "augmented Lagrangian iterations"),
+    "residual_strain_rate": Field("1", "final relative primal residual ||D(u) - gamma||"),
+    "residual_stress": Field("1", "final relative dual residual r ||gamma^n - gamma^(n-1)||"),
+    "residual_velocity": Field("1", "final relative velocity change"),
+    "residual_slip": Field("1", "final relative change of sigma_T"),
+    "front_position": Field("m", "front position x_f from the upper wall"),
+    "wall_thickness": Field("m", "thickness of the mass at the upper wall"),
+    "kinetic_energy": Field("J m-1", "kinetic energy per unit channel width"),
+    "max_speed": Field("m s-1", "maximum velocity norm"),
+    "area": Field("m2", "area of the material domain (mass / rho per unit width)"),
+    "gate_height": Field("m", "height of the gate's lower edge above the bed"),
+    "remeshed": Field("1", "1 if the domain was remeshed after this step"),
+    "wall_time": Field("s", "elapsed wall-clock time"),
+}
+
+#: P1 fields at mesh vertices (UGRID location "node").
+NODE_FIELDS: Dict[str, Field] = {
+    "velocity_x": Field("m s-1", "velocity along the bed u_x"),
+    "velocity_y": Field("m s-1", "velocity normal to the bed u_y"),
+    "speed": Field("m s-1", "velocity norm |u|"),
+    "pressure": Field("Pa", "pressure p"),
+    "material_x": Field("m", "initial x position of the material now at this node"),
+    "material_y": Field("m", "initial y position of the material now at this node"),
+}
+
+#: Cell means of the DG1 fields (UGRID location "face").
+CELL_FIELDS: Dict[str, Field] = {
+    "strain_rate_norm": Field("s-1", "strain rate norm ||D(u)|| (cell mean)"),
+    "viscosity": Field("Pa s", "viscosity eta(||D||, p) (cell mean)"),
+    "inertial_number": Field("1", "inertial number I, eq. (10) (cell mean)"),
+    "friction_coefficient": Field("1", "friction coefficient mu(I), eq. (11) (cell mean)"),
+    "yield_function": Field("Pa", "yield function F = ||sigma'|| - kappa (cell mean)"),
+    "stress_norm": Field("Pa", "stress deviator norm ||sigma'|| (cell mean)"),
+    "yield_limit": Field("Pa", "yield limit kappa = mu_s p + kappa0, eq. (9) (cell mean)"),
+}
+
+#: Scalars of one run (the metrics table).
+METRICS: Dict[str, Field] = {
+    "runout": Field("m", "runout distance r_f = x_f - r0"),
+    "final_height": Field("m", "final thickness at the upper wall h_f"),
+    "front_stop_time": Field("s", "stop time of the front t_f"),
+    "end_time": Field("s", "time at the end of the run"),
+    "mass_drift": Field("1", "relative change of the area (mass) at the end"),
+    "max_mass_deviation": Field("1", "largest relative deviation of the area during the run"),
+    "steps": Field("1", "time steps"),
+    "total_iterations": Field("1", "augmented Lagrangian iterations, all steps"),
+    "remeshes": Field("1", "remeshings"),
+    "wall_time": Field("s", "wall-clock time of the run"),
+}
+
+SURFACE_HEIGHT = Field("m", "free-surface height h(x) above the bed")
+BED_X = Field("m", "distance along the bed from the upper wall")

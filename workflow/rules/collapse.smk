@@ -1,0 +1,44 @@
+# Meshing and simulation of each scenario of config["scenarios"].
+
+
+rule mesh_column:
+    """Initial mesh of the scenario's column (gmsh, size field of Section 3)."""
+    output:
+        mesh="results/{scenario}/initial_mesh.msh",
+    params:
+        scenario=scenario_json,
+    log:
+        "logs/{scenario}/mesh_column.log",
+    benchmark:
+        "results/benchmarks/{scenario}/mesh_column.tsv"
+    conda:
+        "../envs/study.yaml"
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=10,
+    shell:
+        "python workflow/scripts/mesh_column.py --scenario-json {params.scenario:q} --out {output.mesh} > {log} 2>&1"
+
+
+rule simulate_collapse:
+    """Release to rest (or t_max): ALG2 at every backward-Euler step on the moving, remeshed domain."""
+    input:
+        mesh="results/{scenario}/initial_mesh.msh",
+    output:
+        nc="results/{scenario}/collapse.nc",
+    params:
+        scenario=scenario_json,
+    log:
+        "logs/{scenario}/simulate_collapse.log",
+    benchmark:
+        "results/benchmarks/{scenario}/simulate_collapse.tsv"
+    conda:
+        "../envs/study.yaml"
+    threads: 1
+    resources:
+        mem_mb=6000,
+        runtime=180,
+    shell:
+        "OMP_NUM_THREADS={threads} python workflow/scripts/simulate_collapse.py --scenario-json {params.scenario:q} "
+        "--mesh {input.mesh} --out {output.nc} > {log} 2>&1"

@@ -1,0 +1,39 @@
+# Scenarios of the config and the helpers the rules share.
+import json
+import logging
+import os
+import sys
+
+from snakemake.exceptions import WorkflowError
+
+
+# Shell commands run `python` from the environment that runs Snakemake (the
+# project's venv); a software-deployment method (--sdm conda) puts its own first.
+envvars:
+    "PATH",
+
+
+_search_path = os.environ["PATH"]
+os.environ["PATH"] = os.path.dirname(sys.executable) + os.pathsep + _search_path
+
+# importing dolfinx (through solver) adds a root logging handler, which would
+# print every Snakemake message twice: keep the handlers as they were
+_handlers = list(logging.root.handlers)
+from solver.errors import ParameterError  # noqa: E402
+from solver.study import scenarios_from_config  # noqa: E402
+
+logging.root.handlers[:] = _handlers
+
+try:
+    SCENARIOS = scenarios_from_config(config, source="config")
+except ParameterError as err:
+    raise WorkflowError(f"invalid configuration, nothing was run: {err}")
+
+
+def scenario_json(wildcards):
+    """The full settings of a scenario: a changed entry reruns that scenario only."""
+    return json.dumps(SCENARIOS[wildcards.scenario].as_dict(), sort_keys=True)
+
+
+wildcard_constraints:
+    scenario="|".join(SCENARIOS),

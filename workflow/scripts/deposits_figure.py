@@ -1,0 +1,30 @@
+"""Final deposits h(x) of every scenario, one panel per slope (rule deposits_figure).
+
+    python workflow/scripts/deposits_figure.py --out paper_figures/deposits.png results/*/collapse.nc
+"""
+import argparse
+import sys
+
+import solver  # noqa: F401  (netCDF4 before dolfinx)
+from solver.archive import ArchiveError, open_result
+from solver.plots import deposits_figure
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("results", nargs="+", help="collapse.nc files")
+    parser.add_argument("--out", required=True)
+    parser.add_argument("--dpi", type=int, default=150)
+    args = parser.parse_args(argv)
+    try:
+        datasets = [open_result(path) for path in args.results]
+    except ArchiveError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    deposits_figure(datasets, args.out, dpi=args.dpi)
+    print(f"wrote {args.out} ({len(datasets)} scenarios)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
