@@ -15,14 +15,11 @@ properties:
     description: settings shared by every scenario
     $ref: "#/$defs/scenario"
   scenarios:
-    description: named scenarios; a name becomes a folder results/<name>/
+    description: named scenarios (each a mapping, `{}` for the defaults); a name becomes a folder results/<name>/
     type: object
     minProperties: 1
     propertyNames: {pattern: "^[A-Za-z][A-Za-z0-9_]*$"}
-    additionalProperties:
-      anyOf:
-        - $ref: "#/$defs/scenario"
-        - type: "null"
+    additionalProperties: {$ref: "#/$defs/scenario"}
   figures:
     description: settings of the figures
     type: object

@@ -37,7 +37,7 @@ def save(fig, path, dpi):
 
 
 def deposits_figure(datasets, path, dpi=150):
-    """Final surface profiles h(x) of every run, one panel per slope angle; r_f and h_f in the legend."""
+    """Surface profiles h(x) at the end of every run, one panel per slope angle; r_f and h_f in the legend."""
     by_slope = {}
     for ds in datasets:
         by_slope.setdefault(scenario_of(ds).theta, []).append(ds)
@@ -50,14 +50,15 @@ def deposits_figure(datasets, path, dpi=150):
             h = ds["surface_height"].values[-1]
             x = ds["x"].values
             t_end = float(ds["snapshot_time"].values[-1])
+            state = "at rest" if ds.attrs.get("stop_reason", "").startswith("at rest") else "still flowing"
             ax.plot(x, h, lw=1.4, label=f"{s.name} ({scenario_label(s)}): r_f = {float(ds['runout']):.3f} m, "
-                                        f"h_f = {float(ds['final_height']):.3f} m, t = {t_end:.2f} s")
+                                        f"h_f = {float(ds['final_height']):.3f} m, t = {t_end:.2f} s, {state}")
             x_end = max(x_end, x[h > 0].max() if np.any(h > 0) else 0.0)
         first = scenario_of(by_slope[theta][0])
         ax.plot([0, first.r0, first.r0], [first.h0, first.h0, 0], color="0.5", ls=":", lw=1, label="initial column")
         ax.set_xlim(0, 1.05 * max(x_end, first.r0))
         ax.set_ylim(0, 1.1 * first.h0)
-        ax.set_title(f"Final deposits, theta = {theta:g} deg")
+        ax.set_title(f"End of each run (the deposit once at rest), theta = {theta:g} deg")
         ax.set_xlabel(f"{BED_X.long_name} x ({BED_X.units})")
         ax.set_ylabel(f"h ({SURFACE_HEIGHT.units})")
         ax.legend(fontsize=7, loc="upper right")

@@ -38,12 +38,15 @@ def test_list_and_run_with_outputs(config, tmp_path):
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["steps"] == 10 and metrics["scenario"]["gate"] is False
     assert abs(metrics["mass_drift"]) < 1e-3
+    import xarray as xr
+    with xr.open_dataset(out / "collapse.nc") as ds:
+        assert ds.attrs["scenario_name"] == "no_gate" and int(ds["steps"]) == 10
 
 
 @pytest.mark.parametrize("extra, message", [
     (["--scenario", "no_gate", "--set", "dt=-1"], "dt = -1: must be a number > 0"),
-    (["--scenario", "nope"], "--scenario = 'nope': not in the file"),
-    ([], "the file has several scenarios"),
+    (["--scenario", "nope"], "--scenario = 'nope': not in "),
+    ([], "has several scenarios: with_gate, no_gate"),
     (["--scenario", "no_gate", "--set", "bogus=1"], "bogus = 1: unknown scenario key"),
 ])
 def test_bad_input_is_rejected_before_simulating(config, extra, message):

@@ -1,15 +1,42 @@
-"""Pipeline smoke test: the quick config through every rule, outputs read back."""
+"""Pipeline smoke test: the quick config through every rule kind, outputs read back and checked."""
 import os
+import re
 import shutil
 import subprocess
 import sys
 
 import pandas as pd
 import pytest
+import xarray as xr
+import yaml
+
+from solver.fields import METRICS, NODE_FIELDS
 
 pytestmark = pytest.mark.pipeline
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SNAKEMAKE = os.path.join(os.path.dirname(sys.executable), "snakemake")
+ENV = {**os.environ, "PYTHONPATH": ROOT}
+QUICK = ["--configfile", "config/quick.yaml"]
+
+# Pinned quick-config results (1-2 cm mesh, dt 1 ms, t = 0.25 s; measured 2026-12-13).
+# Tolerances allow for round-off differences between machines, not for changed physics.
+EXPECTED = {  # scenario: (x_f - r0 at 0.25 s in m, thickness at the wall in m)
+    "mu_i_theta0": (0.1567, 0.1399),
+    "eta1_theta16_nogate": (0.2166, 0.1051),
+    "eta1_theta0_nogate_adherence": (0.1385, 0.1400),
+}
+
+
+def snakemake(workdir, *args):
+    return subprocess.run([SNAKEMAKE, *args], cwd=workdir, capture_output=True, text=True, env=ENV)
+
+
+def job_counts(output):
+    """``{rule: count}`` from the job-stats table of a Snakemake run or dry run."""
+    table = output.split("Job stats:")[1] if "Job stats:" in output else ""
+    return {m.group(1): int(m.group(2)) for m in re.finditer(r"^(\w+)\s+(\d+)$", table, re.M)
+            if m.group(1) != "total"}
 
 
 @pytest.fixture(scope="module")
@@ -18,12 +45,76 @@ def workdir(tmp_path_factory):
     for item in ("Snakefile", "workflow", "config", "benchmarks"):
         src = os.path.join(ROOT, item)
         (shutil.copytree if os.path.isdir(src) else shutil.copy)(src, work / item)
-    snakemake = os.path.join(os.path.dirname(sys.executable), "snakemake")
-    targets = ["all", "results/benchmarks/alg_core.csv"]
-    run = subprocess.run([snakemake, *targets, "-j2", "--configfile", "config/quick.yaml"],
-                         cwd=work, capture_output=True, text=True, env={**os.environ, "PYTHONPATH": ROOT})
+    run = snakemake(work, "all", "results/benchmarks/alg_core.csv", "-j2", *QUICK)
     assert run.returncode == 0, run.stderr[-3000:]
+    counts = job_counts(run.stdout + run.stderr)
+    assert counts["mesh_column"] == counts["simulate_collapse"] == 3, counts
     return work
+
+
+def quick_scenarios():
+    with open(os.path.join(ROOT, "config", "quick.yaml")) as fh:
+        return yaml.safe_load(fh)
+
+
+def test_every_rule_left_its_log_and_benchmark(workdir):
+    for name in EXPECTED:
+        for rule in ("mesh_column", "simulate_collapse"):
+            assert (workdir / f"logs/{name}/{rule}.log").exists()
+            table = pd.read_csv(workdir / f"results/benchmarks/{name}/{rule}.tsv", sep="\t")
+            assert table["s"].iloc[0] > 0
+    for rule in ("metrics_table", "deposits_figure", "verification_layers", "benchmark_alg_core"):
+        assert (workdir / f"logs/{rule}.log").exists()
+    for tsv in ("metrics_table", "deposits_figure", "verification_layers", "benchmark_alg_core"):
+        assert (workdir / f"results/benchmarks/{tsv}.tsv").exists()
+
+
+def test_each_scenario_archived_as_cf_ugrid_netcdf(workdir):
+    config = quick_scenarios()
+    for name, entries in config["scenarios"].items():
+        path = workdir / f"results/{name}/collapse.nc"
+        with xr.open_dataset(path) as ds:
+            assert ds.attrs["Conventions"] == "CF-1.11 UGRID-1.0"
+            assert ds.attrs["scenario_name"] == name
+            stored = yaml.safe_load(ds.attrs["scenario"])
+            for key, value in {**config["defaults"], **entries}.items():
+                assert stored[key] == value, (name, key)
+            assert ds["time"].attrs["units"] == "s" and ds.sizes["time"] == 250
+            # snapshots at 0.06 and 0.18 s and the final state, each with its own mesh
+            assert list(ds["snapshot_time"].values.round(6)) == [0.06, 0.18, 0.25]
+            for k in range(3):
+                assert ds[f"mesh{k}"].attrs["cf_role"] == "mesh_topology"
+                for field, spec in NODE_FIELDS.items():
+                    assert ds[f"mesh{k}_{field}"].attrs["units"] == spec.units
+            assert ds["surface_height"].dims == ("snapshot", "x")
+            assert ds["surface_height"].attrs["units"] == "m"
+            for metric, spec in METRICS.items():
+                assert ds[metric].attrs["units"] == spec.units
+
+
+def test_metrics_table_matches_pinned_values(workdir):
+    table = pd.read_csv(workdir / "results/metrics.csv").set_index("scenario")
+    assert set(table.index) == set(EXPECTED)
+    assert {"runout", "final_height", "front_stop_time", "mass_drift", "steps", "total_iterations",
+            "wall_time"} <= set(table.columns)
+    for name, (runout, height) in EXPECTED.items():
+        row = table.loc[name]
+        assert row["runout"] == pytest.approx(runout, rel=0.02), name
+        assert row["final_height"] == pytest.approx(height, rel=0.01), name
+        assert abs(row["mass_drift"]) < 5e-3, name
+        assert row["steps"] == 250 and row["stop_reason"].startswith("t_max")
+        assert 60 * 250 <= row["total_iterations"] <= 1000 * 250
+    with xr.open_dataset(workdir / "results/metrics.nc") as ds:
+        assert ds.attrs["Conventions"] == "CF-1.11"
+        assert ds["runout"].attrs["units"] == "m"
+        for name in EXPECTED:
+            assert float(ds["runout"].sel(scenario=name)) == pytest.approx(table.loc[name, "runout"], rel=1e-5)
+
+
+def test_figures_are_real_pngs(workdir):
+    for png in ("paper_figures/verification_layers.png", "paper_figures/deposits.png"):
+        data = (workdir / png).read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000, png
 
 
 def test_verification_layers_table(workdir):
@@ -36,27 +127,45 @@ def test_verification_layers_table(workdir):
     assert errors["bagnold"] < 0.01 and errors["bingham"] < 0.01
 
 
-def test_figure_is_a_real_png(workdir):
-    png = workdir / "paper_figures/verification_layers.png"
-    data = png.read_bytes()
-    assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000
-
-
-def test_benchmark_table_and_benchmark_files(workdir):
+def test_benchmark_table(workdir):
     with open(workdir / "results/benchmarks/alg_core.csv") as fh:
         header = fh.readline()
     assert "factorisation_s=" in header and "back_substitution_s=" in header
     table = pd.read_csv(workdir / "results/benchmarks/alg_core.csv", comment="#")
     assert table.loc[table["r"] == 1.0, "converged"].item()
-    assert (workdir / "results/benchmarks/verification_layers.tsv").exists()
 
 
-def test_bad_config_stops_before_any_job(tmp_path, workdir):
-    bad = tmp_path / "bad.yaml"
-    bad.write_text("verification: {ny: 1, tol: 1.0e-6}\nbenchmark: {nx: 4, ny: 8}\n")
-    snakemake = os.path.join(os.path.dirname(sys.executable), "snakemake")
-    run = subprocess.run([snakemake, "-n", "--configfile", str(bad)], cwd=workdir,
-                         capture_output=True, text=True)
+def test_restyling_a_figure_reruns_no_simulation(workdir):
+    dry = snakemake(workdir, "-n", *QUICK, "--forcerun", "deposits_figure")
+    assert dry.returncode == 0, dry.stderr[-2000:]
+    assert job_counts(dry.stdout + dry.stderr) == {"deposits_figure": 1, "all": 1}
+
+
+def test_a_new_scenario_is_one_config_entry(workdir, tmp_path):
+    config = quick_scenarios()
+    config["scenarios"]["eta10_theta0"] = {"law": "constant", "eta": 10.0}
+    config["scenarios"]["mu_i_theta0"]["dt"] = 5e-4        # a changed entry reruns that scenario
+    path = tmp_path / "more.yaml"
+    path.write_text(yaml.safe_dump(config))
+    dry = snakemake(workdir, "-n", "--configfile", str(path))
+    assert dry.returncode == 0, dry.stderr[-2000:]
+    assert job_counts(dry.stdout + dry.stderr) == {"mesh_column": 2, "simulate_collapse": 2, "metrics_table": 1,
+                                                   "deposits_figure": 1, "all": 1}
+
+
+@pytest.mark.parametrize("change,words", [
+    ({"dt": 0.0}, ["['scenarios']['eta1_theta0_nogate_adherence']['dt']", "less than or equal to the minimum of 0"]),
+    ({"h_min": 0.02, "h_max": 0.01}, ["scenario 'eta1_theta0_nogate_adherence': h_max = 0.01", "must be >= h_min"]),
+])
+def test_bad_config_stops_before_any_job(workdir, tmp_path, change, words):
+    config = quick_scenarios()
+    config["scenarios"]["eta1_theta0_nogate_adherence"].update(change)
+    config["scenarios"]["never_run"] = {}
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(config))
+    run = snakemake(workdir, "-j2", "--configfile", str(path))
     message = run.stdout + run.stderr
     assert run.returncode != 0
-    assert "['verification']['ny']" in message and "is less than the minimum of 2" in message
+    for w in words:
+        assert w in message
+    assert not (workdir / "results/never_run").exists()

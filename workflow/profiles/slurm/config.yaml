@@ -1,0 +1,21 @@
+# Snakemake profile for a SLURM cluster (one job per rule instance):
+#
+#   .venv/bin/pip install snakemake-executor-plugin-slurm
+#   .venv/bin/snakemake --profile workflow/profiles/slurm
+#
+# Every rule declares threads, mem_mb and runtime (minutes); SLURM gets them as
+# --cpus-per-task, --mem and --time. Set your partition and account below (or
+# with --default-resources on the command line). The venv of scripts/setup.sh
+# must be on a file system the compute nodes share; jobs run its `python`.
+executor: slurm
+jobs: 50                  # scenarios in flight at once
+latency-wait: 60          # shared file systems can be slow to show a finished file
+retries: 1                # a node failure reruns the job once; a bad scenario fails twice
+keep-going: true          # one failed scenario does not stop the others
+rerun-incomplete: true
+printshellcmds: true
+default-resources:
+  slurm_partition: "compute"   # edit: your partition
+  slurm_account: ""            # edit: your account, if your site needs one
+  mem_mb: 4000
+  runtime: 60
