@@ -30,5 +30,7 @@ rule all:
         "results/metrics.csv",
         "results/metrics.nc",
         "paper_figures/deposits.png",
+        expand("paper_figures/{figure}.png", figure=PAPER_FIGURES),
+        "paper_figures/REPORT.md",
         "paper_figures/verification_layers.png",
         "results/verification/layers.csv",

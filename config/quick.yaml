@@ -1,31 +1,30 @@
-# Coarse settings that exercise every rule in a few minutes (used by the tests):
-# three scenarios of different kinds (mu(I) with gate, slope without gate, adherence)
-# on a 1-2 cm mesh with 1 ms steps, stopped at 0.25 s. (With 2 ms steps on this mesh the
-# adherence case inverts a triangle at its front at t = 0.12 s.)
+# Coarse settings that exercise every rule in a few minutes (used by the tests): the
+# paper's 11 scenarios (as in config.yaml) on a 1.5-3 cm mesh with 1 ms steps, stopped at
+# t = 0.2 s, so that every figure and every claim of the report is drawn from real runs
+# (coarse and short: the verdicts of this report say nothing about the paper).
+# (With 2 ms steps on a 1 cm mesh the adherence case inverts a triangle at its front at 0.12 s.)
 defaults:
-  h_min: 0.01
-  h_max: 0.02
+  h_min: 0.015
+  h_max: 0.03
   dt: 0.001
-  t_max: 0.25
-  snapshot_times: [0.06, 0.18]
+  t_max: 0.2
+  snapshot_times: [0.06, 0.12, 0.18]
 
 scenarios:
-  mu_i_theta0:
-    law: mu_i
-  eta1_theta16_nogate:
-    law: constant
-    eta: 1.0
-    theta: 16.0
-    bed_length: 2.0
-    gate: false
-  eta1_theta0_nogate_adherence:
-    law: constant
-    eta: 1.0
-    gate: false
-    bed: adherence
+  mu_i_theta0: {law: mu_i}
+  eta1_theta0: {law: constant, eta: 1.0}
+  eta0p1_theta0: {law: constant, eta: 0.1}
+  eta10_theta0: {law: constant, eta: 10.0}
+  mu_i_theta16: {law: mu_i, theta: 16.0, bed_length: 2.0}
+  eta1_theta16: {law: constant, eta: 1.0, theta: 16.0, bed_length: 2.0}
+  eta1_theta0_nogate: {law: constant, eta: 1.0, gate: false}
+  eta1_theta16_nogate: {law: constant, eta: 1.0, theta: 16.0, bed_length: 2.0, gate: false}
+  eta1_theta0_nogate_adherence: {law: constant, eta: 1.0, gate: false, bed: adherence}
+  eta1_theta0_mub4p8: {law: constant, eta: 1.0, mu_b: 4.8}
+  eta1_theta0_wall25p5: {law: constant, eta: 1.0, mu_w: 0.477}
 
 figures:
-  dpi: 80
+  dpi: 60
 
 verification:
   ny: 8

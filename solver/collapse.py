@@ -116,6 +116,7 @@ class CollapseSimulation:
         self.snapshots: List[Snapshot] = []
         self._pending_snapshots = list(s.snapshot_times)
         self.remesh_count = 0
+        self.final_snapshot: Optional[Snapshot] = None
         self.total_iterations = 0
         self._flow_started = False
         self._wall0 = time.perf_counter()
@@ -337,6 +338,10 @@ class CollapseSimulation:
         self.total_iterations += result.iterations
         p.accept_step()
         self._take_due_snapshots()
+        if self._is_last_step():
+            # the final state, before the mesh moves (a remesh would leave
+            # the derived fields of the new problem unsolved)
+            self.final_snapshot = self.snapshot()
         remeshed = self._move_mesh(dt)
         values = self._record(result, remeshed, dt)
         if values["front_position"] >= s.bed_length - s.h_min:
@@ -389,6 +394,13 @@ class CollapseSimulation:
             return True
         return False
 
+    def _is_last_step(self):
+        """True if :meth:`run` stops after this step (t_max reached, or the whole mass at rest)."""
+        s = self.scenario
+        speed = float(np.linalg.norm(self.problem.u.x.array.reshape(-1, 2), axis=1).max())
+        started = self._flow_started or speed > 10 * s.rest_speed
+        return self.t >= s.t_max - 0.5 * s.dt or (started and speed < s.rest_speed)
+
     def at_rest(self):
         return self._flow_started and self.series["max_speed"][-1] < self.scenario.rest_speed
 
@@ -401,7 +413,7 @@ class CollapseSimulation:
             if self.at_rest():
                 reason = f"at rest (max |u| < {s.rest_speed} m/s)"
                 break
-        self.snapshots.append(self.snapshot())
+        self.snapshots.append(self.final_snapshot or self.snapshot())
         return CollapseResult(s, {k: np.asarray(v) for k, v in self.series.items()}, self.snapshots,
                               self.metrics(), reason, self.area0)
 

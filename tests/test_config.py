@@ -125,3 +125,21 @@ def test_rules_between_keys_name_scenario_key_and_rule(entries, key, words):
         scenarios_from_config(config, source="config")
     message = str(err.value)
     assert "scenario 'mu_i_theta0'" in message and f": {key} = " in message and words in message
+
+
+def test_families_pick_up_a_new_scenario_without_code_changes():
+    from solver.report import FAMILIES
+    from solver.study import family, matching
+    config = load("config.yaml")
+    title, wanted, vary = FAMILIES[0]
+    names = [s.name for s in family(scenarios_from_config(config), vary, **wanted)]
+    assert names == ["mu_i_theta0", "eta1_theta0", "eta0p1_theta0", "eta10_theta0"]
+    config["scenarios"]["eta0p5_theta0_fine"] = {"law": "constant", "eta": 0.5, "h_min": 0.002}
+    scenarios = scenarios_from_config(config)
+    assert "eta0p5_theta0_fine" in [s.name for s in family(scenarios, vary, **wanted)]
+    # a run of the same physics on another mesh is found by physics, after the first in config order
+    config["scenarios"]["eta1_theta0_coarse"] = {"law": "constant", "eta": 1.0, "h_min": 0.01, "h_max": 0.02}
+    found = matching(scenarios_from_config(config), law="constant", eta=1.0)
+    assert [s.name for s in found] == ["eta1_theta0", "eta1_theta0_coarse"]
+    bed = [s.name for s in family(scenarios, FAMILIES[4][2], **FAMILIES[4][1])]
+    assert set(bed) == {"eta1_theta0", "eta1_theta0_nogate", "eta1_theta0_nogate_adherence", "eta1_theta0_mub4p8"}

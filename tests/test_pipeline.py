@@ -5,12 +5,15 @@ import shutil
 import subprocess
 import sys
 
+import numpy as np
 import pandas as pd
 import pytest
 import xarray as xr
 import yaml
 
+from solver.claims import CLAIMS, MASS_CLAIM
 from solver.fields import METRICS, NODE_FIELDS
+from solver.paper import FIGURES
 
 pytestmark = pytest.mark.pipeline
 
@@ -19,13 +22,15 @@ SNAKEMAKE = os.path.join(os.path.dirname(sys.executable), "snakemake")
 ENV = {**os.environ, "PYTHONPATH": ROOT}
 QUICK = ["--configfile", "config/quick.yaml"]
 
-# Pinned quick-config results (1-2 cm mesh, dt 1 ms, t = 0.25 s; measured 2026-12-13).
+# Pinned quick-config results (1.5-3 cm mesh, dt 1 ms, t = 0.2 s; measured 2026-12-13).
 # Tolerances allow for round-off differences between machines, not for changed physics.
-EXPECTED = {  # scenario: (x_f - r0 at 0.25 s in m, thickness at the wall in m)
-    "mu_i_theta0": (0.1567, 0.1399),
-    "eta1_theta16_nogate": (0.2166, 0.1051),
-    "eta1_theta0_nogate_adherence": (0.1385, 0.1400),
+EXPECTED = {  # scenario: (x_f - r0 at 0.2 s in m, thickness at the wall in m)
+    "mu_i_theta0": (0.1169, 0.1407),
+    "eta1_theta0": (0.1017, 0.1399),
+    "eta1_theta16_nogate": (0.1513, 0.1096),
+    "eta1_theta0_nogate_adherence": (0.1055, 0.1398),
 }
+STEPS = 200
 
 
 def snakemake(workdir, *args):
@@ -48,7 +53,7 @@ def workdir(tmp_path_factory):
     run = snakemake(work, "all", "results/benchmarks/alg_core.csv", "-j2", *QUICK)
     assert run.returncode == 0, run.stderr[-3000:]
     counts = job_counts(run.stdout + run.stderr)
-    assert counts["mesh_column"] == counts["simulate_collapse"] == 3, counts
+    assert counts["mesh_column"] == counts["simulate_collapse"] == len(quick_scenarios()["scenarios"]), counts
     return work
 
 
@@ -58,15 +63,16 @@ def quick_scenarios():
 
 
 def test_every_rule_left_its_log_and_benchmark(workdir):
-    for name in EXPECTED:
+    for name in quick_scenarios()["scenarios"]:
         for rule in ("mesh_column", "simulate_collapse"):
             assert (workdir / f"logs/{name}/{rule}.log").exists()
             table = pd.read_csv(workdir / f"results/benchmarks/{name}/{rule}.tsv", sep="\t")
             assert table["s"].iloc[0] > 0
-    for rule in ("metrics_table", "deposits_figure", "verification_layers", "benchmark_alg_core"):
-        assert (workdir / f"logs/{rule}.log").exists()
-    for tsv in ("metrics_table", "deposits_figure", "verification_layers", "benchmark_alg_core"):
-        assert (workdir / f"results/benchmarks/{tsv}.tsv").exists()
+    rules = ["metrics_table", "deposits_figure", "verification_layers", "benchmark_alg_core", "reproduction_report"]
+    rules += [f"paper_figure_{figure.name}" for figure in FIGURES]
+    for rule in rules:
+        assert (workdir / f"logs/{rule}.log").exists(), rule
+        assert (workdir / f"results/benchmarks/{rule}.tsv").exists(), rule
 
 
 def test_each_scenario_archived_as_cf_ugrid_netcdf(workdir):
@@ -79,10 +85,12 @@ def test_each_scenario_archived_as_cf_ugrid_netcdf(workdir):
             stored = yaml.safe_load(ds.attrs["scenario"])
             for key, value in {**config["defaults"], **entries}.items():
                 assert stored[key] == value, (name, key)
-            assert ds["time"].attrs["units"] == "s" and ds.sizes["time"] == 250
-            # snapshots at 0.06 and 0.18 s and the final state, each with its own mesh
-            assert list(ds["snapshot_time"].values.round(6)) == [0.06, 0.18, 0.25]
-            for k in range(3):
+            assert ds["time"].attrs["units"] == "s" and ds.sizes["time"] == STEPS
+            # snapshots at 0.06, 0.12 and 0.18 s and the final state, each with its own mesh
+            assert list(ds["snapshot_time"].values.round(6)) == [0.06, 0.12, 0.18, 0.2]
+            # the final state has its solved fields (not those of a fresh mesh after a remesh)
+            assert ds["mesh3_strain_rate_norm"].values.max() > 1.0
+            for k in range(4):
                 assert ds[f"mesh{k}"].attrs["cf_role"] == "mesh_topology"
                 for field, spec in NODE_FIELDS.items():
                     assert ds[f"mesh{k}_{field}"].attrs["units"] == spec.units
@@ -94,7 +102,7 @@ def test_each_scenario_archived_as_cf_ugrid_netcdf(workdir):
 
 def test_metrics_table_matches_pinned_values(workdir):
     table = pd.read_csv(workdir / "results/metrics.csv").set_index("scenario")
-    assert set(table.index) == set(EXPECTED)
+    assert set(table.index) == set(quick_scenarios()["scenarios"])
     assert {"runout", "final_height", "front_stop_time", "mass_drift", "steps", "total_iterations",
             "wall_time"} <= set(table.columns)
     for name, (runout, height) in EXPECTED.items():
@@ -102,8 +110,8 @@ def test_metrics_table_matches_pinned_values(workdir):
         assert row["runout"] == pytest.approx(runout, rel=0.02), name
         assert row["final_height"] == pytest.approx(height, rel=0.01), name
         assert abs(row["mass_drift"]) < 5e-3, name
-        assert row["steps"] == 250 and row["stop_reason"].startswith("t_max")
-        assert 60 * 250 <= row["total_iterations"] <= 1000 * 250
+        assert row["steps"] == STEPS and row["stop_reason"].startswith("t_max")
+        assert 60 * STEPS <= row["total_iterations"] <= 1000 * STEPS
     with xr.open_dataset(workdir / "results/metrics.nc") as ds:
         assert ds.attrs["Conventions"] == "CF-1.11"
         assert ds["runout"].attrs["units"] == "m"
@@ -111,10 +119,36 @@ def test_metrics_table_matches_pinned_values(workdir):
             assert float(ds["runout"].sel(scenario=name)) == pytest.approx(table.loc[name, "runout"], rel=1e-5)
 
 
-def test_figures_are_real_pngs(workdir):
-    for png in ("paper_figures/verification_layers.png", "paper_figures/deposits.png"):
-        data = (workdir / png).read_bytes()
-        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000, png
+def png_ok(path):
+    data = path.read_bytes()
+    return data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000
+
+
+def test_every_paper_figure_is_a_real_png(workdir):
+    from PIL import Image
+    names = [f.name for f in FIGURES] + ["deposits", "verification_layers"]
+    assert len(FIGURES) == 21
+    for name in names:
+        path = workdir / f"paper_figures/{name}.png"
+        assert png_ok(path), name
+        with Image.open(path) as image:
+            pixels = np.asarray(image.convert("L"))
+        # not a blank canvas: a spread of grey levels
+        assert pixels.std() > 10 and len(np.unique(pixels)) > 50, name
+
+
+def test_report_gives_every_claim_a_verdict(workdir):
+    text = (workdir / "paper_figures/REPORT.md").read_text()
+    rows = [line for line in text.splitlines() if re.match(r"^\| \d+ \|", line)]
+    assert len(rows) == len(CLAIMS) + 1
+    for claim, row in zip(CLAIMS + [MASS_CLAIM], rows):
+        assert claim.statement.replace("|", "\\|") in row
+        assert row.rstrip().endswith(("| PASS |", "| **FAIL** |", "| not run |")), row
+    assert "not run |" not in text           # the quick config has every scenario a claim needs
+    passed = sum(row.endswith("| PASS |") for row in rows)
+    assert f"**{passed} of {len(rows)} claims pass" in text
+    for figure in FIGURES:
+        assert f"]({figure.name}.png)" in text
 
 
 def test_verification_layers_table(workdir):
@@ -138,19 +172,21 @@ def test_benchmark_table(workdir):
 def test_restyling_a_figure_reruns_no_simulation(workdir):
     dry = snakemake(workdir, "-n", *QUICK, "--forcerun", "deposits_figure")
     assert dry.returncode == 0, dry.stderr[-2000:]
-    assert job_counts(dry.stdout + dry.stderr) == {"deposits_figure": 1, "all": 1}
+    assert job_counts(dry.stdout + dry.stderr) == {"deposits_figure": 1, "reproduction_report": 1, "all": 1}
 
 
 def test_a_new_scenario_is_one_config_entry(workdir, tmp_path):
     config = quick_scenarios()
-    config["scenarios"]["eta10_theta0"] = {"law": "constant", "eta": 10.0}
+    config["scenarios"]["eta0p5_theta0"] = {"law": "constant", "eta": 0.5}
     config["scenarios"]["mu_i_theta0"]["dt"] = 5e-4        # a changed entry reruns that scenario
     path = tmp_path / "more.yaml"
     path.write_text(yaml.safe_dump(config))
     dry = snakemake(workdir, "-n", "--configfile", str(path))
     assert dry.returncode == 0, dry.stderr[-2000:]
-    assert job_counts(dry.stdout + dry.stderr) == {"mesh_column": 2, "simulate_collapse": 2, "metrics_table": 1,
-                                                   "deposits_figure": 1, "all": 1}
+    counts = job_counts(dry.stdout + dry.stderr)
+    assert counts.pop("paper_figure") >= 6        # the figures of theta = 0 with mu(I) or constant eta
+    assert counts == {"mesh_column": 2, "simulate_collapse": 2, "metrics_table": 1, "deposits_figure": 1,
+                      "reproduction_report": 1, "all": 1}
 
 
 @pytest.mark.parametrize("change,words", [

@@ -35,5 +35,17 @@ def scenario_json(wildcards):
     return json.dumps(SCENARIOS[wildcards.scenario].as_dict(), sort_keys=True)
 
 
+from solver.paper import FIGURES, runs_of  # noqa: E402
+
+#: figure name -> {role: scenario}, for the figures whose runs are in the config (solver/paper.py)
+PAPER_FIGURES = {f.name: runs_of(f, SCENARIOS) for f in FIGURES if runs_of(f, SCENARIOS)}
+DPI = config.get("figures", {}).get("dpi", 150)
+
+
+def figure_runs(wildcards):
+    """The archived runs of one paper figure, by role."""
+    return {role: f"results/{name}/collapse.nc" for role, name in PAPER_FIGURES[wildcards.figure].items()}
+
+
 wildcard_constraints:
     scenario="|".join(SCENARIOS),

@@ -1,4 +1,29 @@
-# Figures, drawn from the archived NetCDF results only (restyling never reruns a simulation).
+# Figures and the report, drawn from the archived NetCDF results only
+# (restyling never reruns a simulation). The figures and their runs: solver/paper.py.
+rule paper_figure:
+    """One figure of the paper (solver/paper.py) with our results."""
+    input:
+        unpack(figure_runs),
+    output:
+        png="paper_figures/{figure}.png",
+    wildcard_constraints:
+        figure="fig[0-9]{2}_[a-z0-9_]+",
+    params:
+        runs=lambda wildcards, input: " ".join(f"--run {role}={path}" for role, path in input.items()),
+        dpi=DPI,
+    log:
+        "logs/paper_figure_{figure}.log",
+    benchmark:
+        "results/benchmarks/paper_figure_{figure}.tsv"
+    conda:
+        "../envs/study.yaml"
+    threads: 1
+    resources:
+        mem_mb=3000,
+        runtime=10,
+    shell:
+        "python workflow/scripts/paper_figure.py --figure {wildcards.figure} {params.runs} --dpi {params.dpi} "
+        "--out {output.png} > {log} 2>&1"
 
 
 rule deposits_figure:
@@ -8,7 +33,7 @@ rule deposits_figure:
     output:
         png="paper_figures/deposits.png",
     params:
-        dpi=config.get("figures", {}).get("dpi", 150),
+        dpi=DPI,
     log:
         "logs/deposits_figure.log",
     benchmark:
@@ -20,5 +45,26 @@ rule deposits_figure:
         mem_mb=2000,
         runtime=10,
     shell:
-        "python workflow/scripts/deposits_figure.py --dpi {params.dpi} "
-        "--out {output.png} {input.nc} > {log} 2>&1"
+        "python workflow/scripts/deposits_figure.py --dpi {params.dpi} --out {output.png} {input.nc} > {log} 2>&1"
+
+
+rule reproduction_report:
+    """paper_figures/REPORT.md: every claim of the paper with our value and a verdict; the figures embedded."""
+    input:
+        nc=expand("results/{scenario}/collapse.nc", scenario=SCENARIOS),
+        figures=expand("paper_figures/{figure}.png", figure=PAPER_FIGURES),
+        deposits="paper_figures/deposits.png",
+    output:
+        report="paper_figures/REPORT.md",
+    log:
+        "logs/reproduction_report.log",
+    benchmark:
+        "results/benchmarks/reproduction_report.tsv"
+    conda:
+        "../envs/study.yaml"
+    threads: 1
+    resources:
+        mem_mb=3000,
+        runtime=10,
+    shell:
+        "python workflow/scripts/report.py --figures paper_figures --out {output.report} {input.nc} > {log} 2>&1"

@@ -1,0 +1,129 @@
+"""The reproduction report: claim by claim, what the paper says and what this run gives.
+
+Built from the archived runs only (``{scenario name: dataset}``), so it can
+be regenerated without rerunning anything.  Family tables list every run of
+the config that differs from a paper scenario only in the compared keys, so
+a scenario added to the config appears where it belongs.
+"""
+from __future__ import annotations
+
+import datetime
+import os
+
+from .archive import code_version, scenario_of
+from .claims import CLAIMS, MASS_CLAIM, evaluate
+from .paper import FIGURES
+from .plots import scenario_label
+from .study import family, matching
+
+#: (title, physics of the reference run, keys that vary within the family)
+FAMILIES = [
+    ("Rheology at theta = 0 (Figures 6-8)", {}, ("law", "eta", "eta_min", "mu_2", "I0", "k")),
+    ("Rheology at theta = 16 deg (Figure 13)", {"theta": 16.0}, ("law", "eta", "eta_min", "mu_2", "I0", "k")),
+    ("Release at theta = 0, eta = 1 (Figure 14)", dict(law="constant", eta=1.0), ("gate", "gate_speed")),
+    ("Release at theta = 16 deg, eta = 1 (Figure 15)", dict(law="constant", eta=1.0, theta=16.0),
+     ("gate", "gate_speed")),
+    ("Bed condition, eta = 1 (Figures 16-17)", dict(law="constant", eta=1.0), ("bed", "mu_b", "gate", "gate_speed")),
+    ("Upper-wall friction, eta = 1 (Section 4.2)", dict(law="constant", eta=1.0), ("mu_w",)),
+    ("Slope, mu(I)", {}, ("theta",)),
+]
+
+
+def cell(text):
+    """Markdown table cell: pipes in the text (|u|, ||D||) escaped."""
+    return str(text).replace("|", "\\|")
+
+
+def _metrics_table(datasets, names, reference=None):
+    head = "| scenario | settings | r_f (m) | h_f (m) | t_f (s) | end (s) | mass drift | steps | ALG its | wall (s) |"
+    rows = [head, "|" + "---|" * 10]
+    ref = datasets[reference] if reference else None
+    for name in names:
+        ds = datasets[name]
+        s = scenario_of(ds)
+        r = float(ds["runout"])
+        vs = f" ({100 * (r / float(ref['runout']) - 1):+.1f} %)" if ref is not None and name != reference else ""
+        rows.append(f"| {name} | {scenario_label(s)}, theta {s.theta:g}, h_min {s.h_min:g}, dt {s.dt:g} | "
+                    f"{r:.4f}{vs} | {float(ds['final_height']):.4f} | {float(ds['front_stop_time']):.3f} | "
+                    f"{float(ds['end_time']):.3f} | {100 * float(ds['mass_drift']):+.3f} % | {int(ds['steps'])} | "
+                    f"{int(ds['total_iterations'])} | {float(ds['wall_time']):.0f} |")
+    return rows
+
+
+def claim_rows(datasets):
+    """``[(claim, verdict, text)]``; verdict ``not run`` when a run it needs is not in the config."""
+    scenarios = {name: scenario_of(ds) for name, ds in datasets.items()}
+    out = []
+    for claim in CLAIMS:
+        runs = {role: matching(scenarios, **wanted) for role, wanted in claim.roles.items()}
+        missing = [role for role, found in runs.items() if not found]
+        if missing:
+            out.append((claim, "not run", "needs " + ", ".join(
+                f"{role} ({claim.roles[role] or 'the paper set-up'})" for role in missing)))
+            continue
+        chosen = {role: datasets[found[0].name] for role, found in runs.items()}
+        verdict, text = evaluate(claim, chosen)
+        names = ", ".join(sorted({found[0].name for found in runs.values()}))
+        out.append((claim, verdict, f"{text} [{names}]" if names else text))
+    verdict, text = evaluate(MASS_CLAIM, datasets)
+    out.append((MASS_CLAIM, verdict, text))
+    return out
+
+
+def build_report(datasets, figure_dir, report_path, config_name="config"):
+    """Write the report (Markdown) with the figures of ``figure_dir`` embedded."""
+    rows = claim_rows(datasets)
+    counts = {v: sum(1 for _, verdict, _ in rows if verdict == v) for v in ("pass", "fail", "not run")}
+    when = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    lines = [
+        "# Reproduction report: Ionescu, Mangeney, Bouchut & Roche (2015)",
+        "",
+        f"Generated {when} by `solver.report` from {len(datasets)} archived runs of `{config_name}` "
+        f"(code {code_version()}). Every number below is computed from `results/<scenario>/collapse.nc`; "
+        "the tolerances are ours, since the paper's numbers are approximate (\"about\", \"almost the same\").",
+        "",
+        f"**{counts['pass']} of {len(rows)} claims pass, {counts['fail']} fail, {counts['not run']} not run** "
+        "(a claim is not run when a scenario it needs is not in the config).",
+        "",
+        "## Claims",
+        "",
+        "| # | section | the paper says | this run gives | pass if | verdict |",
+        "|---|---|---|---|---|---|",
+    ]
+    for i, (claim, verdict, text) in enumerate(rows, 1):
+        mark = {"pass": "PASS", "fail": "**FAIL**", "not run": "not run"}[verdict]
+        lines.append(f"| {i} | {claim.section} | {cell(claim.statement)} | {cell(text)} | {cell(claim.tolerance)} | "
+                     f"{mark} |")
+    lines += ["", "## Metrics of every run", ""]
+    lines += _metrics_table(datasets, sorted(datasets))
+    scenarios = {name: scenario_of(ds) for name, ds in datasets.items()}
+    lines += ["", "## Families", "",
+              "Each table lists every run that differs from the named paper scenario only in the compared keys; "
+              "r_f in brackets is relative to the first run.", ""]
+    for title, wanted, vary in FAMILIES:
+        members = [s.name for s in family(scenarios, vary, **wanted)]
+        reference = [s.name for s in matching(scenarios, **wanted)]
+        if len(members) < 2:
+            continue
+        first = reference[0] if reference and reference[0] in members else members[0]
+        ordered = [first] + [m for m in members if m != first]
+        lines += [f"### {title}", ""] + _metrics_table(datasets, ordered, reference=first) + [""]
+    lines += ["## Figures", ""]
+    for figure in FIGURES:
+        png = os.path.join(figure_dir, f"{figure.name}.png")
+        if os.path.exists(png):
+            rel = os.path.relpath(png, os.path.dirname(os.path.abspath(report_path)))
+            lines += [f"### Figure {figure.number}: {figure.caption}", "", f"![Figure {figure.number}]({rel})", ""]
+        else:
+            lines += [f"### Figure {figure.number}: {figure.caption}", "",
+                      "Not drawn: a run it needs is not in the config.", ""]
+    deposits = os.path.join(figure_dir, "deposits.png")
+    if os.path.exists(deposits):
+        rel = os.path.relpath(deposits, os.path.dirname(os.path.abspath(report_path)))
+        lines += ["### Deposits of every run", "", f"![deposits]({rel})", ""]
+    text = "\n".join(lines) + "\n"
+    partial = report_path + ".part"
+    with open(partial, "w") as fh:
+        fh.write(text)
+    os.replace(partial, report_path)
+    return counts

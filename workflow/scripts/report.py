@@ -1,0 +1,34 @@
+"""The reproduction report, claim by claim (rule reproduction_report).
+
+    python workflow/scripts/report.py --figures paper_figures --out paper_figures/REPORT.md results/*/collapse.nc
+"""
+import argparse
+import sys
+
+import solver  # noqa: F401  (netCDF4 before dolfinx)
+from solver.archive import ArchiveError, open_result
+from solver.report import build_report
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("results", nargs="+", help="collapse.nc files")
+    parser.add_argument("--figures", required=True, help="folder of the figNN_*.png files")
+    parser.add_argument("--out", required=True)
+    parser.add_argument("--config-name", default="config")
+    args = parser.parse_args(argv)
+    try:
+        datasets = {}
+        for path in args.results:
+            ds = open_result(path)
+            datasets[ds.attrs["scenario_name"]] = ds
+    except ArchiveError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    counts = build_report(datasets, args.figures, args.out, args.config_name)
+    print(f"wrote {args.out}: " + ", ".join(f"{v} {k}" for k, v in counts.items()))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
