@@ -116,6 +116,8 @@ class CollapseSimulation:
         self.snapshots: List[Snapshot] = []
         self._pending_snapshots = list(s.snapshot_times)
         self.remesh_count = 0
+        self.touchdowns = 0
+        self.closed_notches = 0
         self.final_snapshot: Optional[Snapshot] = None
         self.total_iterations = 0
         self._flow_started = False
@@ -183,12 +185,18 @@ class CollapseSimulation:
             p.set_coulomb_state(tag, np.interp(new.xy[:, along], coordinate, old.sigma_T[order]),
                                 np.interp(new.xy[:, along], coordinate, old.delta[order]))
 
-    def remesh(self):
-        """Remesh the current domain with the adaptive size field and transfer every state field."""
+    def remesh(self, moved=None):
+        """Remesh the current domain with the adaptive size field and transfer every state field.
+
+        ``moved`` (vertex positions after a step) remeshes the moved domain
+        instead, with the fields taken from the current mesh at the new
+        points (used when the move flattens triangles: see :meth:`_move_mesh`).
+        """
         s = self.scenario
         mesh = self.mesh
         # the topology has not changed since set-up: the loop is still valid
-        points = mesh.geometry.x[self._boundary_motion.loop, :2].copy()
+        loop = self._boundary_motion.loop
+        points = (mesh.geometry.x[loop, :2] if moved is None else moved[loop]).copy()
         locator = remesh.PointLocator(mesh)
         speed_of = lambda pts: np.linalg.norm(locator.evaluate(self.problem.u, pts), axis=1)  # noqa: E731
         pressure_of = lambda pts: locator.evaluate(self.problem.p, pts)[:, 0]  # noqa: E731
@@ -196,6 +204,7 @@ class CollapseSimulation:
         size = remesh.SizeField.from_fields(pressure_of, speed_of, s.h_min, s.h_max, s.pressure_scale,
                                             s.size_speed, (lo, hi), s.h_min / 2)
         kinds = self._segment_kinds(points)
+        points, kinds = self._close_notches(points, kinds)
         # straight parts keep their end points only; gmsh subdivides them
         # with the size field; the free surface keeps its vertices, thinned
         points, kinds = self._simplify_boundary(points, kinds, size)
@@ -221,6 +230,20 @@ class CollapseSimulation:
             on_gate = (np.abs(points[:, 0] - s.r0) <= eps) & (np.abs(nxt[:, 0] - s.r0) <= eps)
             kinds[on_gate & (np.minimum(points[:, 1], nxt[:, 1]) >= y_gate - eps)] = GATE
         return kinds
+
+    def _close_notches(self, points, kinds):
+        """Drop free-surface vertices that have landed on the bed or the wall inside the free surface.
+
+        Such a vertex is the tip of an air notch under an overhang (a front
+        rolling over an adhering bed); keeping it would pinch a piece of the
+        mass off.  Dropping it fills the notch; the area added shows in the
+        mass balance.
+        """
+        eps = self.boundary_tolerance
+        inside_free = (kinds == FREE_SURFACE) & (np.roll(kinds, 1) == FREE_SURFACE)
+        drop = inside_free & ((points[:, 1] <= eps) | (points[:, 0] <= eps))
+        self.closed_notches += int(drop.sum())
+        return points[~drop], kinds[~drop]
 
     def _simplify_boundary(self, points, kinds, size):
         n = len(points)
@@ -382,8 +405,17 @@ class CollapseSimulation:
             x_new = self._moved_positions(dt)
             quality = meshtools.shape_quality(self.mesh, x_new)
             if quality.min() <= 0.0:
-                self._fail(f"{np.sum(quality <= 0)} triangles invert within one step even after remeshing "
-                           f"(dt = {dt} s too large for the mesh)")
+                if not self._is_touchdown(x_new, quality):
+                    self._fail(f"{np.sum(quality <= 0)} triangles invert within one step even after remeshing "
+                               f"(dt = {dt} s too large for the mesh)")
+                # free-surface material lands on the bed (or the wall) and
+                # flattens the triangles under it: remesh the moved domain,
+                # whose boundary runs straight along the bed (see
+                # _close_notches); the fields come from the valid mesh before
+                # the move (a flattened cell cannot be evaluated)
+                self.remesh(moved=x_new)
+                self.touchdowns += 1
+                return True
             self.mesh.geometry.x[:, :2] = x_new
             self._operator_stale = True
             return True
@@ -393,6 +425,13 @@ class CollapseSimulation:
             self.remesh()
             return True
         return False
+
+    def _is_touchdown(self, x_new, quality):
+        """True if every flattened or inverted triangle has two vertices on the bed or the upper wall after the move."""
+        eps = self.boundary_tolerance
+        on_contact = (x_new[:, 1] <= eps) | (x_new[:, 0] <= eps)
+        bad = meshtools.cell_nodes(self.mesh)[quality <= 0.0]
+        return bool(np.all(on_contact[bad].sum(axis=1) >= 2))
 
     def _is_last_step(self):
         """True if :meth:`run` stops after this step (t_max reached, or the whole mass at rest)."""

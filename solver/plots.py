@@ -110,10 +110,13 @@ def draw_field(ax, snap, name, norm):
     location, _, _ = field_spec(name)
     tri = _triangulation(snap)
     cmap = STYLE.get(name, ("viridis",))[0]
+    values = snap[location][name]
+    # I is infinite where p = 0 and a log scale has no zero: show them at the ends of the scale, not as holes
+    values = np.clip(np.nan_to_num(values, nan=norm.vmin, posinf=norm.vmax, neginf=norm.vmin), norm.vmin, norm.vmax)
     if location == "node":
-        artist = ax.tripcolor(tri, snap["node"][name], shading="gouraud", cmap=cmap, norm=norm)
+        artist = ax.tripcolor(tri, values, shading="gouraud", cmap=cmap, norm=norm)
     else:
-        artist = ax.tripcolor(tri, facecolors=snap["face"][name], cmap=cmap, norm=norm)
+        artist = ax.tripcolor(tri, facecolors=values, cmap=cmap, norm=norm)
     outline(ax, snap)
     return artist
 

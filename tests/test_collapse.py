@@ -144,3 +144,19 @@ def test_bad_scenario_names_the_key(entries, key):
     with pytest.raises(ParameterError) as err:
         Scenario.from_dict(entries)
     assert err.value.key == key
+
+
+def test_front_rolling_onto_an_adhering_bed_is_remeshed_not_fatal():
+    # No slip at the bed: the front advances by material rolling over it and
+    # landing on the bed, which flattens the triangles under it.  On this
+    # coarse mesh with 2 ms steps that happens within 0.2 s; the moved domain
+    # is remeshed along the bed and the run goes on.
+    sim = CollapseSimulation(Scenario(t_max=0.2, gate=False, bed="adherence", **{**COARSE, "dt": 2e-3}))
+    result = sim.run()
+    assert sim.touchdowns >= 1
+    assert result.metrics["end_time"] == pytest.approx(0.2)
+    assert abs(result.metrics["mass_drift"]) < 5e-3
+    assert np.all(np.isfinite(result.snapshots[-1].node_fields["speed"]))
+    # and the front stays behind that of the same run on a Coulomb bed
+    sliding = CollapseSimulation(Scenario(t_max=0.2, gate=False, **{**COARSE, "dt": 2e-3})).run()
+    assert result.metrics["runout"] < 0.97 * sliding.metrics["runout"]
