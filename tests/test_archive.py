@@ -72,12 +72,13 @@ def test_one_ugrid_mesh_per_snapshot(archived):
             assert var.sizes[f"mesh{k}_nFaces"] == len(snap.triangles)
     meshes = snapshot_meshes(ds)
     last = meshes[-1]
-    # counter-clockwise triangles, positive total area equal to the final area
+    # counter-clockwise triangles; the final state is stored before the last
+    # mesh move, so its area is the one recorded after the step before
     x, y, t = last["x"], last["y"], last["triangles"]
     area = 0.5 * ((x[t[:, 1]] - x[t[:, 0]]) * (y[t[:, 2]] - y[t[:, 0]])
                   - (x[t[:, 2]] - x[t[:, 0]]) * (y[t[:, 1]] - y[t[:, 0]]))
     assert np.all(area > 0)
-    assert area.sum() == pytest.approx(float(ds["area"][-1]), rel=1e-12)
+    assert area.sum() == pytest.approx(float(ds["area"][-2]), rel=1e-12)
     # the boundary edges close a loop and carry the four kinds' flags
     edges = last["boundary_edges"]
     np.testing.assert_array_equal(edges[1:, 0], edges[:-1, 1])
