@@ -132,12 +132,14 @@ def _viscosity_range(d):
 def _flowing_fraction_within(d, name, lo, hi, t):
     snap = state(d["run"], t)
     values = snap["face"][name][flowing(snap)]
+    values = np.where(np.isfinite(values), values, np.inf)   # I is infinite where p = 0: counted as large
     if values.size == 0:
         return 0.0, f"no flowing cells at t = {snap['time']:.2f} s"
     inside = np.mean((values >= lo) & (values <= hi))
+    finite = np.isfinite(values)
     return inside, (f"{100 * inside:.0f} % of the flowing cells (||D|| > {FLOWING_STRAIN_RATE:g} 1/s) at "
                     f"t = {snap['time']:.2f} s have {lo:g} <= {name} <= {hi:g}; 5-95 %: "
-                    f"{np.percentile(values, 5):.3g} to {np.percentile(values, 95):.3g}")
+                    f"{np.percentile(values[finite], 5):.3g} to {np.percentile(values[finite], 95):.3g}")
 
 
 def _max_strain_rate(d):
@@ -153,9 +155,12 @@ def _front_pressure(d):
 
 
 def _max_inertial(d):
+    # I = ||D|| d / sqrt(p / rho_s) is infinite where p = 0 (the paper: "not well defined" at the
+    # free surface): the largest finite value over the flowing cells
     snap = state(d["run"], 0.3)
-    v = largest(snap["face"]["inertial_number"][flowing(snap)])
-    return v, f"max I in the flowing cells at t = {snap['time']:.2f} s: {v:.2f}"
+    values = snap["face"]["inertial_number"][flowing(snap)]
+    v = largest(values[np.isfinite(values)])
+    return v, f"max I over the flowing cells with p > 0 at t = {snap['time']:.2f} s: {v:.3f}"
 
 
 def _mu_median(d):
