@@ -164,6 +164,7 @@ class CollapseSimulation:
             self.material_coordinates.interpolate(lambda x: x[:2])
         else:
             self._transfer_state(previous)
+            previous[0].destroy()
 
     def _transfer_state(self, previous):
         old_problem, old_X, old_mesh = previous

@@ -160,3 +160,22 @@ def test_front_rolling_onto_an_adhering_bed_is_remeshed_not_fatal():
     # and the front stays behind that of the same run on a Coulomb bed
     sliding = CollapseSimulation(Scenario(t_max=0.2, gate=False, **{**COARSE, "dt": 2e-3})).run()
     assert result.metrics["runout"] < 0.97 * sliding.metrics["runout"]
+
+
+def _resident_mb():
+    with open("/proc/self/status") as fh:
+        return next(int(line.split()[1]) / 1024 for line in fh if line.startswith("VmRSS"))
+
+
+def test_remeshing_frees_the_old_factorisation():
+    # every remesh builds a new problem; before the old one's PETSc objects
+    # were destroyed, each remesh kept its factorisation: 4.5 MB per remesh
+    # on this mesh, 20 GB over the paper-resolution 16 deg mu(I) run
+    sim = CollapseSimulation(Scenario(t_max=1.0, remesh_every=1, **COARSE))
+    for _ in range(3):
+        sim.step()
+    start = _resident_mb()
+    for _ in range(15):
+        sim.step()
+    assert sim.remesh_count >= 18
+    assert _resident_mb() - start < 25.0
