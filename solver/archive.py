@@ -203,6 +203,15 @@ def open_result(path):
     return ds
 
 
+def open_results(paths):
+    """``{scenario name: dataset}`` of several result files (in the given order), via :func:`open_result`."""
+    out = {}
+    for path in paths:
+        ds = open_result(path)
+        out[ds.attrs["scenario_name"]] = ds
+    return out
+
+
 def scenario_of(ds):
     """The :class:`~solver.scenario.Scenario` stored in a result dataset."""
     from .scenario import Scenario

@@ -7,8 +7,8 @@ figure whose runs are not in the config is not drawn, and the report says so.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Dict, Optional, Sequence, Tuple
+from dataclasses import dataclass
+from typing import Dict, Optional, Tuple
 
 from . import plots
 from .study import matching
@@ -29,7 +29,6 @@ class PaperFigure:
     fields: Tuple[str, ...] = ()
     xs: Tuple[float, ...] = ()
     zoom: bool = True
-    options: dict = field(default_factory=dict)
 
     @property
     def name(self):
@@ -114,7 +113,3 @@ def draw(figure: PaperFigure, datasets: Dict[str, object], path: str, dpi=150):
         plots.layers_figure(datasets["run"], figure.times, title, path, dpi=dpi)
     else:
         raise ValueError(f"figure {figure.name}: unknown kind {figure.kind!r}")
-
-
-def figure_names(names: Sequence[str] = ()):
-    return [f.name for f in FIGURES] if not names else list(names)

@@ -18,7 +18,7 @@ import numpy as np  # noqa: E402
 from matplotlib.collections import LineCollection  # noqa: E402
 from matplotlib.colors import LogNorm, Normalize, TwoSlopeNorm  # noqa: E402
 from matplotlib.patches import Polygon  # noqa: E402
-from matplotlib.tri import Triangulation  # noqa: E402
+from matplotlib.tri import LinearTriInterpolator, Triangulation  # noqa: E402
 
 from .archive import scenario_of, snapshot_meshes  # noqa: E402
 from .fields import BED_X, CELL_FIELDS, NODE_FIELDS, SURFACE_HEIGHT  # noqa: E402
@@ -207,7 +207,6 @@ def vertical_profile(snap, name, x, samples=60):
     tri = _triangulation(snap)
     top = snap["y"].max()
     y = np.linspace(0.0, top, samples)
-    from matplotlib.tri import LinearTriInterpolator
     values = LinearTriInterpolator(tri, snap["node"][name])(np.full_like(y, x), y)
     return y, np.ma.filled(values, np.nan)
 

@@ -38,7 +38,7 @@ def scenario_json(wildcards):
 from solver.paper import FIGURES, runs_of  # noqa: E402
 
 #: figure name -> {role: scenario}, for the figures whose runs are in the config (solver/paper.py)
-PAPER_FIGURES = {f.name: runs_of(f, SCENARIOS) for f in FIGURES if runs_of(f, SCENARIOS)}
+PAPER_FIGURES = {f.name: runs for f in FIGURES if (runs := runs_of(f, SCENARIOS))}
 DPI = config.get("figures", {}).get("dpi", 150)
 
 

@@ -6,7 +6,7 @@ import argparse
 import sys
 
 import solver  # noqa: F401  (netCDF4 before dolfinx)
-from solver.archive import ArchiveError, open_result
+from solver.archive import ArchiveError, open_results
 from solver.plots import deposits_figure
 
 
@@ -17,7 +17,7 @@ def main(argv=None):
     parser.add_argument("--dpi", type=int, default=150)
     args = parser.parse_args(argv)
     try:
-        datasets = [open_result(path) for path in args.results]
+        datasets = list(open_results(args.results).values())
     except ArchiveError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2

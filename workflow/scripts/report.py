@@ -6,7 +6,7 @@ import argparse
 import sys
 
 import solver  # noqa: F401  (netCDF4 before dolfinx)
-from solver.archive import ArchiveError, open_result
+from solver.archive import ArchiveError, open_results
 from solver.report import build_report
 
 
@@ -18,10 +18,7 @@ def main(argv=None):
     parser.add_argument("--config-name", default="config")
     args = parser.parse_args(argv)
     try:
-        datasets = {}
-        for path in args.results:
-            ds = open_result(path)
-            datasets[ds.attrs["scenario_name"]] = ds
+        datasets = open_results(args.results)
     except ArchiveError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
