@@ -22,6 +22,7 @@ include: "workflow/rules/postprocess.smk"
 include: "workflow/rules/figures.smk"
 include: "workflow/rules/verification.smk"
 include: "workflow/rules/benchmarks.smk"
+include: "workflow/rules/speed.smk"
 
 
 rule all:
@@ -34,3 +35,4 @@ rule all:
         "paper_figures/REPORT.md",
         "paper_figures/verification_layers.png",
         "results/verification/layers.csv",
+        ["paper_figures/speed_vs_error.png", "results/speed_vs_error/table.nc"] if SWEEP_RUNS else [],

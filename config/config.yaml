@@ -84,3 +84,44 @@ verification:
 benchmark:
   nx: 17          # about 10^4 degrees of freedom
   ny: 34
+
+# Speed against error (solver/speed.py; `snakemake -j2 speed_vs_error`): each sweep changes
+# one setting of the base run, levels coarse to fine; errors are against the finest level of
+# the `reference` sweep (its own error: Richardson extrapolation over its last three levels).
+speed_vs_error:
+  cases:
+    eta1_theta0: {law: constant, eta: 1.0}
+    mu_i_theta0: {law: mu_i}
+  base: {h_min: 0.0066, h_max: 0.02, dt: 0.001, min_iterations: 60, t_max: 1.5, bed_length: 2.0}
+  reference: mesh
+  sweeps:
+    mesh:
+      - {h_min: 0.0132, h_max: 0.04}
+      - {h_min: 0.0066, h_max: 0.02}
+      - {h_min: 0.0033, h_max: 0.01}
+    time_step:
+      - {dt: 0.004}
+      - {dt: 0.002}
+      - {dt: 0.001}
+      - {dt: 0.0005}
+    iterations:
+      - {min_iterations: 10}
+      - {min_iterations: 20}
+      - {min_iterations: 40}
+      - {min_iterations: 60}
+      - {min_iterations: 120}
+    anderson:
+      - {accelerator: anderson, min_iterations: 10}
+      - {accelerator: anderson, min_iterations: 20}
+      - {accelerator: anderson, min_iterations: 60}
+    extrapolated_start:
+      - {warm_start: extrapolated, min_iterations: 10}
+      - {warm_start: extrapolated, min_iterations: 20}
+      - {warm_start: extrapolated, min_iterations: 60}
+    remesh_only_on_quality:
+      - {remesh_every: 0}
+    # the cheaper settings on the paper's mesh (h 3.3 mm - 1 cm)
+    paper_mesh_cheaper:
+      - {h_min: 0.0033, h_max: 0.01, dt: 0.002, min_iterations: 20, warm_start: extrapolated}
+      - {h_min: 0.0033, h_max: 0.01, dt: 0.002}
+      - {h_min: 0.0033, h_max: 0.01, min_iterations: 20, warm_start: extrapolated}

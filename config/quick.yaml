@@ -32,3 +32,20 @@ verification:
 benchmark:
   nx: 4
   ny: 8
+
+# A small speed-against-error sweep (coarse, short: the numbers say nothing about the paper).
+speed_vs_error:
+  cases:
+    eta1_theta0: {law: constant, eta: 1.0}
+  base: {h_min: 0.02, h_max: 0.04, dt: 0.002, min_iterations: 20, t_max: 0.1}
+  reference: mesh
+  sweeps:
+    mesh:
+      - {h_min: 0.03, h_max: 0.06}
+      - {h_min: 0.02, h_max: 0.04}
+      - {h_min: 0.015, h_max: 0.03}
+    iterations:
+      - {min_iterations: 10}
+      - {min_iterations: 20}
+    anderson:
+      - {accelerator: anderson, min_iterations: 10}

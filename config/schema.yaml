@@ -40,6 +40,28 @@ properties:
     properties:
       nx: {type: integer, minimum: 1, maximum: 256}
       ny: {type: integer, minimum: 1, maximum: 512}
+  speed_vs_error:
+    description: "the speed-against-error sweep (solver/speed.py): cases x sweeps of levels (coarse to fine) over a base"
+    type: object
+    additionalProperties: false
+    required: [cases, sweeps, reference]
+    properties:
+      cases:
+        description: base scenarios of the sweep (scenario keys), by name
+        type: object
+        minProperties: 1
+        propertyNames: {pattern: "^[A-Za-z][A-Za-z0-9_]*$"}
+        additionalProperties: {$ref: "#/$defs/scenario"}
+      base: {description: "settings shared by every run of the sweep", $ref: "#/$defs/scenario"}
+      reference: {type: string, description: "the sweep whose finest (last) level is each case's reference (Richardson over its last three levels)"}
+      sweeps:
+        description: "name -> list of levels (scenario keys), coarse to fine"
+        type: object
+        minProperties: 1
+        additionalProperties:
+          type: array
+          minItems: 1
+          items: {$ref: "#/$defs/scenario"}
 $defs:
   positive: {type: number, exclusiveMinimum: 0}
   scenario:
@@ -93,3 +115,6 @@ $defs:
       max_iterations: {type: integer, minimum: 1, default: 1000, description: "ALG iterations per step at most"}
       min_iterations: {type: integer, minimum: 1, default: 60, description: "ALG iterations per step at least"}
       pressure_relaxation: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.3, description: "relaxation of the pressure in kappa(p)"}
+      accelerator: {type: string, enum: [none, anderson], default: none, description: "nonlinear solver: the paper's ALG2 (none) or ALG2 with Anderson mixing of the multipliers"}
+      anderson_depth: {type: integer, minimum: 1, default: 5, description: "previous iterates kept by the Anderson mixing"}
+      warm_start: {type: string, enum: [previous, extrapolated], default: previous, description: "initial multipliers of a step: the previous step's, or extrapolated from the last two steps"}

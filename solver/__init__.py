@@ -8,6 +8,7 @@ Public API::
 See README.md for an example on a user's own mesh.
 """
 import os as _os
+import sys as _sys
 
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     _os.environ.setdefault(_var, "1")
@@ -15,6 +16,8 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 # dolfinx sets RTLD_GLOBAL when imported (and leaves it set): the netCDF4
 # wheel's own HDF5 would then bind to the system HDF5 that dolfinx loads,
 # and writing a compressed file segfaults.  Loaded first, it keeps its own.
+#: True if netCDF4 was first imported after dolfinx (then writing NetCDF would crash; see solver.archive)
+NETCDF_AFTER_DOLFINX = "dolfinx" in _sys.modules and "netCDF4" not in _sys.modules
 try:
     import netCDF4 as _netCDF4  # noqa: F401
 except ImportError:  # the archive is optional for the solver itself

@@ -38,7 +38,7 @@ from typing import Dict, List
 import numpy as np
 
 from .errors import ParameterError
-from .fields import BED_X, CELL_FIELDS, METRICS, NODE_FIELDS, SURFACE_HEIGHT, TIME_SERIES
+from .fields import BED_X, CELL_FIELDS, METRICS, NODE_FIELDS, SOLVER_COSTS, SURFACE_HEIGHT, TIME_SERIES
 from .remesh import BED, FREE_SURFACE, GATE, WALL
 
 CONVENTIONS = "CF-1.11 UGRID-1.0"
@@ -137,8 +137,9 @@ def result_dataset(result, attrs=None):
         units=SURFACE_HEIGHT.units, long_name=SURFACE_HEIGHT.long_name, coordinates="snapshot_time"))
     for k, snapshot in enumerate(snaps):
         data.update(_mesh_variables(k, snapshot))
-    for name, field in METRICS.items():
-        data[name] = xr.DataArray(result.metrics[name], attrs=dict(units=field.units, long_name=field.long_name))
+    for name, field in {**METRICS, **SOLVER_COSTS}.items():
+        if name in result.metrics:
+            data[name] = xr.DataArray(result.metrics[name], attrs=dict(units=field.units, long_name=field.long_name))
     data["initial_area"] = xr.DataArray(result.initial_area, attrs=dict(units="m2", long_name="area of the initial column"))
     time_field = TIME_SERIES["time"]
     coords = dict(time=xr.DataArray(np.asarray(result.time_series["time"]), dims="time",
@@ -161,7 +162,9 @@ def result_dataset(result, attrs=None):
 def _check_hdf5_order():
     import sys
 
-    if "netCDF4" not in sys.modules and "dolfinx" in sys.modules:
+    from . import NETCDF_AFTER_DOLFINX
+
+    if NETCDF_AFTER_DOLFINX or ("netCDF4" not in sys.modules and "dolfinx" in sys.modules):
         raise RuntimeError("netCDF4 must be imported before dolfinx (import solver first): dolfinx loads the "
                            "system HDF5 globally and netCDF4's own HDF5 would crash on writing")
 

@@ -122,6 +122,7 @@ class CollapseSimulation:
         self.total_iterations = 0
         self._flow_started = False
         self._wall0 = time.perf_counter()
+        self._linear_algebra = {}
         mesh, tags = initial_mesh if initial_mesh is not None else initial_column_mesh(s, initial_polygon)
         self._setup(mesh, tags)
         self.area0 = self.area()
@@ -145,6 +146,8 @@ class CollapseSimulation:
             settings=AlgorithmSettings(r=s.r, tol=s.tol, max_iterations=s.max_iterations,
                                        min_iterations=s.min_iterations,
                                        pressure_relaxation=s.pressure_relaxation,
+                                       accelerator=s.accelerator, anderson_depth=s.anderson_depth,
+                                       warm_start=s.warm_start,
                                        velocity_scale=math.sqrt(s.g * s.h0),
                                        strain_rate_scale=math.sqrt(s.g / s.h0),
                                        stress_scale=s.rho * s.g * s.h0))
@@ -164,6 +167,7 @@ class CollapseSimulation:
             self.material_coordinates.interpolate(lambda x: x[:2])
         else:
             self._transfer_state(previous)
+            self._add_linear_algebra(previous[0])
             previous[0].destroy()
 
     def _transfer_state(self, previous):
@@ -185,6 +189,23 @@ class CollapseSimulation:
             coordinate = old.xy[order, along]
             p.set_coulomb_state(tag, np.interp(new.xy[:, along], coordinate, old.sigma_T[order]),
                                 np.interp(new.xy[:, along], coordinate, old.delta[order]))
+
+    def _add_linear_algebra(self, problem):
+        for key, value in problem.linear_algebra.items():
+            self._linear_algebra[key] = self._linear_algebra.get(key, 0) + value
+
+    def linear_algebra_costs(self):
+        """Mean factorisation and back-substitution times (s) over the run, and the cost-floor ratio
+        wall / (steps x (factorisation + back-substitution)): 1 would be one linear solve per step."""
+        totals = dict(self._linear_algebra)
+        for key, value in self.problem.linear_algebra.items():
+            totals[key] = totals.get(key, 0) + value
+        factorisation = totals["factorisation_seconds"] / max(totals["factorisations"], 1)
+        back_substitution = totals["back_substitution_seconds"] / max(totals["back_substitutions"], 1)
+        wall = time.perf_counter() - self._wall0
+        floor = max(self.k, 1) * (factorisation + back_substitution)
+        return dict(factorisation_time=factorisation, back_substitution_time=back_substitution,
+                    cost_floor_ratio=wall / floor if floor > 0 else float("nan"))
 
     def remesh(self, moved=None):
         """Remesh the current domain with the adaptive size field and transfer every state field.
@@ -457,13 +478,25 @@ class CollapseSimulation:
         return CollapseResult(s, {k: np.asarray(v) for k, v in self.series.items()}, self.snapshots,
                               self.metrics(), reason, self.area0)
 
+    def partial_result(self, cause):
+        """The run up to a failure: the time series so far, the snapshots taken and the current state.
+
+        ``stop_reason`` is ``"failed: <cause>"``; ``None`` if no step was completed.
+        """
+        if not self.series["time"]:
+            return None
+        snapshots = self.snapshots + [self.snapshot()]
+        return CollapseResult(self.scenario, {k: np.asarray(v) for k, v in self.series.items()}, snapshots,
+                              self.metrics(), f"failed: {cause}", self.area0)
+
     def metrics(self):
         s, ts = self.scenario, self.series
         return dict(
             deposit_metrics(ts["time"], ts["front_position"], ts["wall_thickness"], ts["area"], self.area0,
                             s.r0, s.front_stop_speed),
             steps=int(self.k), total_iterations=int(self.total_iterations),
-            remeshes=int(self.remesh_count), wall_time=float(time.perf_counter() - self._wall0))
+            remeshes=int(self.remesh_count), wall_time=float(time.perf_counter() - self._wall0),
+            **self.linear_algebra_costs())
 
 
 def run_collapse(scenario: Scenario, progress=None) -> CollapseResult:

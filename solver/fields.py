@@ -68,5 +68,12 @@ METRICS: Dict[str, Field] = {
     "wall_time": Field("s", "wall-clock time of the run"),
 }
 
+#: Optional scalars of one run: the cost of its linear algebra (issue: speed against error).
+SOLVER_COSTS: Dict[str, Field] = {
+    "factorisation_time": Field("s", "mean wall time of one factorisation of the step-1 operator"),
+    "back_substitution_time": Field("s", "mean wall time of one back-substitution of step 1"),
+    "cost_floor_ratio": Field("1", "wall time / (steps x (one factorisation + one back-substitution))"),
+}
+
 SURFACE_HEIGHT = Field("m", "free-surface height h(x) above the bed")
 BED_X = Field("m", "distance along the bed from the upper wall")

@@ -70,8 +70,12 @@ def claim_rows(datasets):
     return out
 
 
-def build_report(datasets, figure_dir, report_path, config_name="config"):
-    """Write the report (Markdown) with the figures of ``figure_dir`` embedded."""
+def build_report(datasets, figure_dir, report_path, config_name="config", extra_sections=()):
+    """Write the report (Markdown) with the figures of ``figure_dir`` embedded.
+
+    ``extra_sections``: Markdown texts appended before the figures (e.g. the
+    speed-against-error section of :func:`solver.speed.report_section`).
+    """
     rows = claim_rows(datasets)
     counts = {v: sum(1 for _, verdict, _ in rows if verdict == v) for v in ("pass", "fail", "not run")}
     when = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
@@ -108,6 +112,8 @@ def build_report(datasets, figure_dir, report_path, config_name="config"):
         first = reference[0] if reference and reference[0] in members else members[0]
         ordered = [first] + [m for m in members if m != first]
         lines += [f"### {title}", ""] + _metrics_table(datasets, ordered, reference=first) + [""]
+    for section in extra_sections:
+        lines += [section, ""]
     lines += ["## Figures", ""]
     for figure in FIGURES:
         png = os.path.join(figure_dir, f"{figure.name}.png")

@@ -12,8 +12,13 @@ import math
 from dataclasses import dataclass, fields
 from typing import Optional
 
+from .acceleration import ACCELERATORS, WARM_STARTS
 from .errors import ParameterError, require, require_non_negative, require_positive
 from .rheology import TABLE1, Rheology, RheologyParameters
+
+
+#: Nonlinear-solver variants (issue: speed against error); the defaults are the paper's ALG2.
+VARIANT_KEYS = ("accelerator", "anderson_depth", "warm_start")
 
 
 @dataclass(frozen=True)
@@ -41,6 +46,15 @@ class Scenario(RheologyParameters):
     (still flowing at t = 2 s for 5 and 10); 0 deg, eta = 1: 0.2306 /
     0.2218 / 0.2208 m for 20 / 60 / 120; 0 deg, mu(I): still flowing at
     1.5 s (0.51 m) for 20, 0.2802 / 0.2799 m for 60 / 120.
+
+    Solver variants (``accelerator``, ``anderson_depth``, ``warm_start``;
+    defaults: the paper's ALG2 started from the previous step): measured in
+    the speed-against-error study (``config/config.yaml: speed_vs_error``,
+    README).  ``warm_start = "extrapolated"`` starts each step from
+    ``2 z^{k-1} - z^{k-2}`` of the multipliers; ``accelerator = "anderson"``
+    mixes the iterates of a step (converges in 5 instead of 15-67 iterations
+    on the steady layer; in the collapse it keeps the mu(I) front from stopping
+    at 20 iterations per step).
     """
 
     name: str = "collapse"
@@ -80,6 +94,9 @@ class Scenario(RheologyParameters):
     max_iterations: int = 1000
     min_iterations: int = 60
     pressure_relaxation: float = 0.3
+    accelerator: str = "none"       # "none" (the paper's ALG2) or "anderson"
+    anderson_depth: int = 5
+    warm_start: str = "previous"    # "previous" (reference) or "extrapolated" from the last two steps
 
     def __post_init__(self):
         super().__post_init__()
@@ -104,6 +121,10 @@ class Scenario(RheologyParameters):
                 self.max_iterations, "must be an integer > 0")
         require(isinstance(self.min_iterations, int) and 1 <= self.min_iterations <= self.max_iterations,
                 "min_iterations", self.min_iterations, "must be an integer in [1, max_iterations]")
+        require(self.accelerator in ACCELERATORS, "accelerator", self.accelerator, f"must be one of {ACCELERATORS}")
+        require(isinstance(self.anderson_depth, int) and self.anderson_depth >= 1,
+                "anderson_depth", self.anderson_depth, "must be an integer >= 1")
+        require(self.warm_start in WARM_STARTS, "warm_start", self.warm_start, f"must be one of {WARM_STARTS}")
         if self.size_pressure is not None:
             require_positive("size_pressure", self.size_pressure)
         require_positive("r", self.r)
@@ -142,8 +163,19 @@ class Scenario(RheologyParameters):
         return cls(**values)
 
     def as_dict(self):
+        """Every setting, except the solver variants of :data:`VARIANT_KEYS` left at their reference value.
+
+        This mapping is what the pipeline passes to each job (so a changed
+        setting reruns its scenario) and what each archive stores; leaving
+        the variants out at their defaults keeps both unchanged for runs of
+        the reference algorithm made before the variants existed.
+        """
         out = dataclasses.asdict(self)
         out["snapshot_times"] = list(self.snapshot_times)
+        defaults = {f.name: f.default for f in fields(self)}
+        for key in VARIANT_KEYS:
+            if out[key] == defaults[key]:
+                del out[key]
         return out
 
     def replace(self, **changes):

@@ -50,9 +50,12 @@ import ufl
 from dolfinx import fem
 from dolfinx.fem import petsc as fem_petsc
 from petsc4py import PETSc
+from scipy import sparse
 
 from . import boundary as bc_kinds
 from . import constitutive as law
+from . import meshtools
+from .acceleration import ACCELERATORS, WARM_STARTS, AndersonAcceleration
 from .errors import ConvergenceError, ParameterError, require, require_positive
 from .rheology import Rheology
 
@@ -86,6 +89,15 @@ class AlgorithmSettings:
             rest converges: ``None`` derives them from gravity and the
             domain size ``L = sqrt(area)``: ``U = sqrt(g L)``,
             ``D = U / L``, ``S = rho g L``.
+        accelerator: ``"none"`` (the paper's ALG2, the reference) or
+            ``"anderson"``: Anderson mixing of the multipliers
+            (:mod:`solver.acceleration`), same fixed point.
+        anderson_depth: number of previous iterates of the Anderson mixing.
+        warm_start: initial multipliers of a solve: ``"previous"`` (those of
+            the last solve, the reference) or ``"extrapolated"``
+            (``2 z^{k-1} - z^{k-2}`` from the last two solves on this mesh,
+            which removes the first-order lag of the multipliers behind a
+            smoothly evolving flow when the iterations per step are few).
         raise_on_failure: raise :class:`ConvergenceError` when ``max_iterations``
             is reached; otherwise return a result flagged ``converged=False``.
         pressure_relaxation: omega in (0, 1]: step 2 evaluates kappa and
@@ -105,6 +117,9 @@ class AlgorithmSettings:
     stress_scale: Optional[float] = None
     raise_on_failure: bool = True
     pressure_relaxation: float = 1.0
+    accelerator: str = "none"
+    anderson_depth: int = 5
+    warm_start: str = "previous"
 
     def __post_init__(self):
         for key in ("r", "r_f", "velocity_scale", "strain_rate_scale", "stress_scale"):
@@ -118,6 +133,10 @@ class AlgorithmSettings:
                 "pressure_relaxation", self.pressure_relaxation, "must be in (0, 1]")
         require(isinstance(self.min_iterations, int) and 1 <= self.min_iterations <= self.max_iterations,
                 "min_iterations", self.min_iterations, "must be an integer in [1, max_iterations]")
+        require(self.accelerator in ACCELERATORS, "accelerator", self.accelerator, f"must be one of {ACCELERATORS}")
+        require(isinstance(self.anderson_depth, int) and self.anderson_depth >= 1,
+                "anderson_depth", self.anderson_depth, "must be an integer >= 1")
+        require(self.warm_start in WARM_STARTS, "warm_start", self.warm_start, f"must be one of {WARM_STARTS}")
 
 
 #: Names of the convergence criteria, in the order of the residual history.
@@ -144,6 +163,7 @@ class SolveResult:
     iterations: int
     residuals: Dict[str, np.ndarray]
     wall_time: float
+    restarts: int = 0   # restarts of the Anderson mixing
 
     @property
     def final_residuals(self):
@@ -207,6 +227,7 @@ class _CoulombPart:
     sigma_T: np.ndarray = field(default=None)
     delta: np.ndarray = field(default=None)
     sigma_n: np.ndarray = field(default=None)
+    slip_matrix: object = None  # (W x V) scipy matrix of int w_t v_t ds over the part
 
 
 class ViscoplasticProblem:
@@ -269,11 +290,9 @@ class ViscoplasticProblem:
         self.gamma = fem.Function(self.Q, name="strain_rate_multiplier")
         self._D_nodes = fem.Function(self.Q)
         self._p_relaxed = None
+        self._solved_multipliers = []   # multipliers after the last two solves (warm_start)
         self._facet_override = {}
         self._p_nodes = fem.Function(self.Qs)
-        self._D_expr = fem.Expression(strain_rate_components(self.u),
-                                      self.Q.element.interpolation_points())
-        self._p_expr = fem.Expression(self.p, self.Qs.element.interpolation_points())
 
         L = np.sqrt(self._area())
         g = float(np.linalg.norm(gravity))
@@ -287,9 +306,13 @@ class ViscoplasticProblem:
         self._inv_dt = fem.Constant(mesh, PETSc.ScalarType(0.0 if dt is None else 1.0 / dt))
         self._r = fem.Constant(mesh, PETSc.ScalarType(self.r))
         self.dt = dt
+        #: counts and total wall times (s) of the linear algebra, for the cost floor
+        self.linear_algebra = dict(factorisations=0, factorisation_seconds=0.0,
+                                   back_substitutions=0, back_substitution_seconds=0.0)
         self._build_boundary_data()
         self._build_forms(body_force)
         self._build_weights()
+        self._assemble_transfer_matrices()
         self._assemble_operator()
 
     # ------------------------------------------------------------------ set-up
@@ -398,24 +421,89 @@ class ViscoplasticProblem:
         a = (rho * self._inv_dt * ufl.inner(u, v) + self._r * ufl.inner(deviatoric_strain_rate(u), Dv)
              - p * ufl.div(v) - q * ufl.div(u)) * ufl.dx
         force = rho * f if body_force is None else rho * f + body_force
-        L = (rho * self._inv_dt * ufl.inner(self.u_old, v) + ufl.inner(force, v)
-             - ufl.inner(tensor_from_components(self.sigma_dev)
-                         - self._r * tensor_from_components(self.gamma), Dv)) * ufl.dx
+        # the part of the right-hand side (31) fixed during one solve:
+        # inertia, weight, tractions
+        L_fixed = (rho * self._inv_dt * ufl.inner(self.u_old, v) + ufl.inner(force, v)) * ufl.dx
+        for tag in self._traction_tags:
+            value = self.boundary_conditions[tag].value
+            if not isinstance(value, ufl.core.expr.Expr):
+                value = fem.Constant(self.mesh, PETSc.ScalarType(tuple(np.asarray(value, float))))
+            L_fixed += ufl.inner(value, v) * ds(tag)
+        # the whole right-hand side as written in (31); the iteration applies
+        # its multiplier terms as matrices (see _assemble_transfer_matrices),
+        # and tests check both give the same vector
+        L = L_fixed - ufl.inner(tensor_from_components(self.sigma_dev)
+                                - self._r * tensor_from_components(self.gamma), Dv) * ufl.dx
+        w_V = ufl.TrialFunction(self.V)
+        slip_forms = {}
         for part in self._coulomb:
             t = 1 - part.normal_axis
             r_f = fem.Constant(self.mesh, PETSc.ScalarType(part.r_f))
             a += r_f * u[t] * v[t] * ds(part.tag)
             L += part.rhs_function[t] * v[t] * ds(part.tag)
-        for tag in self._traction_tags:
-            value = self.boundary_conditions[tag].value
-            if not isinstance(value, ufl.core.expr.Expr):
-                value = fem.Constant(self.mesh, PETSc.ScalarType(tuple(np.asarray(value, float))))
-            L += ufl.inner(value, v) * ds(tag)
-        self._a, self._L = fem.form(a), fem.form(L)
+            slip_forms[part.tag] = fem.form(w_V[t] * v[t] * ds(part.tag))
+        self._a, self._L, self._L_fixed = fem.form(a), fem.form(L), fem.form(L_fixed)
+        # (tau -> -int tau:D(v)), (r_f delta + sigma_T -> boundary term)
+        self._stress_form = fem.form(-ufl.inner(tensor_from_components(ufl.TrialFunction(self.Q)), Dv) * ufl.dx)
+        self._slip_forms = slip_forms
         vv = ufl.TestFunction(self.V)
         self._boundary_mass_forms = {
             part.tag: fem.form(vv[1 - part.normal_axis] * ds(part.tag)) for part in self._coulomb}
         self._dg_mass_form = fem.form(ufl.TestFunction(self.Qs) * ufl.dx)
+        # P1 pressure -> DG1 nodes is an injection (the same vertex of each cell)
+        qs_cells = self.Qs.dofmap.list.array.reshape(-1, 3)
+        p_cells = self.P.dofmap.list.array.reshape(-1, 3)
+        self._pressure_to_dg = np.empty(qs_cells.size, dtype=np.int64)
+        self._pressure_to_dg[qs_cells.ravel()] = p_cells.ravel()
+
+    def _assemble_transfer_matrices(self):
+        """Matrices of the multiplier terms of (31) and of ``u -> D(u)`` at the DG1 nodes (once per geometry).
+
+        ``D(u)`` of a P2 velocity is linear on each (affine) triangle, so its
+        DG1 interpolation is its L2 projection ``M^{-1} B u``; the DG1 mass
+        matrix is block diagonal, ``M_c^{-1} = (3 / A_c) (4 I - J)`` per cell.
+        ``B`` (the deviator of ``D(u)`` tested with DG1) is the transpose of
+        the stress matrix ``S`` (``-int T(tau):D(v)``) recombined node by
+        node: rows ``(xx, yy, xy)`` of ``B`` are ``(-S_xx + S_yy, -S_yy + S_xx, -S_xy) / 2``
+        of ``S^T`` (the ``xy`` column of ``S`` carries the factor 2 of ``T:D``).
+        """
+        if not hasattr(self, "_transfer_petsc"):
+            self._transfer_petsc = {}
+
+        def scipy_matrix(form):
+            A = self._transfer_petsc.get(id(form))
+            if A is None:
+                A = self._transfer_petsc[id(form)] = fem_petsc.create_matrix(form)
+            A.zeroEntries()
+            fem_petsc.assemble_matrix(A, form)
+            A.assemble()
+            indptr, indices, data = A.getValuesCSR()
+            return sparse.csr_matrix((data, indices, indptr), shape=A.getSize())
+
+        self._stress_matrix = scipy_matrix(self._stress_form)
+        for part in self._coulomb:
+            part.slip_matrix = scipy_matrix(self._slip_forms[part.tag])
+        self._stress_matrix_T = self._stress_matrix.T.tocsr()
+        if not hasattr(self, "_unit_projection"):
+            # (A_c M_c^{-1}) per cell, times the node-wise recombination: fixed by the topology
+            n = self.Qs.dofmap.index_map.size_local
+            cells = self.Qs.dofmap.list.array.reshape(-1, 3)
+            local = np.broadcast_to(3.0 * (4.0 * np.eye(3) - 1.0), (len(cells), 3, 3))
+            rows = np.repeat(cells[:, :, None], 3, axis=2).ravel()
+            cols = np.repeat(cells[:, None, :], 3, axis=1).ravel()
+            inverse_mass = sum(sparse.csr_matrix((local.ravel(), (3 * rows + k, 3 * cols + k)), shape=(3 * n, 3 * n))
+                               for k in range(3))
+            recombine = sparse.kron(sparse.identity(n),
+                                    np.array([[-0.5, 0.5, 0.0], [0.5, -0.5, 0.0], [0.0, 0.0, -0.5]]))
+            self._unit_projection = (inverse_mass @ recombine).tocsr()
+            self._dg_cell_of_node = np.empty(n, dtype=np.int64)
+            self._dg_cell_of_node[cells.ravel()] = np.repeat(np.arange(len(cells)), 3)
+        area = np.abs(meshtools.signed_areas(self.mesh))
+        self._dg_inverse_area = np.repeat(1.0 / area[self._dg_cell_of_node], 3)
+
+    def _strain_rate_at_nodes(self, x):
+        """``D(u)`` deviator at the DG1 nodes from the mixed solution vector (exact: see above)."""
+        return self._dg_inverse_area * (self._unit_projection @ (self._stress_matrix_T @ x))
 
     def _build_weights(self):
         """Lumped masses: DG1 nodes (area/3 per triangle node) and Coulomb boundary nodes."""
@@ -432,6 +520,7 @@ class ViscoplasticProblem:
             self.A0 = fem_petsc.create_matrix(self._a) if self._coulomb else None
             self.b = fem_petsc.create_vector(self._L)
             self.b_raw, self.reaction, self.x = self.b.duplicate(), self.b.duplicate(), self.b.duplicate()
+            self.b_fixed, self.lifting = self.b.duplicate(), self.b.duplicate()
             self.ksp = PETSc.KSP().create(self.mesh.comm)
             self.ksp.setType("preonly")
             self.ksp.getPC().setType("lu")
@@ -454,6 +543,16 @@ class ViscoplasticProblem:
             pc.getFactorMatrix().setMumpsIcntl(25, 0)
         self.ksp.setUp()
         self.factorisation_time = time.perf_counter() - t0
+        self.linear_algebra["factorisations"] += 1
+        self.linear_algebra["factorisation_seconds"] += self.factorisation_time
+        self._assemble_lifting()
+
+    def _assemble_lifting(self):
+        """``-A g`` of the Dirichlet data ``g`` (independent of the right-hand side, so once per operator)."""
+        with self.lifting.localForm() as loc:
+            loc.set(0.0)
+        fem_petsc.apply_lifting(self.lifting, [self._a], bcs=[self._bcs])
+        self.lifting.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
 
     # ------------------------------------------------------------- public API
     def destroy(self):
@@ -463,7 +562,10 @@ class ViscoplasticProblem:
         this each old factorisation stays in memory (measured: 4.5 MB per
         remesh on a 1 cm mesh, 20 GB after 1100 steps of the 16 deg mu(I) run).
         """
-        for name in ("ksp", "A", "A0", "b", "b_raw", "reaction", "x"):
+        for A in getattr(self, "_transfer_petsc", {}).values():
+            A.destroy()
+        self._transfer_petsc = {}
+        for name in ("ksp", "A", "A0", "b", "b_raw", "reaction", "x", "b_fixed", "lifting"):
             obj = getattr(self, name, None)
             if obj is not None:
                 obj.destroy()
@@ -485,6 +587,7 @@ class ViscoplasticProblem:
         recompilation); the operator is re-assembled and refactorised.
         """
         self._build_weights()
+        self._assemble_transfer_matrices()
         self._assemble_operator()
 
     def set_part_facets(self, tag, facets, refactorise=True):
@@ -516,6 +619,7 @@ class ViscoplasticProblem:
         """Change the data of a :class:`~solver.boundary.Velocity` part (no refactorisation)."""
         require(tag in self._velocity_functions, "tag", tag, "is not a Velocity boundary part")
         self._interpolate_velocity(self._velocity_functions[tag], value, tag)
+        self._assemble_lifting()
 
     def solve(self):
         """Run the ALG iteration from the current state; return a :class:`SolveResult`.
@@ -530,8 +634,14 @@ class ViscoplasticProblem:
         gamma = self.gamma.x.array.reshape(-1, 3)
         omega = np.sqrt(self._dg_weights.sum())
         converged, n = False, 0
+        self._assemble_fixed_rhs()
+        if s.warm_start == "extrapolated" and len(self._solved_multipliers) == 2 and self._p_relaxed is not None:
+            last, before = self._solved_multipliers
+            self._set_multiplier_vector(2.0 * last - before, weighted=False)
+        mixing = AndersonAcceleration(s.anderson_depth) if s.accelerator == "anderson" else None
         for n in range(1, s.max_iterations + 1):
             u_prev = self.u.x.array.copy()
+            z = self._multiplier_vector() if mixing is not None and self._p_relaxed is not None else None
             self._solve_stokes_step()
             D = self._D_nodes.x.array.reshape(-1, 3)
             if self._p_relaxed is None:
@@ -546,6 +656,8 @@ class ViscoplasticProblem:
             sigma += self.r * (D - gamma_new)
             gamma[:] = gamma_new
             slip = self._friction_step()
+            if z is not None:
+                self._set_multiplier_vector(mixing.update(z, self._multiplier_vector()))
 
             D_norm = self._l2(D)
             history["strain_rate"].append(
@@ -560,8 +672,10 @@ class ViscoplasticProblem:
             if n >= s.min_iterations and max(h[-1] for h in history.values()) <= s.tol:
                 converged = True
                 break
+        if self._p_relaxed is not None:
+            self._solved_multipliers = [self._multiplier_vector(weighted=False)] + self._solved_multipliers[:1]
         result = SolveResult(converged, n, {k: np.asarray(v) for k, v in history.items()},
-                             time.perf_counter() - t0)
+                             time.perf_counter() - t0, mixing.restarts if mixing is not None else 0)
         if not converged and s.raise_on_failure:
             raise ConvergenceError(
                 f"augmented Lagrangian iteration did not converge in {n} iterations "
@@ -570,16 +684,33 @@ class ViscoplasticProblem:
         return result
 
     # -------------------------------------------------------------- the steps
-    def _solve_stokes_step(self):
-        """Step 1 (31)-(32): assemble the right-hand side, back-substitute, extract u and p."""
-        with self.b_raw.localForm() as loc:
+    def _assemble_fixed_rhs(self):
+        """The right-hand side terms that stay fixed during one solve (``u^{k-1}``, weight, tractions)."""
+        with self.b_fixed.localForm() as loc:
             loc.set(0.0)
-        fem_petsc.assemble_vector(self.b_raw, self._L)
-        self.b_raw.copy(self.b)
-        fem_petsc.apply_lifting(self.b, [self._a], bcs=[self._bcs])
-        self.b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+        fem_petsc.assemble_vector(self.b_fixed, self._L_fixed)
+
+    def assembled_rhs(self):
+        """The right-hand side of (31) assembled from its UFL form (reference for the matrix version)."""
+        b = fem_petsc.create_vector(self._L)
+        fem_petsc.assemble_vector(b, self._L)
+        out = b.array.copy()
+        b.destroy()
+        return out
+
+    def _solve_stokes_step(self):
+        """Step 1 (31)-(32): the right-hand side, back-substitution, ``u``, ``p``, and ``D(u)``, ``p`` at the DG1 nodes."""
+        b_raw = self.b_raw.array
+        b_raw[:] = self.b_fixed.array
+        b_raw += self._stress_matrix @ (self.sigma_dev.x.array - self.r * self.gamma.x.array)
+        for part in self._coulomb:
+            b_raw += part.slip_matrix @ part.rhs_function.x.array
+        self.b.array[:] = b_raw + self.lifting.array
         fem_petsc.set_bc(self.b, self._bcs)
+        t0 = time.perf_counter()
         self.ksp.solve(self.b, self.x)
+        self.linear_algebra["back_substitutions"] += 1
+        self.linear_algebra["back_substitution_seconds"] += time.perf_counter() - t0
         x = self.x.array
         self.w.x.array[:] = x
         self.u.x.array[:] = x[self._V2W]
@@ -587,8 +718,8 @@ class ViscoplasticProblem:
         if not self.pressure_is_determined:
             p = p - self._mean_pressure(p)
         self.p.x.array[:] = p
-        self._D_nodes.interpolate(self._D_expr)
-        self._p_nodes.interpolate(self._p_expr)
+        self._D_nodes.x.array[:] = self._strain_rate_at_nodes(x)
+        self._p_nodes.x.array[:] = p[self._pressure_to_dg]
 
     def _mean_pressure(self, p):
         if not hasattr(self, "_p_mass"):
@@ -616,6 +747,40 @@ class ViscoplasticProblem:
             norm2 += part.lumped_mass @ part.sigma_T ** 2
             length += part.lumped_mass.sum()
         return np.sqrt(change2) / (np.sqrt(norm2) + self.stress_scale * np.sqrt(length))
+
+    def _multiplier_weights(self):
+        """Weights that make the multiplier vector's Euclidean norm an L2 norm in Pa m."""
+        if getattr(self, "_weights_of", None) is not self._dg_weights:
+            w = np.sqrt(self._dg_weights)
+            tensor = (w[:, None] * np.array([1.0, 1.0, np.sqrt(2.0)])[None]).ravel()
+            parts = [np.sqrt(part.lumped_mass) for part in self._coulomb]
+            self._weights = np.concatenate([tensor, tensor] + [x for x in parts for _ in (0, 1)] + [w])
+            self._weights_of = self._dg_weights
+        return self._weights
+
+    def _multiplier_vector(self, weighted=True):
+        """``(sigma', r gamma, [sigma_T, r_f delta] per Coulomb part, p_bar)``, weighted (see :mod:`solver.acceleration`)."""
+        pieces = [self.sigma_dev.x.array, self.r * self.gamma.x.array]
+        for part in self._coulomb:
+            pieces += [part.sigma_T, part.r_f * part.delta]
+        pieces.append(self._p_relaxed)
+        z = np.concatenate(pieces)
+        return z * self._multiplier_weights() if weighted else z
+
+    def _set_multiplier_vector(self, z, weighted=True):
+        if weighted:
+            z = z / self._multiplier_weights()
+        n = len(self.sigma_dev.x.array)
+        self.sigma_dev.x.array[:] = z[:n]
+        self.gamma.x.array[:] = z[n:2 * n] / self.r
+        offset = 2 * n
+        for part in self._coulomb:
+            m = len(part.sigma_T)
+            part.sigma_T = z[offset:offset + m].copy()
+            part.delta = z[offset + m:offset + 2 * m] / part.r_f
+            part.rhs_function.x.array[part.tangent_v_dofs] = part.r_f * part.delta + part.sigma_T
+            offset += 2 * m
+        self._p_relaxed[:] = z[offset:]
 
     def _l2(self, A):
         """L2 norm over the domain of ``||A||`` for DG1 nodal tensors (lumped quadrature)."""

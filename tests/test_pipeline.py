@@ -151,6 +151,27 @@ def test_report_gives_every_claim_a_verdict(workdir):
         assert f"]({figure.name}.png)" in text
 
 
+def test_speed_against_error_table_figure_and_report_section(workdir):
+    """One row per (run, sweep membership); the reference has zero error; every error is finite; in the report."""
+    sweep = quick_scenarios()["speed_vs_error"]
+    table = pd.read_csv(workdir / "results/speed_vs_error/table.csv")
+    assert len(table) == sum(len(levels) for levels in sweep["sweeps"].values())
+    assert table["run"].nunique() == 5                      # the base level is shared by two sweeps
+    reference = table[table["reference"]]
+    assert set(reference["sweep"]) == {"mesh"} and (reference["runout_error"] == 0).all()
+    assert (reference["h_min"] == sweep["sweeps"]["mesh"][-1]["h_min"]).all()
+    assert not table["failed"].any()
+    for column in ("runout_error", "final_height_error", "stop_time_error", "profile_error", "cost_floor_ratio"):
+        assert np.isfinite(table[column]).all() and (table[column] >= 0).all(), column
+    assert (table["cost_floor_ratio"] > 1).all()            # never cheaper than one linear solve per step
+    dataset = xr.open_dataset(workdir / "results/speed_vs_error/table.nc")
+    assert dataset["runout_error"].attrs["long_name"].startswith("relative error of the runout")
+    assert png_ok(workdir / "paper_figures/speed_vs_error.png")
+    text = (workdir / "paper_figures/REPORT.md").read_text()
+    assert "## Speed against error" in text and "](speed_vs_error.png)" in text
+    assert "Least costly run with the runout within 1 % of the reference (other than the reference)" in text
+
+
 def test_verification_layers_table(workdir):
     table = pd.read_csv(workdir / "results/verification/layers.csv")
     assert list(table["case"]) == ["drucker_prager", "bagnold", "bingham"]

@@ -40,3 +40,45 @@ rule benchmark_collapse_paper:
     shell:
         "OMP_NUM_THREADS={threads} python benchmarks/collapse_paper.py --law {wildcards.law} "
         "--out {output} > {log} 2>&1"
+
+
+rule profile_collapse:
+    """cProfile of a whole collapse run (release to rest): time by category, linear algebra against the rest."""
+    output:
+        "results/benchmarks/profile_{law}.json",
+    wildcard_constraints:
+        law="constant|mu_i",
+    log:
+        "logs/profile_collapse_{law}.log",
+    benchmark:
+        "results/benchmarks/benchmark_profile_{law}.tsv"
+    conda:
+        "../envs/study.yaml"
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=60,
+    shell:
+        "OMP_NUM_THREADS={threads} python benchmarks/profile_collapse.py --law {wildcards.law} --h-min 0.0033 "
+        "--h-max 0.01 --t-max 2.0 --out {output} > {log} 2>&1"
+
+
+rule benchmark_nonlinear_solvers:
+    """Plain against Anderson-accelerated ALG2 on the same time steps of the collapse (iterations, wall, answer)."""
+    output:
+        "results/benchmarks/nonlinear_solvers_{law}.csv",
+    wildcard_constraints:
+        law="constant|mu_i",
+    log:
+        "logs/benchmark_nonlinear_solvers_{law}.log",
+    benchmark:
+        "results/benchmarks/benchmark_nonlinear_solvers_{law}.tsv"
+    conda:
+        "../envs/study.yaml"
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=60,
+    shell:
+        "OMP_NUM_THREADS={threads} python benchmarks/nonlinear_solvers.py --law {wildcards.law} --out {output} "
+        "> {log} 2>&1"

@@ -35,6 +35,13 @@ def scenario_json(wildcards):
     return json.dumps(SCENARIOS[wildcards.scenario].as_dict(), sort_keys=True)
 
 
+from solver.speed import sweep_runs  # noqa: E402
+
+try:
+    SWEEP_RUNS, _ = sweep_runs(config["speed_vs_error"]) if "speed_vs_error" in config else ({}, {})
+except ParameterError as err:
+    raise WorkflowError(f"invalid configuration, nothing was run: {err}")
+
 from solver.paper import FIGURES, runs_of  # noqa: E402
 
 #: figure name -> {role: scenario}, for the figures whose runs are in the config (solver/paper.py)
@@ -49,3 +56,4 @@ def figure_runs(wildcards):
 
 wildcard_constraints:
     scenario="|".join(SCENARIOS),
+    run="|".join(SWEEP_RUNS) or "no_sweep_run",

@@ -54,8 +54,11 @@ rule reproduction_report:
         nc=expand("results/{scenario}/collapse.nc", scenario=SCENARIOS),
         figures=expand("paper_figures/{figure}.png", figure=PAPER_FIGURES),
         deposits="paper_figures/deposits.png",
+        sections=["results/speed_vs_error/section.md"] if SWEEP_RUNS else [],
     output:
         report="paper_figures/REPORT.md",
+    params:
+        sections=lambda wildcards, input: " ".join(f"--section {path}" for path in input.sections),
     log:
         "logs/reproduction_report.log",
     benchmark:
@@ -67,4 +70,5 @@ rule reproduction_report:
         mem_mb=3000,
         runtime=10,
     shell:
-        "python workflow/scripts/report.py --figures paper_figures --out {output.report} {input.nc} > {log} 2>&1"
+        "python workflow/scripts/report.py --figures paper_figures --out {output.report} "
+        "{params.sections} {input.nc} > {log} 2>&1"

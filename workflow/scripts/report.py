@@ -16,13 +16,20 @@ def main(argv=None):
     parser.add_argument("--figures", required=True, help="folder of the figNN_*.png files")
     parser.add_argument("--out", required=True)
     parser.add_argument("--config-name", default="config")
+    parser.add_argument("--section", action="append", default=[],
+                        help="Markdown file appended as a section (e.g. results/speed_vs_error/section.md)")
     args = parser.parse_args(argv)
     try:
         datasets = open_results(args.results)
     except ArchiveError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
-    counts = build_report(datasets, args.figures, args.out, args.config_name)
+    try:
+        sections = [open(path).read() for path in args.section]
+    except OSError as err:
+        print(f"error: --section: {err}", file=sys.stderr)
+        return 2
+    counts = build_report(datasets, args.figures, args.out, args.config_name, sections)
     print(f"wrote {args.out}: " + ", ".join(f"{v} {k}" for k, v in counts.items()))
     return 0
 

@@ -35,6 +35,9 @@ def main(argv=None):
     parser.add_argument("--mesh", help="initial mesh (.msh from mesh_column.py); default: mesh the column here")
     parser.add_argument("--out", required=True, help="NetCDF file to write")
     parser.add_argument("--progress-every", type=float, default=10.0, help="seconds between progress lines")
+    parser.add_argument("--keep-failed", action="store_true",
+                        help="if the run fails, archive what it produced (stop_reason 'failed: ...') and exit 0; "
+                             "used by sweeps, where a failing setting is a result")
     args = parser.parse_args(argv)
     try:
         scenario = scenario_from_arguments(args)
@@ -50,7 +53,13 @@ def main(argv=None):
         result = simulation.run()
     except SimulationError as err:
         print(f"error: {err}", file=sys.stderr)
-        return 1
+        partial = simulation.partial_result(str(err)) if args.keep_failed else None
+        if partial is None:
+            return 1
+        write_result(partial, args.out)
+        print(f"[{scenario.name}] archived the failed run up to t = {simulation.t:.4f} s -> {args.out}",
+              file=sys.stderr)
+        return 0
     write_result(result, args.out)
     m = result.metrics
     print(f"[{scenario.name}] {result.stop_reason}: r_f = {m['runout']:.4f} m, h_f = {m['final_height']:.4f} m, "

@@ -1,0 +1,102 @@
+"""Benchmark: plain ALG2 against Anderson-accelerated ALG2 on the same time steps of the collapse.
+
+The collapse (theta = 0, gate, paper settings unless changed) is run with the
+reference solver to each of a few times; the state there is saved, and the
+next step is solved from it by each variant down to a tolerance.  Reported
+per variant: iterations, wall time, and the difference of the answer from the
+plain solve at the same tolerance (max |u - u_plain| / max |u|).  On the
+steady Drucker–Prager layer the same comparison is exact (tests/test_speed.py).
+
+Usage: python benchmarks/nonlinear_solvers.py [--law constant|mu_i] [--h-min 0.0033 --h-max 0.01]
+       [--times 0.05 0.15 0.3] [--tol 1e-4] [--out FILE.csv]
+"""
+import argparse
+import os
+import sys
+import time
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+from solver.collapse import CollapseSimulation  # noqa: E402
+from solver.scenario import Scenario  # noqa: E402
+
+VARIANTS = [("plain ALG2", dict(accelerator="none")),
+            ("Anderson m=3", dict(accelerator="anderson", anderson_depth=3)),
+            ("Anderson m=5", dict(accelerator="anderson", anderson_depth=5)),
+            ("Anderson m=10", dict(accelerator="anderson", anderson_depth=10))]
+
+
+def saved_state(p):
+    return (p.sigma_dev.x.array.copy(), p.gamma.x.array.copy(), p.u.x.array.copy(), p._p_relaxed.copy(),
+            {tag: (c.sigma_T, c.delta) for tag, c in p.coulomb_state().items()})
+
+
+def restore(p, state):
+    sigma, gamma, u, p_bar, parts = state
+    p.sigma_dev.x.array[:] = sigma
+    p.gamma.x.array[:] = gamma
+    p.u.x.array[:] = u
+    p._p_relaxed[:] = p_bar
+    for tag, (sigma_T, delta) in parts.items():
+        p.set_coulomb_state(tag, sigma_T, delta)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--law", default="constant", choices=["constant", "mu_i"])
+    parser.add_argument("--h-min", type=float, default=0.0033)
+    parser.add_argument("--h-max", type=float, default=0.01)
+    parser.add_argument("--times", type=float, nargs="+", default=[0.05, 0.15, 0.3])
+    parser.add_argument("--tol", type=float, nargs="+", default=[1e-3, 1e-4])
+    parser.add_argument("--max-iterations", type=int, default=2000)
+    parser.add_argument("--out", default="results/benchmarks/nonlinear_solvers.csv")
+    args = parser.parse_args(argv)
+    scenario = Scenario(name=f"nonlinear_{args.law}", law=args.law, eta=1.0, h_min=args.h_min, h_max=args.h_max,
+                        t_max=max(args.times) + 0.01, snapshot_times=())
+    simulation = CollapseSimulation(scenario)
+    rows = []
+    for t in sorted(args.times):
+        # (a problem just rebuilt by remeshing has not been solved yet: step on to one that has)
+        while simulation.t < t - 0.5 * scenario.dt or simulation.problem._p_relaxed is None:
+            simulation.step()
+        p = simulation.problem
+        p.update_geometry()
+        simulation._operator_stale = True
+        state = saved_state(p)
+        settings = p.settings
+        saved = (settings.accelerator, settings.anderson_depth, settings.tol, settings.min_iterations,
+                 settings.max_iterations, settings.raise_on_failure)
+        for tol in args.tol:
+            plain_u = None
+            for label, changes in VARIANTS:
+                restore(p, state)
+                for key, value in changes.items():
+                    setattr(settings, key, value)
+                settings.tol, settings.min_iterations = tol, 1
+                settings.max_iterations, settings.raise_on_failure = args.max_iterations, False
+                t0 = time.perf_counter()
+                result = p.solve()
+                wall = time.perf_counter() - t0
+                u = p.u.x.array.copy()
+                plain_u = u if plain_u is None else plain_u
+                rows.append(dict(law=args.law, time=round(simulation.t, 6), tol=tol, variant=label,
+                                 iterations=result.iterations, converged=result.converged, restarts=result.restarts,
+                                 wall_time_s=wall, ms_per_iteration=1e3 * wall / result.iterations,
+                                 difference_from_plain=float(np.abs(u - plain_u).max() / np.abs(plain_u).max())))
+                print(rows[-1], flush=True)
+        restore(p, state)
+        (settings.accelerator, settings.anderson_depth, settings.tol, settings.min_iterations,
+         settings.max_iterations, settings.raise_on_failure) = saved
+    import pandas as pd
+
+    table = pd.DataFrame(rows)
+    os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
+    table.to_csv(args.out + ".part", index=False)
+    os.replace(args.out + ".part", args.out)
+    print(table.to_markdown(index=False) if hasattr(table, "to_markdown") else table.to_string(index=False))
+
+
+if __name__ == "__main__":
+    main()

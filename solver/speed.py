@@ -1,0 +1,290 @@
+"""Speed against error: the sweep of numerical settings, the error table, the figure and the report section.
+
+The config section ``speed_vs_error`` names base cases (scenario entries, e.g.
+constant eta = 1 and mu(I) at theta = 0), settings shared by every run
+(``base``), and sweeps: each an ordered list of levels, coarse to fine, that
+override the base (mesh size, time step, ALG iterations, solver variant).
+A run is one case with the base and one level; runs with the same settings
+are one run, named after its settings.
+
+Errors are taken against the reference of each case, the finest level of the
+``reference`` sweep (the mesh sweep), whose own error is estimated by
+Richardson extrapolation from its last three levels:
+``p = ln(|f1 - f2| / |f2 - f3|) / ln(q)`` with ``q`` the refinement ratio of
+h_min, ``f* = f3 + (f3 - f2) / (q^p - 1)``, estimated error ``|f* - f3|``.
+"""
+from __future__ import annotations
+
+import math
+from typing import Dict, List
+
+import numpy as np
+
+from .archive import scenario_of
+from .report import cell
+from .errors import ParameterError
+from .study import _scenario
+
+#: The error measures of one run against its case's reference: name -> (column, long name, units)
+ERRORS = {
+    "runout": ("runout_error", "relative error of the runout r_f", "1"),
+    "final_height": ("final_height_error", "relative error of the final height h_f", "1"),
+    "front_stop_time": ("stop_time_error", "relative error of the stop time t_f", "1"),
+    "profile": ("profile_error", "L1 error of the final surface h(x) over the bed, relative to the deposit area", "1"),
+}
+
+
+def _label(value, unit_scale, unit):
+    return f"{value * unit_scale:g}".replace(".", "p") + unit
+
+
+#: Settings named in a run's name when they differ from the :class:`~solver.scenario.Scenario` defaults
+#: (mesh size, time step and minimum iterations are always named).
+NAMED_SETTINGS = {"tol": "tol", "max_iterations": "max", "r": "r", "pressure_relaxation": "omega",
+                  "accelerator": "", "anderson_depth": "depth", "warm_start": "", "remesh_every": "remesh",
+                  "remesh_quality": "quality", "size_speed": "usize"}
+
+
+def run_name(case, scenario):
+    """Name of a run from its case and its numerical settings (identical settings, identical name)."""
+    from dataclasses import fields
+
+    defaults = {f.name: f.default for f in fields(scenario)}
+    name = (f"{case}_h{_label(scenario.h_min, 1e3, 'mm')}-{_label(scenario.h_max, 1e3, 'mm')}"
+            f"_dt{_label(scenario.dt, 1e3, 'ms')}_it{scenario.min_iterations}")
+    for key, short in NAMED_SETTINGS.items():
+        value = getattr(scenario, key)
+        if value != defaults[key]:
+            name += f"_{short}{value:g}" if isinstance(value, (int, float)) else f"_{short}{value}"
+    return name.replace(".", "p")
+
+
+def sweep_runs(section, source="config: speed_vs_error"):
+    """``(runs, membership)``: ``{run name: Scenario}`` and ``{run name: [(case, sweep, level index)]}``."""
+    if not isinstance(section, dict):
+        raise ParameterError(source, section, "must be a mapping with cases, base and sweeps")
+    for key in ("cases", "sweeps", "reference"):
+        if key not in section:
+            raise ParameterError(f"{source}: {key}", None, "is required")
+    cases, sweeps, base = section["cases"], section["sweeps"], section.get("base") or {}
+    if section["reference"] not in sweeps:
+        raise ParameterError(f"{source}: reference", section["reference"], f"must be one of the sweeps {list(sweeps)}")
+    runs, membership = {}, {}
+    for case, entries in cases.items():
+        for sweep, levels in sweeps.items():
+            if not isinstance(levels, list) or not levels:
+                raise ParameterError(f"{source}: sweeps: {sweep}", levels, "must be a non-empty list of settings")
+            for index, level in enumerate(levels):
+                settings = {**(entries or {}), **base, **level, "snapshot_times": []}
+                scenario = _scenario(source, f"{case}/{sweep}[{index}]", settings)
+                name = run_name(case, scenario)
+                scenario = scenario.replace(name=name)
+                if name in runs and runs[name] != scenario:
+                    raise ParameterError(f"{source}: sweeps: {sweep}[{index}]", level,
+                                         f"gives run '{name}' with settings different from another run of that "
+                                         "name: a setting that is swept must be in solver.speed.NAMED_SETTINGS")
+                runs[name] = scenario
+                membership.setdefault(name, []).append((case, sweep, index))
+    return runs, membership
+
+
+def reference_runs(section, membership):
+    """``{case: [run names of the reference sweep, coarse to fine]}``."""
+    sweep = section["reference"]
+    out = {}
+    for name, roles in membership.items():
+        for case, s, index in roles:
+            if s == sweep:
+                out.setdefault(case, []).append((index, name))
+    return {case: [name for _, name in sorted(levels)] for case, levels in out.items()}
+
+
+def richardson(values, ratio):
+    """``(observed order, extrapolated value, error estimate of the last value)`` from three levels.
+
+    Without a monotone sequence the order is undefined (nan) and the
+    estimate falls back to the last difference ``|f3 - f2|``.
+    """
+    f1, f2, f3 = values[-3:]
+    d1, d2 = f2 - f1, f3 - f2
+    if d1 * d2 <= 0 or d2 == 0 or abs(d2) >= abs(d1):
+        return float("nan"), float(f3), abs(d2)
+    order = math.log(abs(d1) / abs(d2)) / math.log(ratio)
+    extrapolated = f3 + d2 / (ratio ** order - 1.0)
+    return order, extrapolated, abs(extrapolated - f3)
+
+
+def _final_profile(ds):
+    return ds["x"].values, ds["surface_height"].values[-1]
+
+
+def speed_table(datasets, section, membership) -> List[Dict]:
+    """One row per (run, sweep membership) with its cost and its errors against the case's reference."""
+    references = reference_runs(section, membership)
+    rows = []
+    for case, levels in references.items():
+        ref = datasets[levels[-1]]
+        x, h_ref = _final_profile(ref)
+        area = float(np.trapz(h_ref, x))
+        for name, ds in datasets.items():
+            for role_case, sweep, index in membership[name]:
+                if role_case != case:
+                    continue
+                s = scenario_of(ds)
+                row = dict(case=case, sweep=sweep, level=index, run=name, h_min=s.h_min, h_max=s.h_max, dt=s.dt,
+                           min_iterations=s.min_iterations, tol=s.tol, accelerator=s.accelerator,
+                           wall_time=float(ds["wall_time"]), steps=int(ds["steps"]),
+                           total_iterations=int(ds["total_iterations"]),
+                           iterations_per_step=float(ds["total_iterations"]) / max(int(ds["steps"]), 1),
+                           cost_floor_ratio=float(ds["cost_floor_ratio"]) if "cost_floor_ratio" in ds else float("nan"),
+                           runout=float(ds["runout"]), final_height=float(ds["final_height"]),
+                           front_stop_time=float(ds["front_stop_time"]), end_time=float(ds["end_time"]),
+                           stop_reason=ds.attrs.get("stop_reason", ""), reference=name == levels[-1])
+                row["failed"] = row["stop_reason"].startswith("failed")
+                for metric in ("runout", "final_height", "front_stop_time"):
+                    column = ERRORS[metric][0]
+                    reference_value = float(ref[metric])
+                    row[column] = (float("nan") if row["failed"] else
+                                   abs(row[metric] - reference_value) / abs(reference_value))
+                x_run, h_run = _final_profile(ds)
+                h_run = np.interp(x, x_run, h_run)
+                row["profile_error"] = (float("nan") if row["failed"] else
+                                        float(np.trapz(np.abs(h_run - h_ref), x)) / area)
+                rows.append(row)
+    return rows
+
+
+def reference_estimates(datasets, section, membership):
+    """``{case: {metric: (order, extrapolated, relative error estimate)}}`` of each case's reference."""
+    out = {}
+    for case, levels in reference_runs(section, membership).items():
+        if len(levels) < 3:
+            continue
+        h = [scenario_of(datasets[name]).h_min for name in levels]
+        ratio = h[-2] / h[-1]
+        out[case] = {}
+        for metric in ("runout", "final_height", "front_stop_time"):
+            values = [float(datasets[name][metric]) for name in levels]
+            order, extrapolated, error = richardson(values, ratio)
+            out[case][metric] = (order, extrapolated, error / abs(values[-1]))
+    return out
+
+
+def pareto_front(rows, error="runout_error"):
+    """Runs not beaten in both wall time and error by another run of the same case (sorted by wall time)."""
+    unique = {row["run"]: row for row in rows if np.isfinite(row[error])}.values()
+    front, best = [], math.inf
+    for row in sorted(unique, key=lambda r: (r["wall_time"], r[error])):
+        if row[error] < best:
+            front.append(row)
+            best = row[error]
+    return front
+
+
+def cheapest_within(rows, tolerance=0.01, error="runout_error"):
+    """The least costly run of a case, other than its reference, whose error is at most ``tolerance`` (or None)."""
+    good = [row for row in rows if row[error] <= tolerance and not row.get("reference", False)]
+    return min(good, key=lambda r: r["wall_time"]) if good else None
+
+
+def figure(rows, estimates, path, dpi=150):
+    """Error against wall time, log-log: one curve per sweep, one row of panels per case, Pareto front in black."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .plots import save
+
+    cases = sorted({row["case"] for row in rows})
+    measures = [("runout_error", "runout error |r_f - r_ref| / r_ref"),
+                ("profile_error", "deposit error ||h - h_ref||_1 / deposit area")]
+    fig, axes = plt.subplots(len(cases), len(measures), figsize=(11, 4.2 * len(cases)), squeeze=False)
+    for i, case in enumerate(cases):
+        case_rows = [row for row in rows if row["case"] == case]
+        others = [row for row in case_rows if not row["reference"]]
+        ref = next(row for row in case_rows if row["reference"])
+        for j, (measure, label) in enumerate(measures):
+            ax = axes[i, j]
+            finite = [r[measure] for r in others if np.isfinite(r[measure]) and r[measure] > 0]
+            floor = min(finite + [1e-3]) / 3
+            for sweep in dict.fromkeys(row["sweep"] for row in others):
+                pts = sorted((r for r in others if r["sweep"] == sweep and not r["failed"]),
+                             key=lambda r: r["level"])
+                ax.plot([r["wall_time"] for r in pts], [max(r[measure], floor) for r in pts], "o-", label=sweep,
+                        alpha=0.8)
+            failed = [r for r in others if r["failed"]]
+            if failed:
+                top = max(finite + [0.01]) * 2
+                ax.plot([r["wall_time"] for r in failed], [top] * len(failed), "rx", ms=9,
+                        label="failed run (at its wall time)")
+            front = pareto_front(others, measure)
+            ax.step([r["wall_time"] for r in front], [max(r[measure], floor) for r in front], "k-", where="post",
+                    lw=2.5, alpha=0.3, label="Pareto front")
+            estimate, text = floor, "reference (its own error unknown)"
+            if measure == "runout_error" and case in estimates and estimates[case]["runout"][2] > 0:
+                order, _, estimate = estimates[case]["runout"]
+                text = f"reference, at its Richardson error estimate (order {order:.2g})"
+            ax.plot([ref["wall_time"]], [estimate], "k*", ms=14, label=text)
+            ax.axhline(0.01, color="red", ls=":", lw=1, label="1 %")
+            ax.set_xscale("log")
+            ax.set_yscale("log")
+            ax.set_xlabel("wall time of the run (s, one core)")
+            ax.set_ylabel(label)
+            ax.set_title(f"{case}", fontsize=10)
+            ax.grid(True, which="both", alpha=0.3)
+            ax.legend(fontsize=7)
+    fig.suptitle("Speed against error: each sweep changes one setting of the base run", fontsize=12)
+    fig.tight_layout()
+    save(fig, path, dpi)
+
+
+def _pct(value):
+    return "n/a" if value is None or not np.isfinite(value) else f"{100 * value:.2f} %"
+
+
+def report_section(rows, estimates, figure_path=None):
+    """Markdown section of the reproduction report."""
+    lines = ["## Speed against error", "",
+             "Each run changes one setting of the base run (sweeps: coarse to fine); errors are against the finest "
+             "level of the mesh sweep of each case, whose own error is estimated by Richardson extrapolation from "
+             "the three finest mesh levels. Wall times on one core of the study machine (noisy: shared cores).", ""]
+    if figure_path:
+        lines += [f"![speed against error]({figure_path})", ""]
+    for case in sorted({row["case"] for row in rows}):
+        case_rows = [row for row in rows if row["case"] == case]
+        ref = next(row for row in case_rows if row["reference"])
+        lines.append(f"### {case}")
+        lines.append("")
+        if case in estimates:
+            parts = [f"{metric} {_pct(err)} (observed order {order:.2f})" if np.isfinite(order) else
+                     f"{metric} {_pct(err)} (no monotone convergence: last difference)"
+                     for metric, (order, _, err) in estimates[case].items()]
+            lines.append(f"Reference `{ref['run']}`: r_f = {ref['runout']:.4f} m, wall {ref['wall_time']:.0f} s; "
+                         "its estimated error: " + ", ".join(parts) + ".")
+        best = cheapest_within(case_rows)
+        lines.append("")
+        lines.append("Least costly run with the runout within 1 % of the reference (other than the reference): " + (
+            f"`{best['run']}` ({best['wall_time']:.3g} s, runout error {_pct(best['runout_error'])}, "
+            f"deposit error {_pct(best['profile_error'])})." if best else "none."))
+        paper = [r for r in case_rows if math.isclose(r["h_min"], 0.0033) and math.isclose(r["h_max"], 0.01)
+                 and math.isclose(r["dt"], 1e-3) and r["accelerator"] == "none" and r["min_iterations"] == 60]
+        if paper:
+            p = paper[0]
+            lines.append(f"The paper's settings (h 3.3 mm-1 cm, dt 1 ms; 60 ALG iterations per step): "
+                         f"{p['wall_time']:.0f} s, {p['steps']} steps, {p['iterations_per_step']:.0f} iterations "
+                         f"per step, wall / (steps x (factorisation + solve)) = {p['cost_floor_ratio']:.1f}.")
+        lines += ["", "| sweep | run | wall (s) | steps | its/step | floor ratio | r_f (m) | r_f error | h_f error "
+                      "| t_f error | deposit error | stop |", "|" + "---|" * 12]
+        for r in sorted(case_rows, key=lambda r: (r["sweep"], r["level"])):
+            if r["failed"]:
+                lines.append(f"| {r['sweep']} | `{r['run']}` | {r['wall_time']:.0f} | {r['steps']} | "
+                             f"{r['iterations_per_step']:.1f} | {r['cost_floor_ratio']:.1f} | - | - | - | - | - | "
+                             f"{cell(r['stop_reason'])} |")
+                continue
+            lines.append(f"| {r['sweep']} | `{r['run']}` | {r['wall_time']:.3g} | {r['steps']} | "
+                         f"{r['iterations_per_step']:.1f} | {r['cost_floor_ratio']:.1f} | {r['runout']:.4f} | "
+                         f"{_pct(r['runout_error'])} | {_pct(r['final_height_error'])} | {_pct(r['stop_time_error'])} | "
+                         f"{_pct(r['profile_error'])} | {r['stop_reason'].split(' (')[0]} |")
+        lines.append("")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,156 @@
+"""The speed-against-error machinery: the matrix form of the ALG right-hand side, Anderson mixing, the sweep."""
+import math
+
+import numpy as np
+
+import solver  # noqa: F401  (netCDF4 before dolfinx: see solver/__init__.py)
+import pytest
+import ufl
+from dolfinx import fem
+
+from solver import AlgorithmSettings, Rheology, exact
+from solver.acceleration import AndersonAcceleration
+from solver.collapse import CollapseSimulation
+from solver.errors import ParameterError
+from solver.layers import uniform_layer_problem
+from solver.scenario import Scenario
+from solver import speed
+from solver.viscoplastic import strain_rate_components
+
+
+@pytest.mark.verification
+def test_matrix_right_hand_side_and_strain_rate_equal_the_forms():
+    """The iteration applies (31)'s multiplier terms and u -> D(u) as matrices: equal to the UFL forms to round-off."""
+    s = Scenario(name="c", law="mu_i", h_min=0.01, h_max=0.02, dt=2e-3, t_max=0.02, snapshot_times=())
+    sim = CollapseSimulation(s)
+    for _ in range(5):
+        sim.step()
+    p = sim.problem
+    p.update_geometry()
+    p.sigma_dev.x.array[:] += np.random.default_rng(0).normal(0, 50, p.sigma_dev.x.array.shape)
+    p._assemble_fixed_rhs()
+    p._solve_stokes_step()
+    reference = p.assembled_rhs()
+    assert np.abs(p.b_raw.array - reference).max() <= 1e-12 * np.abs(reference).max()
+    D = fem.Function(p.Q)
+    D.interpolate(fem.Expression(strain_rate_components(p.u), p.Q.element.interpolation_points()))
+    assert np.abs(D.x.array - p._D_nodes.x.array).max() <= 1e-12 * np.abs(D.x.array).max()
+    P = fem.Function(p.Qs)
+    P.interpolate(fem.Expression(p.p, p.Qs.element.interpolation_points()))
+    assert np.abs(P.x.array - p._p_nodes.x.array).max() <= 1e-12 * np.abs(P.x.array).max()
+
+
+@pytest.mark.verification
+@pytest.mark.parametrize("r", [1.0, 10.0])
+def test_anderson_reaches_the_exact_drucker_prager_layer_in_fewer_iterations(r):
+    """Same fixed point (the exact layer velocity within 1e-5), at most a third of the plain ALG2 iterations."""
+    H, theta, rho, g, eta = 0.1, 30.0, 1550.0, 9.81, 1.0
+    results = {}
+    for accelerator in ("none", "anderson"):
+        p = uniform_layer_problem(Rheology(law="constant", eta=eta, mu_s=0.48), theta, H, 8, 16,
+                                  AlgorithmSettings(r=r, tol=1e-6, accelerator=accelerator), length=H / 2,
+                                  rho=rho, g=g)
+        result = p.solve()
+        xy = p.V.tabulate_dof_coordinates()[:, :2]
+        u_exact = exact.drucker_prager_layer(xy[:, 1], H, np.deg2rad(theta), rho, g, eta, 0.48)
+        error = np.abs(p.u.x.array.reshape(-1, 2)[:, 0] - u_exact).max() / u_exact.max()
+        results[accelerator] = (result.iterations, error)
+        assert error < 1e-5, (accelerator, error)
+    assert results["anderson"][0] <= results["none"][0] / 3, results
+
+
+@pytest.mark.unit
+def test_anderson_solves_a_slow_linear_contraction_like_gmres():
+    """On z = A z + b with spectral radius 0.99 (plain iteration: ~2000 steps to 1e-9), depth >= dim converges at once."""
+    rng = np.random.default_rng(1)
+    Q, _ = np.linalg.qr(rng.normal(size=(6, 6)))
+    A = Q @ np.diag([0.99, 0.9, 0.5, -0.3, 0.1, 0.0]) @ Q.T
+    b = rng.normal(size=6)
+    z_star = np.linalg.solve(np.eye(6) - A, b)
+    mixing, z = AndersonAcceleration(depth=6), np.zeros(6)
+    for n in range(1, 30):
+        z = mixing.update(z, A @ z + b)
+        if np.linalg.norm(z - z_star) < 1e-9 * np.linalg.norm(z_star):
+            break
+    assert n <= 9, n
+
+
+@pytest.mark.unit
+def test_anderson_rejects_a_bad_depth():
+    with pytest.raises(ParameterError, match="anderson_depth"):
+        AndersonAcceleration(depth=0)
+    with pytest.raises(ParameterError, match="accelerator"):
+        Scenario(accelerator="fista")
+
+
+@pytest.mark.unit
+def test_richardson_recovers_order_and_limit():
+    h = np.array([4.0, 2.0, 1.0]) * 1e-3
+    order, limit, error = speed.richardson(list(0.25 + 3e3 * h ** 2), 2.0)
+    assert order == pytest.approx(2.0, abs=1e-9)
+    assert limit == pytest.approx(0.25, abs=1e-12)
+    assert error == pytest.approx(3e3 * 1e-6, rel=1e-9)
+    order, limit, error = speed.richardson([1.0, 1.1, 1.05], 2.0)   # not monotone
+    assert math.isnan(order) and limit == 1.05 and error == pytest.approx(0.05)
+
+
+SECTION = dict(cases={"eta1": {"law": "constant", "eta": 1.0}}, base={"h_min": 0.02, "h_max": 0.04, "t_max": 0.1},
+               reference="mesh", sweeps={"mesh": [{"h_min": 0.03, "h_max": 0.06}, {"h_min": 0.02, "h_max": 0.04}],
+                                         "iterations": [{"min_iterations": 10}, {"min_iterations": 60}]})
+
+
+@pytest.mark.unit
+def test_sweep_runs_share_identical_settings():
+    runs, membership = speed.sweep_runs(SECTION)
+    # the base level of the mesh sweep and min_iterations 60 are one run
+    assert len(runs) == 3, sorted(runs)
+    shared = "eta1_h20mm-40mm_dt1ms_it60"
+    assert sorted(membership[shared]) == [("eta1", "iterations", 1), ("eta1", "mesh", 1)]
+    assert runs[shared].name == shared and runs[shared].snapshot_times == ()
+    assert speed.reference_runs(SECTION, membership) == {"eta1": ["eta1_h30mm-60mm_dt1ms_it60", shared]}
+
+
+@pytest.mark.unit
+@pytest.mark.parametrize("change, key", [(dict(reference="time_step"), "reference"),
+                                         (dict(sweeps={"mesh": []}), "sweeps: mesh"),
+                                         (dict(base={"dt": -1.0}), "dt")])
+def test_sweep_rejects_bad_sections(change, key):
+    with pytest.raises(ParameterError, match=key):
+        speed.sweep_runs({**SECTION, **change})
+
+
+@pytest.mark.unit
+def test_pareto_front_and_cheapest_run_within_one_percent():
+    rows = [dict(run="a", wall_time=10.0, runout_error=0.05), dict(run="b", wall_time=20.0, runout_error=0.008),
+            dict(run="c", wall_time=30.0, runout_error=0.02), dict(run="d", wall_time=40.0, runout_error=0.001)]
+    assert [r["run"] for r in speed.pareto_front(rows)] == ["a", "b", "d"]
+    assert speed.cheapest_within(rows)["run"] == "b"
+    assert speed.cheapest_within(rows, tolerance=1e-4) is None
+
+
+@pytest.mark.unit
+def test_sweep_refuses_a_swept_setting_missing_from_the_run_name():
+    """rest_speed is not part of a run's name: sweeping it would silently merge two different runs."""
+    section = {**SECTION, "sweeps": {"mesh": SECTION["sweeps"]["mesh"], "rest": [{"rest_speed": 0.001}, {}]}}
+    with pytest.raises(ParameterError, match="NAMED_SETTINGS"):
+        speed.sweep_runs(section)
+
+
+@pytest.mark.verification
+def test_a_failed_run_is_archived_with_its_cause(tmp_path):
+    """A sweep keeps a failing setting as a result: what was computed, stop_reason 'failed: <cause>'."""
+    from solver.archive import open_result, write_result
+    from solver.collapse import SimulationError
+
+    s = Scenario(name="short_bed", law="constant", eta=1.0, h_min=0.02, h_max=0.04, dt=2e-3, t_max=0.5,
+                 bed_length=0.23, snapshot_times=(0.02,))
+    simulation = CollapseSimulation(s)
+    with pytest.raises(SimulationError, match="reached the end of the bed") as failure:
+        simulation.run()
+    result = simulation.partial_result(str(failure.value))
+    assert result.stop_reason.startswith("failed: scenario 'short_bed', step ")
+    assert len(result.time_series["time"]) == simulation.k and len(result.snapshots) == 2
+    write_result(result, str(tmp_path / "failed.nc"))
+    ds = open_result(str(tmp_path / "failed.nc"))
+    assert ds.attrs["stop_reason"] == result.stop_reason
+    assert float(ds["front_position"][-1]) >= 0.23 - 0.02

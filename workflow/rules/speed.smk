@@ -1,0 +1,50 @@
+# Speed against error (solver/speed.py): one run per distinct setting of the sweeps of
+# config["speed_vs_error"], then the error table, the figure and the report section.
+
+
+rule simulate_sweep_run:
+    """One run of the speed-against-error sweep (meshed in the run; same solver as simulate_collapse)."""
+    output:
+        nc="results/speed_vs_error/{run}/collapse.nc",
+    params:
+        scenario=lambda wildcards: json.dumps(SWEEP_RUNS[wildcards.run].as_dict(), sort_keys=True),
+    log:
+        "logs/speed_vs_error/{run}.log",
+    benchmark:
+        "results/benchmarks/speed_vs_error/{run}.tsv"
+    conda:
+        "../envs/study.yaml"
+    threads: 1
+    resources:
+        mem_mb=6000,
+        runtime=120,
+    shell:
+        "OMP_NUM_THREADS={threads} python workflow/scripts/simulate_collapse.py --scenario-json {params.scenario:q} "
+        "--keep-failed --out {output.nc} > {log} 2>&1"
+
+
+rule speed_vs_error:
+    """Error of r_f, h_f, t_f and h(x) against wall time for every run of the sweep; Pareto front; report section."""
+    input:
+        nc=expand("results/speed_vs_error/{run}/collapse.nc", run=SWEEP_RUNS),
+    output:
+        csv="results/speed_vs_error/table.csv",
+        nc="results/speed_vs_error/table.nc",
+        png="paper_figures/speed_vs_error.png",
+        section="results/speed_vs_error/section.md",
+    params:
+        section=json.dumps(config.get("speed_vs_error", {}), sort_keys=True),
+        dpi=DPI,
+    log:
+        "logs/speed_vs_error.log",
+    benchmark:
+        "results/benchmarks/speed_vs_error.tsv"
+    conda:
+        "../envs/study.yaml"
+    threads: 1
+    resources:
+        mem_mb=3000,
+        runtime=10,
+    shell:
+        "python workflow/scripts/speed_vs_error.py --section-json {params.section:q} --csv {output.csv} "
+        "--nc {output.nc} --figure {output.png} --section {output.section} --dpi {params.dpi} {input.nc} > {log} 2>&1"
