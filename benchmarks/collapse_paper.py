@@ -6,7 +6,8 @@ rest on one core.  Writes the metrics and the wall time as JSON and prints
 them next to the paper's statements (Section 3.1).  Goal: under 3 minutes
 for constant eta = 1 (a benchmark, never a test).
 
-Usage: python benchmarks/collapse_paper.py [--law constant|mu_i] [--theta 0] [--out FILE.json]
+Usage: python benchmarks/collapse_paper.py [--law constant|mu_i] [--theta 0] [--min-iterations 60]
+       [--warm-start previous|extrapolated] [--out FILE.json]
 """
 import argparse
 import json
@@ -24,10 +25,13 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--law", default="constant", choices=["constant", "mu_i"])
     parser.add_argument("--theta", type=float, default=0.0)
+    parser.add_argument("--min-iterations", type=int, default=60)
+    parser.add_argument("--warm-start", default="previous", choices=["previous", "extrapolated"])
     parser.add_argument("--out", default="results/benchmarks/collapse_paper.json")
     args = parser.parse_args(argv)
     scenario = Scenario(name=f"paper_{args.law}_theta{args.theta:g}", law=args.law, eta=1.0,
-                        theta=args.theta, snapshot_times=())
+                        theta=args.theta, snapshot_times=(), min_iterations=args.min_iterations,
+                        warm_start=args.warm_start)
     result = run_collapse(scenario, progress=Progress(scenario, every=10.0))
     m = dict(result.metrics, stop_reason=result.stop_reason)
     out = dict(scenario=scenario.as_dict(), metrics=m)
@@ -38,7 +42,9 @@ def main(argv=None):
     print(f"{scenario.name}: r_f = {m['runout']:.4f} m, h_f = {m['final_height']:.4f} m, "
           f"t_f = {m['front_stop_time']:.3f} s (end {m['end_time']:.3f} s), mass drift {100 * m['mass_drift']:+.3f} %, "
           f"{m['steps']} steps, {m['total_iterations']} iterations, {m['remeshes']} remeshes, "
-          f"wall time {m['wall_time']:.1f} s")
+          f"wall time {m['wall_time']:.1f} s, wall / (steps x (factorisation + back-substitution)) = "
+          f"{m['cost_floor_ratio']:.2f} (factorisation {1e3 * m['factorisation_time']:.1f} ms, "
+          f"back-substitution {1e3 * m['back_substitution_time']:.2f} ms)")
     print("paper (Section 3.1): mu(I) reaches equilibrium at t_f = 1.02 s (max |u| < 0.03 m/s at 0.76 s); "
           "constant eta = 1 gives a runout about 5 % smaller than mu(I)")
 

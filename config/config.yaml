@@ -110,8 +110,9 @@ speed_vs_error:
       - {min_iterations: 40}
       - {min_iterations: 60}
       - {min_iterations: 120}
+    # Anderson mixing at 20 iterations per step (on the same time steps, with a
+    # tolerance instead of an iteration count: benchmarks/nonlinear_solvers.py)
     anderson:
-      - {accelerator: anderson, min_iterations: 10}
       - {accelerator: anderson, min_iterations: 20}
       - {accelerator: anderson, min_iterations: 60}
     extrapolated_start:

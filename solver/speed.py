@@ -224,7 +224,8 @@ def figure(rows, estimates, path, dpi=150):
             estimate, text = floor, "reference (its own error unknown)"
             if measure == "runout_error" and case in estimates and estimates[case]["runout"][2] > 0:
                 order, _, estimate = estimates[case]["runout"]
-                text = f"reference, at its Richardson error estimate (order {order:.2g})"
+                text = (f"reference, at its Richardson error estimate (order {order:.2g})" if np.isfinite(order) else
+                        "reference, at its last mesh difference (no monotone convergence)")
             ax.plot([ref["wall_time"]], [estimate], "k*", ms=14, label=text)
             ax.axhline(0.01, color="red", ls=":", lw=1, label="1 %")
             ax.set_xscale("log")
