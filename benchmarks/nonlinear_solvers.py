@@ -29,18 +29,14 @@ VARIANTS = [("plain ALG2", dict(accelerator="none")),
 
 
 def saved_state(p):
-    return (p.sigma_dev.x.array.copy(), p.gamma.x.array.copy(), p.u.x.array.copy(), p._p_relaxed.copy(),
-            {tag: (c.sigma_T, c.delta) for tag, c in p.coulomb_state().items()})
+    """The iteration state of a problem: its multipliers (solver's own packing) and velocity."""
+    return p._multiplier_vector(weighted=False), p.u.x.array.copy()
 
 
 def restore(p, state):
-    sigma, gamma, u, p_bar, parts = state
-    p.sigma_dev.x.array[:] = sigma
-    p.gamma.x.array[:] = gamma
+    multipliers, u = state
+    p._set_multiplier_vector(multipliers, weighted=False)
     p.u.x.array[:] = u
-    p._p_relaxed[:] = p_bar
-    for tag, (sigma_T, delta) in parts.items():
-        p.set_coulomb_state(tag, sigma_T, delta)
 
 
 def main(argv=None):

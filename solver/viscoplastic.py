@@ -290,6 +290,7 @@ class ViscoplasticProblem:
         self.gamma = fem.Function(self.Q, name="strain_rate_multiplier")
         self._D_nodes = fem.Function(self.Q)
         self._p_relaxed = None
+        self._transfer_petsc = {}       # PETSc matrices of the transfer forms, reused at each geometry update
         self._solved_multipliers = []   # multipliers after the last two solves (warm_start)
         self._facet_override = {}
         self._p_nodes = fem.Function(self.Qs)
@@ -455,6 +456,19 @@ class ViscoplasticProblem:
         p_cells = self.P.dofmap.list.array.reshape(-1, 3)
         self._pressure_to_dg = np.empty(qs_cells.size, dtype=np.int64)
         self._pressure_to_dg[qs_cells.ravel()] = p_cells.ravel()
+        # (A_c M_c^{-1}) per cell, times the node-wise recombination: fixed by the topology
+        n = self.Qs.dofmap.index_map.size_local
+        cells = qs_cells
+        local = np.broadcast_to(3.0 * (4.0 * np.eye(3) - 1.0), (len(cells), 3, 3))
+        rows = np.repeat(cells[:, :, None], 3, axis=2).ravel()
+        cols = np.repeat(cells[:, None, :], 3, axis=1).ravel()
+        inverse_mass = sum(sparse.csr_matrix((local.ravel(), (3 * rows + k, 3 * cols + k)), shape=(3 * n, 3 * n))
+                           for k in range(3))
+        recombine = sparse.kron(sparse.identity(n),
+                                np.array([[-0.5, 0.5, 0.0], [0.5, -0.5, 0.0], [0.0, 0.0, -0.5]]))
+        self._unit_projection = (inverse_mass @ recombine).tocsr()
+        self._dg_cell_of_node = np.empty(n, dtype=np.int64)
+        self._dg_cell_of_node[cells.ravel()] = np.repeat(np.arange(len(cells)), 3)
 
     def _assemble_transfer_matrices(self):
         """Matrices of the multiplier terms of (31) and of ``u -> D(u)`` at the DG1 nodes (once per geometry).
@@ -467,9 +481,6 @@ class ViscoplasticProblem:
         node: rows ``(xx, yy, xy)`` of ``B`` are ``(-S_xx + S_yy, -S_yy + S_xx, -S_xy) / 2``
         of ``S^T`` (the ``xy`` column of ``S`` carries the factor 2 of ``T:D``).
         """
-        if not hasattr(self, "_transfer_petsc"):
-            self._transfer_petsc = {}
-
         def scipy_matrix(form):
             A = self._transfer_petsc.get(id(form))
             if A is None:
@@ -484,20 +495,6 @@ class ViscoplasticProblem:
         for part in self._coulomb:
             part.slip_matrix = scipy_matrix(self._slip_forms[part.tag])
         self._stress_matrix_T = self._stress_matrix.T.tocsr()
-        if not hasattr(self, "_unit_projection"):
-            # (A_c M_c^{-1}) per cell, times the node-wise recombination: fixed by the topology
-            n = self.Qs.dofmap.index_map.size_local
-            cells = self.Qs.dofmap.list.array.reshape(-1, 3)
-            local = np.broadcast_to(3.0 * (4.0 * np.eye(3) - 1.0), (len(cells), 3, 3))
-            rows = np.repeat(cells[:, :, None], 3, axis=2).ravel()
-            cols = np.repeat(cells[:, None, :], 3, axis=1).ravel()
-            inverse_mass = sum(sparse.csr_matrix((local.ravel(), (3 * rows + k, 3 * cols + k)), shape=(3 * n, 3 * n))
-                               for k in range(3))
-            recombine = sparse.kron(sparse.identity(n),
-                                    np.array([[-0.5, 0.5, 0.0], [0.5, -0.5, 0.0], [0.0, 0.0, -0.5]]))
-            self._unit_projection = (inverse_mass @ recombine).tocsr()
-            self._dg_cell_of_node = np.empty(n, dtype=np.int64)
-            self._dg_cell_of_node[cells.ravel()] = np.repeat(np.arange(len(cells)), 3)
         area = np.abs(meshtools.signed_areas(self.mesh))
         self._dg_inverse_area = np.repeat(1.0 / area[self._dg_cell_of_node], 3)
 
@@ -511,6 +508,11 @@ class ViscoplasticProblem:
         for part in self._coulomb:
             m = fem.assemble_vector(self._boundary_mass_forms[part.tag]).array
             part.lumped_mass = m[part.tangent_v_dofs].copy()
+        # weights that make the multiplier vector's Euclidean norm an L2 norm in Pa m
+        w = np.sqrt(self._dg_weights)
+        tensor = (w[:, None] * np.array([1.0, 1.0, np.sqrt(2.0)])[None]).ravel()
+        parts = [np.sqrt(part.lumped_mass) for part in self._coulomb]
+        self._multiplier_weights = np.concatenate([tensor, tensor] + [x for x in parts for _ in (0, 1)] + [w])
 
     def _assemble_operator(self):
         """Assemble and factorise the step-1 operator (once per mesh geometry, dt, r, r_f, constraints)."""
@@ -748,16 +750,6 @@ class ViscoplasticProblem:
             length += part.lumped_mass.sum()
         return np.sqrt(change2) / (np.sqrt(norm2) + self.stress_scale * np.sqrt(length))
 
-    def _multiplier_weights(self):
-        """Weights that make the multiplier vector's Euclidean norm an L2 norm in Pa m."""
-        if getattr(self, "_weights_of", None) is not self._dg_weights:
-            w = np.sqrt(self._dg_weights)
-            tensor = (w[:, None] * np.array([1.0, 1.0, np.sqrt(2.0)])[None]).ravel()
-            parts = [np.sqrt(part.lumped_mass) for part in self._coulomb]
-            self._weights = np.concatenate([tensor, tensor] + [x for x in parts for _ in (0, 1)] + [w])
-            self._weights_of = self._dg_weights
-        return self._weights
-
     def _multiplier_vector(self, weighted=True):
         """``(sigma', r gamma, [sigma_T, r_f delta] per Coulomb part, p_bar)``, weighted (see :mod:`solver.acceleration`)."""
         pieces = [self.sigma_dev.x.array, self.r * self.gamma.x.array]
@@ -765,11 +757,11 @@ class ViscoplasticProblem:
             pieces += [part.sigma_T, part.r_f * part.delta]
         pieces.append(self._p_relaxed)
         z = np.concatenate(pieces)
-        return z * self._multiplier_weights() if weighted else z
+        return z * self._multiplier_weights if weighted else z
 
     def _set_multiplier_vector(self, z, weighted=True):
         if weighted:
-            z = z / self._multiplier_weights()
+            z = z / self._multiplier_weights
         n = len(self.sigma_dev.x.array)
         self.sigma_dev.x.array[:] = z[:n]
         self.gamma.x.array[:] = z[n:2 * n] / self.r
