@@ -23,6 +23,7 @@ include: "workflow/rules/figures.smk"
 include: "workflow/rules/verification.smk"
 include: "workflow/rules/benchmarks.smk"
 include: "workflow/rules/speed.smk"
+include: "workflow/rules/hard_cases.smk"
 
 
 rule all:
@@ -36,3 +37,4 @@ rule all:
         "paper_figures/verification_layers.png",
         "results/verification/layers.csv",
         ["paper_figures/speed_vs_error.png", "results/speed_vs_error/table.nc"] if SWEEP_RUNS else [],
+        ["paper_figures/hard_cases.png", "results/hard_cases/table.nc"] if HARD_RUNS else [],

@@ -22,6 +22,7 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from solver import AlgorithmSettings, Rheology  # noqa: E402
 from solver import exact  # noqa: E402
 from solver.layers import uniform_layer_problem  # noqa: E402
+from solver.atomic import write_text  # noqa: E402
 
 RHO, G, H, THETA, ETA = 1550.0, 9.81, 0.1, 30.0, 1.0
 
@@ -72,11 +73,7 @@ def main(argv=None):
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
     header = (f"# dofs={problem.num_dofs} factorisation_s={factorisation:.4g} "
               f"back_substitution_s={back_substitution:.4g} alg_iteration_s={iteration:.4g}\n")
-    tmp = args.out + ".part"
-    with open(tmp, "w") as fh:
-        fh.write(header)
-        table.to_csv(fh, index=False)
-    os.replace(tmp, args.out)
+    write_text(args.out, header + table.to_csv(index=False))
     print(f"Drucker–Prager layer, {problem.num_dofs} dofs (P2/P1), serial, MUMPS")
     print(f"- assembly + one factorisation: {factorisation * 1e3:.1f} ms")
     print(f"- one back-substitution: {back_substitution * 1e3:.2f} ms")

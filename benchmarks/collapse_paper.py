@@ -19,6 +19,7 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from solver.__main__ import Progress  # noqa: E402
 from solver.collapse import run_collapse  # noqa: E402
 from solver.scenario import Scenario  # noqa: E402
+from solver.atomic import write_text  # noqa: E402
 
 
 def main(argv=None):
@@ -35,10 +36,7 @@ def main(argv=None):
     result = run_collapse(scenario, progress=Progress(scenario, every=10.0))
     m = dict(result.metrics, stop_reason=result.stop_reason)
     out = dict(scenario=scenario.as_dict(), metrics=m)
-    os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
-    with open(args.out + ".part", "w") as fh:
-        json.dump(out, fh, indent=2)
-    os.replace(args.out + ".part", args.out)
+    write_text(args.out, json.dumps(out, indent=2))
     print(f"{scenario.name}: r_f = {m['runout']:.4f} m, h_f = {m['final_height']:.4f} m, "
           f"t_f = {m['front_stop_time']:.3f} s (end {m['end_time']:.3f} s), mass drift {100 * m['mass_drift']:+.3f} %, "
           f"{m['steps']} steps, {m['total_iterations']} iterations, {m['remeshes']} remeshes, "

@@ -21,6 +21,7 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 from solver.collapse import CollapseSimulation  # noqa: E402
 from solver.scenario import Scenario  # noqa: E402
+from solver.atomic import atomic_output  # noqa: E402
 
 VARIANTS = [("plain ALG2", dict(accelerator="none")),
             ("Anderson m=3", dict(accelerator="anderson", anderson_depth=3)),
@@ -88,9 +89,8 @@ def main(argv=None):
     import pandas as pd
 
     table = pd.DataFrame(rows)
-    os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
-    table.to_csv(args.out + ".part", index=False)
-    os.replace(args.out + ".part", args.out)
+    with atomic_output(args.out) as partial:
+        table.to_csv(partial, index=False)
     print(table.to_markdown(index=False) if hasattr(table, "to_markdown") else table.to_string(index=False))
 
 

@@ -19,6 +19,7 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 from solver.collapse import run_collapse  # noqa: E402
 from solver.scenario import Scenario  # noqa: E402
+from solver.atomic import write_text  # noqa: E402
 
 #: (category, substrings of "file:function" whose own time counts for it)
 CATEGORIES = (
@@ -78,9 +79,8 @@ def main(argv=None):
         print(f"  {name:20s} {value:8.2f} s  {100 * value / total:5.1f} %")
     stats.sort_stats("tottime").print_stats(args.top)
     if args.out:
-        with open(args.out + ".part", "w") as fh:
-            json.dump(dict(scenario=scenario.as_dict(), metrics=m, total=total, categories=totals), fh, indent=2)
-        os.replace(args.out + ".part", args.out)
+        write_text(args.out, json.dumps(dict(scenario=scenario.as_dict(), metrics=m, total=total,
+                                             categories=totals), indent=2))
 
 
 if __name__ == "__main__":

@@ -126,3 +126,27 @@ speed_vs_error:
       - {h_min: 0.0033, h_max: 0.01, dt: 0.002, min_iterations: 20, warm_start: extrapolated}
       - {h_min: 0.0033, h_max: 0.01, dt: 0.002}
       - {h_min: 0.0033, h_max: 0.01, min_iterations: 20, warm_start: extrapolated}
+
+# Numerical stability on hard cases (solver/hard_cases.py; `snakemake -j2 hard_cases`): every case
+# on the base mesh (1.32-4 cm) and on the refined one (6.6 mm-2 cm), 1 ms steps, 60 ALG iterations;
+# a case that sets its own mesh runs once. Checks: ended at rest or t_max, no NaN/inf, mass within
+# 0.8 %, kinetic energy below the potential energy released; the change under refinement is reported.
+hard_cases:
+  base: {h_min: 0.0132, h_max: 0.04, dt: 0.001, t_max: 1.5, bed_length: 2.0}
+  refined: {h_min: 0.0066, h_max: 0.02}
+  cases:
+    eta0p1: {law: constant, eta: 0.1}
+    eta0p05: {law: constant, eta: 0.05}
+    mu_i: {law: mu_i}
+    mu_i_eta_min0p05: {law: mu_i, eta_min: 0.05}
+    mu_b4p8: {law: mu_i, mu_b: 4.8}
+    adherence: {law: mu_i, bed: adherence}
+    theta22: {law: mu_i, theta: 22.0, bed_length: 5.0, t_max: 2.0}
+    theta25: {law: mu_i, theta: 25.0, bed_length: 5.0, t_max: 2.0}
+    tall_a2: {law: mu_i, r0: 0.1, h0: 0.2}
+    tall_a4: {law: mu_i, r0: 0.07, h0: 0.28}
+    no_gate: {law: mu_i, gate: false}
+    dt2ms: {law: mu_i, dt: 0.002}
+    # the mesh ladder of mu_i (with mu_i and mu_i_refined): 2.64 cm and the paper's 3.3 mm
+    coarse_mesh: {law: mu_i, h_min: 0.0264, h_max: 0.08}
+    fine_mesh: {law: mu_i, h_min: 0.0033, h_max: 0.01}

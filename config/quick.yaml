@@ -26,6 +26,9 @@ scenarios:
 figures:
   dpi: 60
 
+# a checkpoint every second (the pipeline test kills a job and resumes it)
+checkpoint_every: 1
+
 verification:
   ny: 8
   tol: 1.0e-6
@@ -49,3 +52,15 @@ speed_vs_error:
       - {min_iterations: 20}
     anderson:
       - {accelerator: anderson, min_iterations: 10}
+
+# Coarse versions of the hard cases (short: the checks run, the numbers say nothing about stability at paper resolution).
+hard_cases:
+  base: {h_min: 0.03, h_max: 0.06, dt: 0.002, min_iterations: 20, t_max: 0.1}
+  refined: {h_min: 0.02, h_max: 0.04}
+  cases:
+    eta0p05: {law: constant, eta: 0.05}
+    mu_i_eta_min0p05: {law: mu_i, eta_min: 0.05}
+    adherence: {law: mu_i, bed: adherence}
+    theta25: {law: mu_i, theta: 25.0, bed_length: 2.0}
+    tall_a4: {law: mu_i, r0: 0.07, h0: 0.28, h_min: 0.015, h_max: 0.03}
+    no_gate_dt4ms: {law: mu_i, gate: false, dt: 0.004}

@@ -40,6 +40,11 @@ properties:
     properties:
       nx: {type: integer, minimum: 1, maximum: 256}
       ny: {type: integer, minimum: 1, maximum: 512}
+  checkpoint_every:
+    description: "seconds of wall time between checkpoints of a simulation; a job interrupted (SIGKILL, lost machine) resumes from its last checkpoint when rerun"
+    type: number
+    minimum: 0
+    default: 300
   speed_vs_error:
     description: "the speed-against-error sweep (solver/speed.py): cases x sweeps of levels (coarse to fine) over a base"
     type: object
@@ -62,6 +67,20 @@ properties:
           type: array
           minItems: 1
           items: {$ref: "#/$defs/scenario"}
+  hard_cases:
+    description: "numerical stability on hard cases (solver/hard_cases.py): each case on the base mesh and on the refined one"
+    type: object
+    additionalProperties: false
+    required: [cases, refined]
+    properties:
+      cases:
+        description: "scenario settings by case name; a case that sets h_min is run on its own mesh only"
+        type: object
+        minProperties: 1
+        propertyNames: {pattern: "^[A-Za-z][A-Za-z0-9_]*$"}
+        additionalProperties: {$ref: "#/$defs/scenario"}
+      base: {description: "settings shared by every hard-case run", $ref: "#/$defs/scenario"}
+      refined: {description: "mesh settings of each case's refined run (h_min, h_max)", $ref: "#/$defs/scenario"}
 $defs:
   positive: {type: number, exclusiveMinimum: 0}
   scenario:

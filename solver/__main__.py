@@ -61,15 +61,11 @@ def write_outputs(result, out):
     import pandas as pd
 
     from .archive import write_result
-    os.makedirs(out, exist_ok=True)
-    series = pd.DataFrame(result.time_series)
-    for name, write in (("timeseries.csv", lambda p: series.to_csv(p, index=False)),
-                        ("metrics.json", lambda p: open(p, "w").write(json.dumps(
-                            {"scenario": result.scenario.as_dict(), "stop_reason": result.stop_reason,
-                             **result.metrics}, indent=2)))):
-        path = os.path.join(out, name)
-        write(path + ".part")
-        os.replace(path + ".part", path)
+    from .atomic import atomic_output, write_text
+    with atomic_output(os.path.join(out, "timeseries.csv")) as partial:
+        pd.DataFrame(result.time_series).to_csv(partial, index=False)
+    write_text(os.path.join(out, "metrics.json"), json.dumps(
+        {"scenario": result.scenario.as_dict(), "stop_reason": result.stop_reason, **result.metrics}, indent=2))
     write_result(result, os.path.join(out, "collapse.nc"))
 
 

@@ -14,7 +14,8 @@ Layout of a file (names of the variables; ``k`` numbers the snapshots)::
     mesh<k>_<field>                     on nodes (P1 values at vertices:
                                         solver.fields.NODE_FIELDS) or faces
                                         (cell means: solver.fields.CELL_FIELDS)
-    <metric>                            scalars, solver.fields.METRICS
+    <metric>                            scalars, solver.fields.METRICS (and, if the run
+                                        recorded them, SOLVER_COSTS and RUN_EVENTS)
     initial_area                        area of the initial column
 
 Global attributes hold the whole scenario (JSON), the code version (git
@@ -38,8 +39,9 @@ from typing import Dict, List
 import numpy as np
 
 from .errors import ParameterError
-from .fields import BED_X, CELL_FIELDS, METRICS, NODE_FIELDS, SOLVER_COSTS, SURFACE_HEIGHT, TIME_SERIES
+from .fields import BED_X, CELL_FIELDS, METRICS, NODE_FIELDS, RUN_EVENTS, SOLVER_COSTS, SURFACE_HEIGHT, TIME_SERIES
 from .remesh import BED, FREE_SURFACE, GATE, WALL
+from .atomic import atomic_output
 
 CONVENTIONS = "CF-1.11 UGRID-1.0"
 BOUNDARY_FLAGS = {"bed": BED, "upper_wall": WALL, "gate": GATE, "free_surface": FREE_SURFACE}
@@ -137,7 +139,7 @@ def result_dataset(result, attrs=None):
         units=SURFACE_HEIGHT.units, long_name=SURFACE_HEIGHT.long_name, coordinates="snapshot_time"))
     for k, snapshot in enumerate(snaps):
         data.update(_mesh_variables(k, snapshot))
-    for name, field in {**METRICS, **SOLVER_COSTS}.items():
+    for name, field in {**METRICS, **SOLVER_COSTS, **RUN_EVENTS}.items():
         if name in result.metrics:
             data[name] = xr.DataArray(result.metrics[name], attrs=dict(units=field.units, long_name=field.long_name))
     data["initial_area"] = xr.DataArray(result.initial_area, attrs=dict(units="m2", long_name="area of the initial column"))
@@ -172,11 +174,9 @@ def _check_hdf5_order():
 def write_atomic(dataset, path):
     """Write ``dataset`` to ``path`` via ``path.part`` (zlib level 4)."""
     _check_hdf5_order()
-    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
-    partial = path + ".part"
     encoding = {name: {"zlib": True, "complevel": 4} for name, v in dataset.variables.items() if v.ndim > 0}
-    dataset.to_netcdf(partial, engine="netcdf4", format="NETCDF4", encoding=encoding)
-    os.replace(partial, path)
+    with atomic_output(path) as partial:
+        dataset.to_netcdf(partial, engine="netcdf4", format="NETCDF4", encoding=encoding)
 
 
 def write_result(result, path, attrs=None):
@@ -294,3 +294,22 @@ def metrics_dataset(rows):
                                                                 attrs=dict(long_name="scenario name"))),
                       attrs=dict(Conventions="CF-1.11", title="Metrics of every scenario of the collapse study",
                                  references=REFERENCE, code_version=code_version()))
+
+
+def rows_dataset(rows, title, column_attrs=None):
+    """A table (list of dicts with the same keys) as a CF dataset with a ``row`` dimension.
+
+    ``column_attrs``: ``{column: {"long_name": ..., "units": ...}}``.
+    """
+    import xarray as xr
+
+    data = {}
+    for key in rows[0]:
+        values = [row[key] for row in rows]
+        if isinstance(values[0], str):
+            values = np.array(values, dtype=object)
+        elif isinstance(values[0], (bool, np.bool_)):
+            values = np.array(values, dtype=np.int8)
+        data[key] = xr.DataArray(np.asarray(values), dims="row", attrs=(column_attrs or {}).get(key, {}))
+    return xr.Dataset(data, coords=dict(row=np.arange(len(rows))), attrs=dict(
+        Conventions="CF-1.11", title=title, references=REFERENCE, code_version=code_version()))

@@ -16,10 +16,33 @@ Each time step ``k`` (backward Euler, eqs. 26-30):
 
 The run ends when the whole mass is at rest (max |u| below ``rest_speed``
 after the flow has started) or at ``t_max``.
+
+Recovery (documented remedies, each counted in the run's metrics):
+
+- the ALG iteration does not meet its tolerance within ``max_iterations``,
+  or the velocity or pressure is not finite: the step is retried from the
+  state it started from as two steps of dt/2 (inertia rho/dt makes the
+  step-1 operator better conditioned), at most :data:`MAX_STEP_CUTS` times
+  (dt/8) before the run stops;
+- triangles invert within one step even on a fresh mesh: the mesh is
+  moved by dt/2, remeshed, and moved by the remaining dt/2 with the
+  transferred velocity (the Lagrangian update of each material point is
+  unchanged), at most :data:`MAX_MOVE_SPLITS` times;
+- the front reaches the end of the bed: no remedy (``bed_length`` is a
+  setting); the run stops.
+
+A run that stops raises :class:`SimulationError` naming scenario, step,
+time and cause; :meth:`CollapseSimulation.partial_result` keeps what it
+produced.  With ``checkpoint_path`` the run writes its whole state there
+every ``checkpoint_interval`` seconds of wall time (atomically);
+:meth:`CollapseSimulation.from_checkpoint` continues it, step for step as
+the uninterrupted run.
 """
 from __future__ import annotations
 
 import math
+import os
+import pickle
 import time
 from dataclasses import dataclass
 from typing import Callable, Dict, List, Optional
@@ -33,14 +56,29 @@ from . import meshtools, motion, remesh
 from .diagnostics import deposit_metrics, surface_profile
 from .fields import CELL_FIELDS, TIME_SERIES
 from .boundary import CoulombFriction, FrictionlessSlip, NoSlip
-from .errors import ConvergenceError
+from .errors import ConvergenceError, ParameterError
 from .remesh import BED, FREE_SURFACE, GATE, WALL
 from .rheology import gravity_vector
 from .scenario import Scenario
 from .viscoplastic import AlgorithmSettings, ViscoplasticProblem
 
+#: Recovery limits: time-step halvings of one step, and move splittings of one move.
+MAX_STEP_CUTS = 3
+MAX_MOVE_SPLITS = 3
+#: Format of the checkpoint files written by :meth:`CollapseSimulation.write_checkpoint`.
+CHECKPOINT_VERSION = 1
+
+
 class SimulationError(RuntimeError):
     """A collapse run cannot go on; the message names scenario, step, time and cause."""
+
+
+class CheckpointError(ParameterError):
+    """A checkpoint file cannot continue this run (unreadable, another version, another scenario)."""
+
+
+class _StepFailure(Exception):
+    """The solve of one (sub)step failed; the step can be retried from its initial state."""
 
 
 @dataclass
@@ -80,6 +118,11 @@ def initial_column_mesh(scenario: Scenario, polygon=None, msh_path=None):
 
     Returns ``(mesh, facet_tags)``; ``msh_path`` also writes it as a gmsh file.
     """
+    return remesh.mesh_from_source(initial_column_source(scenario, polygon, msh_path))
+
+
+def initial_column_source(scenario: Scenario, polygon=None, msh_path=None):
+    """The :class:`~solver.remesh.MeshSource` of :func:`initial_column_mesh`."""
     s = scenario
     if polygon is None:
         points = np.array([[0.0, 0.0], [s.r0, 0.0], [s.r0, s.h0], [0.0, s.h0]])
@@ -93,7 +136,7 @@ def initial_column_mesh(scenario: Scenario, polygon=None, msh_path=None):
         speed=lambda p: np.zeros(len(p)), h_min=s.h_min, h_max=s.h_max,
         p_ref=s.pressure_scale, u_ref=s.size_speed,
         bounds=(points.min(axis=0), points.max(axis=0)), spacing=s.h_min / 2)
-    return remesh.mesh_polygon(points, kinds, size, msh_path=msh_path)
+    return remesh.polygon_source(points, kinds, size, msh_path=msh_path)
 
 
 class CollapseSimulation:
@@ -102,12 +145,15 @@ class CollapseSimulation:
     ``run()`` steps to the end and returns a :class:`CollapseResult`;
     ``step()`` advances one time step (for users who drive the loop).
     The initial domain is the scenario's column, ``initial_polygon``, or a
-    ready ``initial_mesh = (mesh, facet_tags)`` (e.g. from
-    :func:`solver.remesh.read_mesh`), tagged as :func:`initial_column_mesh` does.
+    ready ``initial_mesh``: a :class:`~solver.remesh.MeshSource` (e.g. from
+    :func:`solver.remesh.read_mesh_source`) or ``(mesh, facet_tags)``, tagged
+    as :func:`initial_column_mesh` does.  ``checkpoint_path``: see the module
+    docstring (checkpoints need a mesh source: from the first remesh on if
+    the initial mesh is given as ``(mesh, facet_tags)``).
     """
 
     def __init__(self, scenario: Scenario, progress: Optional[Callable[[dict], None]] = None,
-                 initial_polygon=None, initial_mesh=None):
+                 initial_polygon=None, initial_mesh=None, checkpoint_path=None, checkpoint_interval=300.0):
         self.scenario = s = scenario
         self.progress = progress
         self.gravity = gravity_vector(s.theta, s.g)
@@ -120,29 +166,47 @@ class CollapseSimulation:
         self.closed_notches = 0
         self.final_snapshot: Optional[Snapshot] = None
         self.total_iterations = 0
+        self.time_step_cuts = 0
+        self.split_moves = 0
+        self.restarts = 0
         self._flow_started = False
         self._wall0 = time.perf_counter()
         self._linear_algebra = {}
-        mesh, tags = initial_mesh if initial_mesh is not None else initial_column_mesh(s, initial_polygon)
-        self._setup(mesh, tags)
+        self.checkpoint_path, self.checkpoint_interval = checkpoint_path, checkpoint_interval
+        self._last_checkpoint = self._wall0
+        self._step_dt = s.dt
+        if initial_mesh is None:
+            initial_mesh = initial_column_source(s, initial_polygon)
+        if isinstance(initial_mesh, remesh.MeshSource):
+            self._setup(*remesh.mesh_from_source(initial_mesh), source=initial_mesh)
+        else:
+            self._setup(*initial_mesh)
         self.area0 = self.area()
+        self.potential_energy0 = self.potential_energy()
 
     # ----------------------------------------------------------------- meshes
-    def _conditions(self, tags):
+    def _conditions(self, tags, t):
+        """The boundary conditions of a problem built at time ``t`` (the gate while it is down)."""
         s = self.scenario
         present = set(np.unique(tags.values).tolist())
         conditions = {BED: CoulombFriction(mu=s.mu_b, eta_f=s.eta_f) if s.bed == "coulomb" else NoSlip(),
                       WALL: CoulombFriction(mu=s.mu_w, eta_f=s.eta_f)}
-        if self._gate_active(self.t + s.dt) and GATE in present:
+        if self._gate_active(t + s.dt) and GATE in present:
             conditions[GATE] = FrictionlessSlip()
         return {tag: c for tag, c in conditions.items() if tag in present}
 
-    def _setup(self, mesh, tags, previous=None):
-        """Build the problem on a (new) mesh; transfer the state from ``previous`` if given."""
+    def _setup(self, mesh, tags, previous=None, source=None):
+        """Build the problem on a (new) mesh; transfer the state from ``previous`` if given.
+
+        ``source`` (the mesh's :class:`~solver.remesh.MeshSource`) and the
+        set-up time are kept for checkpoints: the same problem is rebuilt from them.
+        """
         s = self.scenario
         self.mesh, self.tags = mesh, tags
+        self._mesh_source, self._setup_time = source, self.t
         self.problem = ViscoplasticProblem(
-            mesh, tags, s.rheology, self._conditions(tags), density=s.rho, gravity=self.gravity, dt=s.dt,
+            mesh, tags, s.rheology, self._conditions(tags, self.t), density=s.rho, gravity=self.gravity,
+            dt=self._step_dt,
             settings=AlgorithmSettings(r=s.r, tol=s.tol, max_iterations=s.max_iterations,
                                        min_iterations=s.min_iterations,
                                        pressure_relaxation=s.pressure_relaxation,
@@ -158,8 +222,12 @@ class CollapseSimulation:
         self._node_to_X = meshtools.vertex_dofs(mesh, P1v)
         self._gate_facets_now = np.zeros(0, np.int32)
         self._operator_stale = False
-        self._kinetic_energy = fem.form(
-            0.5 * fem.Constant(mesh, PETSc.ScalarType(s.rho)) * ufl.inner(self.problem.u, self.problem.u) * ufl.dx)
+        rho = fem.Constant(mesh, PETSc.ScalarType(s.rho))
+        self._kinetic_energy = fem.form(0.5 * rho * ufl.inner(self.problem.u, self.problem.u) * ufl.dx)
+        # E_p = -int rho f.x dx (J/m): the body force f is constant in slope coordinates
+        self._potential_energy = fem.form(
+            -rho * ufl.dot(fem.Constant(mesh, PETSc.ScalarType(tuple(self.gravity))), ufl.SpatialCoordinate(mesh))
+            * ufl.dx)
         self._boundary_motion = motion.BoundaryMotion(
             meshtools.boundary_loop(mesh), mesh.geometry.x[:, :2], self.problem.V.tabulate_dof_coordinates()[:, :2],
             tolerance=self.boundary_tolerance)
@@ -230,9 +298,9 @@ class CollapseSimulation:
         # straight parts keep their end points only; gmsh subdivides them
         # with the size field; the free surface keeps its vertices, thinned
         points, kinds = self._simplify_boundary(points, kinds, size)
-        new_mesh, new_tags = remesh.mesh_polygon(points, kinds, size)
+        source = remesh.polygon_source(points, kinds, size)
         previous = (self.problem, self.material_coordinates, mesh)
-        self._setup(new_mesh, new_tags, previous)
+        self._setup(*remesh.mesh_from_source(source), previous, source=source)
         self.remesh_count += 1
 
     @property
@@ -310,6 +378,10 @@ class CollapseSimulation:
     def area(self):
         return float(np.abs(meshtools.signed_areas(self.mesh)).sum())
 
+    def potential_energy(self):
+        """E_p = -int_Omega rho f.x dx (J per metre of channel width), f the gravity in slope coordinates."""
+        return float(fem.assemble_scalar(self._potential_energy))
+
     def vertex_velocity(self):
         return self.problem.u.x.array.reshape(-1, 2)[self._node_to_V]
 
@@ -326,6 +398,7 @@ class CollapseSimulation:
             front_position=float(x[:, 0].max()),
             wall_thickness=float(x[on_wall, 1].max()) if on_wall.any() else 0.0,
             kinetic_energy=float(fem.assemble_scalar(self._kinetic_energy)),
+            potential_energy_released=self.potential_energy0 - self.potential_energy(),
             max_speed=float(np.linalg.norm(u, axis=1).max()),
             area=self.area(), gate_height=min(self._gate_height(self.t), self.scenario.h0)
             if self.scenario.gate else 0.0,
@@ -359,17 +432,36 @@ class CollapseSimulation:
         raise SimulationError(f"scenario '{self.scenario.name}', step {self.k}, t = {self.t:.4f} s: {cause}")
 
     def step(self):
-        """Advance one time step; returns the diagnostics of the step."""
+        """Advance one time step of ``dt`` (as sub-steps if a remedy cut it); returns the diagnostics of its last part."""
         s = self.scenario
-        dt = s.dt
         self.k += 1
-        self.t = self.k * dt
+        return self._advance(self.k * s.dt, s.dt, MAX_STEP_CUTS)
+
+    def _advance(self, t_end, dt, cuts_left):
+        """Advance from ``t_end - dt`` to ``t_end``; on a failed solve, retry as two steps of dt/2."""
+        saved = self.problem.state()
+        try:
+            return self._substep(t_end, dt)
+        except _StepFailure as failure:
+            if cuts_left == 0:
+                self._fail(f"{failure}, after cutting the time step {MAX_STEP_CUTS} times to dt = {dt:g} s")
+            self.problem.restore(saved)
+            self.time_step_cuts += 1
+            self._advance(t_end - dt / 2, dt / 2, cuts_left - 1)
+            return self._advance(t_end, dt / 2, cuts_left - 1)
+
+    def _substep(self, t_end, dt):
+        s = self.scenario
         p = self.problem
         if GATE in p.boundary_conditions:
-            self._gate_facets_now = (self._gate_facets(self.t) if self._gate_active(self.t)
+            self._gate_facets_now = (self._gate_facets(t_end) if self._gate_active(t_end)
                                      else np.zeros(0, np.int32))
             p.set_part_facets(GATE, self._gate_facets_now, refactorise=False)
             self._operator_stale = True
+        if p.dt != dt:
+            p.set_time_step(dt, refactorise=False)
+            self._operator_stale = True
+        self._step_dt = dt
         if self._operator_stale:
             # a new problem (after remeshing) is assembled already
             p.update_geometry()
@@ -377,13 +469,16 @@ class CollapseSimulation:
         try:
             result = p.solve()
         except ConvergenceError as err:
-            self._fail(f"the augmented Lagrangian iteration did not converge ({err})")
+            self.total_iterations += err.result.iterations
+            raise _StepFailure(f"the augmented Lagrangian iteration did not converge ({err})") from None
         if not np.all(np.isfinite(p.u.x.array)) or not np.all(np.isfinite(p.p.x.array)):
-            self._fail("NaN or inf in the velocity or pressure")
+            self.total_iterations += result.iterations
+            raise _StepFailure("NaN or inf in the velocity or pressure")
+        self.t = t_end
         self.total_iterations += result.iterations
         p.accept_step()
         self._take_due_snapshots()
-        if self._is_last_step():
+        if abs(t_end - self.k * s.dt) < 1e-9 * s.dt and self._is_last_step():
             # the final state, before the mesh moves (a remesh would leave
             # the derived fields of the new problem unsolved)
             self.final_snapshot = self.snapshot()
@@ -416,9 +511,10 @@ class CollapseSimulation:
         x_new[:, 0] = np.maximum(x_new[:, 0], 0.0)
         return x_new
 
-    def _move_mesh(self, dt):
+    def _move_mesh(self, dt, splits_left=None):
         """Move the mesh with the material; remesh on degraded quality or on cadence."""
         s = self.scenario
+        splits_left = MAX_MOVE_SPLITS if splits_left is None else splits_left
         x_new = self._moved_positions(dt)
         quality = meshtools.shape_quality(self.mesh, x_new)
         if quality.min() <= 0.0:
@@ -427,16 +523,23 @@ class CollapseSimulation:
             x_new = self._moved_positions(dt)
             quality = meshtools.shape_quality(self.mesh, x_new)
             if quality.min() <= 0.0:
-                if not self._is_touchdown(x_new, quality):
-                    self._fail(f"{np.sum(quality <= 0)} triangles invert within one step even after remeshing "
-                               f"(dt = {dt} s too large for the mesh)")
-                # free-surface material lands on the bed (or the wall) and
-                # flattens the triangles under it: remesh the moved domain,
-                # whose boundary runs straight along the bed (see
-                # _close_notches); the fields come from the valid mesh before
-                # the move (a flattened cell cannot be evaluated)
-                self.remesh(moved=x_new)
-                self.touchdowns += 1
+                if self._is_touchdown(x_new, quality):
+                    # free-surface material lands on the bed (or the wall) and
+                    # flattens the triangles under it: remesh the moved domain,
+                    # whose boundary runs straight along the bed (see
+                    # _close_notches); the fields come from the valid mesh before
+                    # the move (a flattened cell cannot be evaluated)
+                    self.remesh(moved=x_new)
+                    self.touchdowns += 1
+                    return True
+                if splits_left == 0:
+                    self._fail(f"{np.sum(quality <= 0)} triangles invert within one move of dt = {dt:g} s even "
+                               f"on a fresh mesh, after splitting the move {MAX_MOVE_SPLITS} times")
+                # move half-way, remesh there, and move on with the transferred velocity
+                self.split_moves += 1
+                self._move_mesh(dt / 2, splits_left - 1)
+                self.remesh()
+                self._move_mesh(dt / 2, splits_left - 1)
                 return True
             self.mesh.geometry.x[:, :2] = x_new
             self._operator_stale = True
@@ -474,9 +577,80 @@ class CollapseSimulation:
             if self.at_rest():
                 reason = f"at rest (max |u| < {s.rest_speed} m/s)"
                 break
+            if self.checkpoint_path and time.perf_counter() - self._last_checkpoint >= self.checkpoint_interval:
+                self.write_checkpoint(self.checkpoint_path)
         self.snapshots.append(self.final_snapshot or self.snapshot())
         return CollapseResult(s, {k: np.asarray(v) for k, v in self.series.items()}, self.snapshots,
                               self.metrics(), reason, self.area0)
+
+    # ------------------------------------------------------------ checkpoints
+    #: Attributes of a run saved as they are (the mesh and the problem are rebuilt).
+    _CHECKPOINTED = ("t", "k", "series", "snapshots", "_pending_snapshots", "remesh_count", "touchdowns",
+                     "closed_notches", "final_snapshot", "total_iterations", "time_step_cuts", "split_moves",
+                     "restarts", "_flow_started", "_linear_algebra", "area0", "potential_energy0", "_step_dt",
+                     "_gate_facets_now", "_operator_stale")
+
+    def write_checkpoint(self, path):
+        """Write the whole state of the run to ``path`` (pickle; atomically, via ``path.part``).
+
+        The mesh is stored as its :class:`~solver.remesh.MeshSource` with
+        the current node positions, the problem as its set-up time and
+        :meth:`ViscoplasticProblem.state`.
+        """
+        if self._mesh_source is None:
+            return False
+        data = dict(version=CHECKPOINT_VERSION, scenario=self.scenario.as_dict(),
+                    elapsed=time.perf_counter() - self._wall0,
+                    mesh_source=self._mesh_source._asdict(), setup_time=self._setup_time,
+                    positions=self.mesh.geometry.x.copy(), problem_state=self.problem.state(),
+                    problem_dt=self.problem.dt, problem_costs=dict(self.problem.linear_algebra),
+                    material_coordinates=self.material_coordinates.x.array.copy(),
+                    attributes={name: getattr(self, name) for name in self._CHECKPOINTED})
+        os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+        partial = path + ".part"
+        with open(partial, "wb") as fh:
+            pickle.dump(data, fh, protocol=pickle.HIGHEST_PROTOCOL)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(partial, path)
+        self._last_checkpoint = time.perf_counter()
+        return True
+
+    @classmethod
+    def from_checkpoint(cls, path, scenario: Scenario, progress=None, checkpoint_interval=300.0):
+        """The run saved in ``path`` by :meth:`write_checkpoint`, ready to go on (and to checkpoint to ``path``).
+
+        Raises :class:`CheckpointError` if the file is unreadable, of another
+        format version, or of a scenario with other settings.
+        """
+        try:
+            with open(path, "rb") as fh:
+                data = pickle.load(fh)
+        except (OSError, pickle.UnpicklingError, EOFError, AttributeError, ValueError) as err:
+            raise CheckpointError(path, None, f"not a readable checkpoint ({type(err).__name__}: {err})") from None
+        if not isinstance(data, dict) or data.get("version") != CHECKPOINT_VERSION:
+            raise CheckpointError(path, data.get("version") if isinstance(data, dict) else None,
+                                  f"checkpoint format version must be {CHECKPOINT_VERSION}")
+        if data["scenario"] != scenario.as_dict():
+            changed = sorted(k for k in set(data["scenario"]) | set(scenario.as_dict())
+                             if data["scenario"].get(k) != scenario.as_dict().get(k))
+            raise CheckpointError(path, changed, "the checkpoint is of a scenario with other settings")
+        source = remesh.MeshSource(**data["mesh_source"])
+        run = cls(scenario, progress, initial_mesh=source, checkpoint_path=path,
+                  checkpoint_interval=checkpoint_interval)
+        run.problem.destroy()
+        # the problem as it was built (time, dt, node positions), then its state on the current positions
+        run.t, run._step_dt = data["setup_time"], data["problem_dt"]
+        run._setup(*remesh.mesh_from_source(source), source=source)
+        run.mesh.geometry.x[:] = data["positions"]
+        run.problem.restore(data["problem_state"])
+        run.problem.linear_algebra = dict(data["problem_costs"])
+        run.material_coordinates.x.array[:] = data["material_coordinates"]
+        for name, value in data["attributes"].items():
+            setattr(run, name, value)
+        run.restarts += 1
+        run._wall0 = time.perf_counter() - data["elapsed"]
+        return run
 
     def partial_result(self, cause):
         """The run up to a failure: the time series so far, the snapshots taken and the current state.
@@ -496,7 +670,12 @@ class CollapseSimulation:
                             s.r0, s.front_stop_speed),
             steps=int(self.k), total_iterations=int(self.total_iterations),
             remeshes=int(self.remesh_count), wall_time=float(time.perf_counter() - self._wall0),
-            **self.linear_algebra_costs())
+            **self.linear_algebra_costs(), **self.run_events())
+
+    def run_events(self):
+        """Counts of the remedies applied and of the restarts (:data:`~solver.fields.RUN_EVENTS`)."""
+        return dict(time_step_cuts=int(self.time_step_cuts), split_moves=int(self.split_moves),
+                    touchdowns=int(self.touchdowns), restarts=int(self.restarts))
 
 
 def run_collapse(scenario: Scenario, progress=None) -> CollapseResult:

@@ -83,7 +83,8 @@ def inertial_number(strain_rate_norm, p, k):
     p = np.asarray(p, dtype=float)
     pressurised = p > 0.0
     root = np.sqrt(np.where(pressurised, p, 1.0))
-    return np.where(pressurised, 2.0 * D * k / root, np.where(D > 0.0, np.inf, 0.0))
+    with np.errstate(over="ignore"):    # a vanishing positive p gives I = inf, as at p = 0
+        return np.where(pressurised, 2.0 * D * k / root, np.where(D > 0.0, np.inf, 0.0))
 
 
 def friction_coefficient_mu_i(I, mu_s, mu_2, I0):

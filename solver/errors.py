@@ -34,3 +34,38 @@ def require_non_negative(key, value):
 def _is_number(value):
     import math
     return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def require_field_types(instance):
+    """Every field of a dataclass ``instance`` has the type its annotation names.
+
+    ``float`` accepts int and float but not bool, ``int`` an int but not a
+    bool, ``bool`` only true/false, ``str`` a string, ``tuple`` a list or
+    tuple of numbers; ``Optional[...]`` also accepts None.  The message
+    names the key, the value and the expected type.
+    """
+    import dataclasses
+
+    for f in dataclasses.fields(instance):
+        annotation = f.type if isinstance(f.type, str) else getattr(f.type, "__name__", str(f.type))
+        value = getattr(instance, f.name)
+        optional = annotation.startswith("Optional[")
+        kind = annotation[len("Optional["):-1] if optional else annotation
+        if optional and value is None:
+            continue
+        check, words = _TYPE_CHECKS.get(kind, (None, None))
+        if check is not None:
+            require(check(value), f.name, value, f"must be {words}" + (" or null" if optional else ""))
+
+
+def _is_real(value):
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+_TYPE_CHECKS = {
+    "float": (_is_real, "a number"),
+    "int": (lambda v: isinstance(v, int) and not isinstance(v, bool), "an integer"),
+    "bool": (lambda v: isinstance(v, bool), "true or false"),
+    "str": (lambda v: isinstance(v, str), "a string"),
+    "tuple": (lambda v: isinstance(v, (list, tuple)) and all(_is_real(t) for t in v), "a list of numbers"),
+}

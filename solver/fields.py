@@ -26,6 +26,8 @@ TIME_SERIES: Dict[str, Field] = {
     "front_position": Field("m", "front position x_f from the upper wall"),
     "wall_thickness": Field("m", "thickness of the mass at the upper wall"),
     "kinetic_energy": Field("J m-1", "kinetic energy per unit channel width"),
+    "potential_energy_released": Field("J m-1", "potential energy released since release, E_p(0) - E_p(t), "
+                                                "per unit channel width"),
     "max_speed": Field("m s-1", "maximum velocity norm"),
     "area": Field("m2", "area of the material domain (mass / rho per unit width)"),
     "gate_height": Field("m", "height of the gate's lower edge above the bed"),
@@ -73,6 +75,14 @@ SOLVER_COSTS: Dict[str, Field] = {
     "factorisation_time": Field("s", "mean wall time of one factorisation of the step-1 operator"),
     "back_substitution_time": Field("s", "mean wall time of one back-substitution of step 1"),
     "cost_floor_ratio": Field("1", "wall time / (steps x (one factorisation + one back-substitution))"),
+}
+
+#: Optional scalars of one run: the remedies applied (solver.collapse) and the restarts from checkpoints.
+RUN_EVENTS: Dict[str, Field] = {
+    "time_step_cuts": Field("1", "steps retried as two steps of dt/2 after a failed solve"),
+    "split_moves": Field("1", "mesh moves split in two with a remesh in between (inverted triangles)"),
+    "touchdowns": Field("1", "remeshes of a moved domain whose free surface landed on the bed or the wall"),
+    "restarts": Field("1", "continuations from a checkpoint"),
 }
 
 SURFACE_HEIGHT = Field("m", "free-surface height h(x) above the bed")

@@ -8,7 +8,6 @@ values with Gouraud shading, cell means flat).
 from __future__ import annotations
 
 import math
-import os
 
 import matplotlib
 
@@ -22,6 +21,7 @@ from matplotlib.tri import LinearTriInterpolator, Triangulation  # noqa: E402
 
 from .archive import scenario_of, snapshot_meshes  # noqa: E402
 from .fields import BED_X, CELL_FIELDS, NODE_FIELDS, SURFACE_HEIGHT  # noqa: E402
+from .atomic import atomic_output  # noqa: E402
 
 #: How each field is coloured: colour map and scale ("linear", "log", "diverging").
 STYLE = {
@@ -48,11 +48,11 @@ def scenario_label(scenario):
 
 def save(fig, path, dpi):
     """Save atomically (``path.part.png`` then rename)."""
-    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
-    partial = path + ".part.png"
-    fig.savefig(partial, dpi=dpi, bbox_inches="tight")
-    plt.close(fig)
-    os.replace(partial, path)
+    try:
+        with atomic_output(path, ".part.png") as partial:
+            fig.savefig(partial, dpi=dpi, bbox_inches="tight")
+    finally:
+        plt.close(fig)
 
 
 def field_spec(name):

@@ -11,6 +11,7 @@ polynomial, so fields the new mesh can represent are transferred exactly.
 from __future__ import annotations
 
 import os
+from typing import NamedTuple
 
 import numpy as np
 from dolfinx import geometry
@@ -125,10 +126,60 @@ def coarsen_polyline(points, size, keep_fraction=0.25):
     return points[kept]
 
 
-def read_mesh(path):
-    """``(mesh, facet_tags)`` from a gmsh file written by :func:`mesh_polygon`."""
-    import gmsh
+class MeshSource(NamedTuple):
+    """The arrays a collapse mesh is created from (gmsh's nodes and elements, 0-based).
+
+    Creating a mesh from the same source gives the same DOLFINx mesh, node
+    and cell order included, so a checkpoint stores the source of its mesh
+    instead of the reordered mesh.
+    """
+
+    x: np.ndarray                # (N, 2) node coordinates, m
+    cells: np.ndarray            # (M, 3) triangles in DOLFINx's vertex order
+    facets: np.ndarray           # (K, 2) tagged boundary segments
+    facet_values: np.ndarray     # (K,) BED, WALL, GATE or FREE_SURFACE
+
+
+def source_of_model(model):
+    """The :class:`MeshSource` of the current gmsh model (a 2-D linear triangle mesh with tagged lines)."""
+    from dolfinx import cpp
     from dolfinx.io import gmshio
+
+    x = gmshio.extract_geometry(model)[:, :2]
+    topologies = gmshio.extract_topology_and_markers(model)
+    triangle, line = 2, 1            # gmsh element types of P1 triangles and lines
+    if triangle not in topologies:
+        raise ValueError("the gmsh model has no linear triangles")
+    cells = np.asarray(topologies[triangle]["topology"], dtype=np.int64)
+    cells = cells[:, gmshio.cell_perm_array(cpp.mesh.CellType.triangle, 3)]
+    if line in topologies:
+        facets = np.asarray(topologies[line]["topology"], dtype=np.int64)
+        facet_values = np.asarray(topologies[line]["cell_data"], dtype=np.int32)
+    else:
+        facets, facet_values = np.zeros((0, 2), np.int64), np.zeros(0, np.int32)
+    return MeshSource(x, cells, facets[:, gmshio.cell_perm_array(cpp.mesh.CellType.interval, 2)], facet_values)
+
+
+def mesh_from_source(source: MeshSource):
+    """``(mesh, facet_tags)`` of a :class:`MeshSource` (as ``gmshio.model_to_mesh`` builds them, in serial)."""
+    from dolfinx import cpp
+    from dolfinx.io import gmshio
+
+    domain = gmshio.ufl_mesh(2, 2)   # gmsh type 2: P1 triangles
+    mesh = gmshio.create_mesh(MPI.COMM_SELF, np.asarray(source.cells), np.asarray(source.x), domain)
+    tdim = mesh.topology.dim
+    entities, values = cpp.io.distribute_entity_data(mesh._mesh, tdim - 1, np.asarray(source.facets),
+                                                     np.asarray(source.facet_values, dtype=np.int32))
+    mesh.topology.create_connectivity(tdim - 1, tdim)
+    facet_tags = gmshio.meshtags_from_entities(mesh, tdim - 1, cpp.graph.AdjacencyList_int32(entities),
+                                               values.astype(np.int32))
+    facet_tags.name = "Facet tags"
+    return mesh, facet_tags
+
+
+def read_mesh_source(path):
+    """The :class:`MeshSource` of a gmsh file written by :func:`mesh_polygon`."""
+    import gmsh
 
     if not os.path.isfile(path):
         raise FileNotFoundError(f"mesh file {path} does not exist")
@@ -139,14 +190,18 @@ def read_mesh(path):
     gmsh.model.add("from_file")
     try:
         gmsh.merge(path)
-        msh, _, facet_tags = gmshio.model_to_mesh(gmsh.model, MPI.COMM_SELF, 0, gdim=2)
+        return source_of_model(gmsh.model)
     finally:
         gmsh.model.remove()
-    return msh, facet_tags
 
 
-def mesh_polygon(points, kinds, size, algorithm=6, msh_path=None):
-    """Triangulate a closed polygon with gmsh.
+def read_mesh(path):
+    """``(mesh, facet_tags)`` from a gmsh file written by :func:`mesh_polygon`."""
+    return mesh_from_source(read_mesh_source(path))
+
+
+def polygon_source(points, kinds, size, algorithm=6, msh_path=None):
+    """Triangulate a closed polygon with gmsh; returns its :class:`MeshSource`.
 
     Args:
         points: (n, 2) vertices, counter-clockwise.
@@ -155,10 +210,8 @@ def mesh_polygon(points, kinds, size, algorithm=6, msh_path=None):
         size: a :class:`SizeField`.
         msh_path: if given, the mesh is also written there in gmsh's format
             (atomically: a partial file never has the final name).
-    Returns ``(mesh, facet_tags)``.
     """
     import gmsh
-    from dolfinx.io import gmshio
 
     if not gmsh.isInitialized():
         gmsh.initialize()
@@ -184,7 +237,11 @@ def mesh_polygon(points, kinds, size, algorithm=6, msh_path=None):
             partial = msh_path + ".part.msh"
             gmsh.write(partial)
             os.replace(partial, msh_path)
-        msh, _, facet_tags = gmshio.model_to_mesh(gmsh.model, MPI.COMM_SELF, 0, gdim=2)
+        return source_of_model(gmsh.model)
     finally:
         gmsh.model.remove()
-    return msh, facet_tags
+
+
+def mesh_polygon(points, kinds, size, algorithm=6, msh_path=None):
+    """``(mesh, facet_tags)`` of a closed polygon (arguments as :func:`polygon_source`)."""
+    return mesh_from_source(polygon_source(points, kinds, size, algorithm, msh_path))

@@ -15,6 +15,7 @@ from .claims import CLAIMS, MASS_CLAIM, evaluate
 from .paper import FIGURES
 from .plots import scenario_label
 from .study import family, matching
+from .atomic import write_text
 
 #: (title, physics of the reference run, keys that vary within the family)
 FAMILIES = [
@@ -127,9 +128,5 @@ def build_report(datasets, figure_dir, report_path, config_name="config", extra_
     if os.path.exists(deposits):
         rel = os.path.relpath(deposits, os.path.dirname(os.path.abspath(report_path)))
         lines += ["### Deposits of every run", "", f"![deposits]({rel})", ""]
-    text = "\n".join(lines) + "\n"
-    partial = report_path + ".part"
-    with open(partial, "w") as fh:
-        fh.write(text)
-    os.replace(partial, report_path)
+    write_text(report_path, "\n".join(lines) + "\n")
     return counts

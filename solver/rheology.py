@@ -6,7 +6,7 @@ from dataclasses import asdict, dataclass, fields
 import numpy as np
 
 from . import constitutive as law
-from .errors import require, require_non_negative, require_positive
+from .errors import require, require_field_types, require_non_negative, require_positive
 
 #: Table 1 and Section 2.2 of the paper.
 TABLE1 = dict(mu_s=0.48, mu_2=0.73, I0=0.279, k=0.035, rho=1550.0, g=9.81,
@@ -42,6 +42,7 @@ class RheologyParameters:
     kappa0: float = 0.0
 
     def __post_init__(self):
+        require_field_types(self)
         require(self.law in LAWS, "law", self.law, f"must be one of {LAWS}")
         require_non_negative("mu_s", self.mu_s)
         require_non_negative("kappa0", self.kappa0)

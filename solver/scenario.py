@@ -158,8 +158,6 @@ class Scenario(RheologyParameters):
         values = dict(entries)
         if name is not None:
             values["name"] = name
-        if "snapshot_times" in values:
-            values["snapshot_times"] = tuple(values["snapshot_times"])
         return cls(**values)
 
     def as_dict(self):

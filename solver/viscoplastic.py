@@ -230,6 +230,10 @@ class _CoulombPart:
     slip_matrix: object = None  # (W x V) scipy matrix of int w_t v_t ds over the part
 
 
+#: The functions that carry a problem's state from one solve to the next.
+_STATE_FUNCTIONS = ("w", "u", "p", "u_old", "sigma_dev", "gamma", "_D_nodes", "_p_nodes")
+
+
 class ViscoplasticProblem:
     """A viscoplastic (Drucker–Prager, constant-eta or mu(I)) flow problem on a DOLFINx mesh.
 
@@ -574,13 +578,14 @@ class ViscoplasticProblem:
             if hasattr(self, name):
                 delattr(self, name)
 
-    def set_time_step(self, dt):
-        """Change the time step (s; ``None`` for steady) and refactorise."""
+    def set_time_step(self, dt, refactorise=True):
+        """Change the time step (s; ``None`` for steady); refactorise unless the caller will (``update_geometry``)."""
         if dt is not None:
             require_positive("dt", dt)
         self.dt = dt
         self._inv_dt.value = 0.0 if dt is None else 1.0 / dt
-        self._assemble_operator()
+        if refactorise:
+            self._assemble_operator()
 
     def update_geometry(self):
         """Re-assemble everything that depends on the node positions, after the mesh moved.
@@ -777,6 +782,32 @@ class ViscoplasticProblem:
     def _l2(self, A):
         """L2 norm over the domain of ``||A||`` for DG1 nodal tensors (lumped quadrature)."""
         return float(np.sqrt(self._dg_weights @ law.tensor_norm(A) ** 2))
+
+    # ------------------------------------------------------------------ state
+    def state(self):
+        """Copies of every array the next :meth:`solve` starts from.
+
+        With :meth:`restore` this retries a step from where it began (a cut
+        time step) or continues a run from a checkpoint on the same mesh.
+        """
+        return dict(
+            functions={name: getattr(self, name).x.array.copy() for name in _STATE_FUNCTIONS},
+            solution=self.x.array.copy(),
+            relaxed_pressure=None if self._p_relaxed is None else self._p_relaxed.copy(),
+            solved_multipliers=[z.copy() for z in self._solved_multipliers],
+            coulomb={part.tag: (part.sigma_T.copy(), part.delta.copy(), part.sigma_n.copy())
+                     for part in self._coulomb})
+
+    def restore(self, state):
+        """Set the state saved by :meth:`state` (of this problem, or of one on an identical mesh)."""
+        for name, values in state["functions"].items():
+            getattr(self, name).x.array[:] = values
+        self.x.array[:] = state["solution"]
+        self._p_relaxed = None if state["relaxed_pressure"] is None else state["relaxed_pressure"].copy()
+        self._solved_multipliers = [z.copy() for z in state["solved_multipliers"]]
+        for tag, (sigma_T, delta, sigma_n) in state["coulomb"].items():
+            self.set_coulomb_state(tag, sigma_T, delta)
+            next(part for part in self._coulomb if part.tag == tag).sigma_n = sigma_n.copy()
 
     # ----------------------------------------------------------------- output
     def coulomb_state(self):

@@ -81,7 +81,7 @@ def test_schema_names_scenario_key_and_rule(where, key, value, words):
     config = load("quick.yaml")
     if where == "scenario":
         config["scenarios"]["mu_i_theta0"][key] = value
-        instance = f"['scenarios']['mu_i_theta0']"
+        instance = "['scenarios']['mu_i_theta0']"
     else:
         config["defaults"][key] = value
         instance = "['defaults']"

@@ -172,6 +172,21 @@ def test_speed_against_error_table_figure_and_report_section(workdir):
     assert "Least costly run with the runout within 1 % of the reference (other than the reference)" in text
 
 
+def test_hard_cases_table_figure_and_report_section(workdir):
+    """Each quick hard case on two meshes: checks pass, the change under refinement is given, in the report."""
+    cases = quick_scenarios()["hard_cases"]["cases"]
+    table = pd.read_csv(workdir / "results/hard_cases/table.csv")
+    assert list(table["case"]) == [case for case in cases for _ in range(2)]
+    assert list(table["level"]) == [0, 1] * len(cases)
+    assert table["passed"].all() and table["completed"].all() and table["finite"].all()
+    assert (table["max_mass_deviation"].abs() < 0.008).all() and (table["energy_excess"] <= 0.01).all()
+    refined = table[table["level"] == 1]
+    assert np.isfinite(refined["runout_change"]).all() and table[table["level"] == 0]["runout_change"].isna().all()
+    assert png_ok(workdir / "paper_figures/hard_cases.png")
+    text = (workdir / "paper_figures/REPORT.md").read_text()
+    assert "## Hard cases (numerical stability)" in text and f"**{len(table)} of {len(table)} runs pass" in text
+
+
 def test_verification_layers_table(workdir):
     table = pd.read_csv(workdir / "results/verification/layers.csv")
     assert list(table["case"]) == ["drucker_prager", "bagnold", "bingham"]
@@ -226,3 +241,34 @@ def test_bad_config_stops_before_any_job(workdir, tmp_path, change, words):
     for w in words:
         assert w in message
     assert not (workdir / "results/never_run").exists()
+
+
+# Last in the file: it reruns one simulation, so later dry runs would see downstream jobs to redo.
+def test_an_interrupted_job_is_rerun_and_resumes_from_its_checkpoint(workdir):
+    """SIGKILL to Snakemake and its job midway; the next run reruns the job, which resumes, with the same result."""
+    import signal
+    import time
+
+    scenario = "eta1_theta0"
+    target = f"results/{scenario}/collapse.nc"
+    names = ("runout", "final_height", "front_stop_time", "mass_drift", "steps", "total_iterations")
+    with xr.open_dataset(workdir / target) as ds:
+        before = {name: float(ds[name]) for name in names}
+    checkpoint = workdir / f"results/{scenario}/checkpoint.pkl"
+    job = subprocess.Popen([SNAKEMAKE, "-j1", "--forcerun", "simulate_collapse", target, *QUICK], cwd=workdir,
+                           env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    deadline = time.time() + 600
+    while not checkpoint.exists() and time.time() < deadline and job.poll() is None:
+        time.sleep(0.1)
+    os.killpg(job.pid, signal.SIGKILL)
+    job.wait(timeout=60)
+    assert checkpoint.exists() and not (workdir / target).exists(), "the job must be killed midway"
+    assert snakemake(workdir, "--unlock", *QUICK).returncode == 0
+    dry = snakemake(workdir, "-n", target, *QUICK)
+    assert job_counts(dry.stdout + dry.stderr) == {"simulate_collapse": 1}
+    run = snakemake(workdir, "-j1", target, *QUICK)
+    assert run.returncode == 0, run.stderr[-3000:]
+    log = (workdir / f"logs/{scenario}/simulate_collapse.log").read_text()
+    assert "resumed from" in log and "1 restarts" in log and not checkpoint.exists()
+    with xr.open_dataset(workdir / target) as ds:
+        assert {name: float(ds[name]) for name in names} == before

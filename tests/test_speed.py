@@ -5,7 +5,6 @@ import numpy as np
 
 import solver  # noqa: F401  (netCDF4 before dolfinx: see solver/__init__.py)
 import pytest
-import ufl
 from dolfinx import fem
 
 from solver import AlgorithmSettings, Rheology, exact

@@ -29,6 +29,8 @@ rule simulate_collapse:
         nc="results/{scenario}/collapse.nc",
     params:
         scenario=scenario_json,
+        checkpoint="results/{scenario}/checkpoint.pkl",
+        checkpoint_every=CHECKPOINT_EVERY,
     log:
         "logs/{scenario}/simulate_collapse.log",
     benchmark:
@@ -41,4 +43,5 @@ rule simulate_collapse:
         runtime=180,
     shell:
         "OMP_NUM_THREADS={threads} python workflow/scripts/simulate_collapse.py --scenario-json {params.scenario:q} "
-        "--mesh {input.mesh} --out {output.nc} > {log} 2>&1"
+        "--mesh {input.mesh} --checkpoint {params.checkpoint} "
+        "--checkpoint-every {params.checkpoint_every} --out {output.nc} > {log} 2>&1"

@@ -42,11 +42,19 @@ try:
 except ParameterError as err:
     raise WorkflowError(f"invalid configuration, nothing was run: {err}")
 
+from solver.hard_cases import hard_case_runs  # noqa: E402
+
+try:
+    HARD_RUNS, _ = hard_case_runs(config["hard_cases"]) if "hard_cases" in config else ({}, {})
+except ParameterError as err:
+    raise WorkflowError(f"invalid configuration, nothing was run: {err}")
+
 from solver.paper import FIGURES, runs_of  # noqa: E402
 
 #: figure name -> {role: scenario}, for the figures whose runs are in the config (solver/paper.py)
 PAPER_FIGURES = {f.name: runs for f in FIGURES if (runs := runs_of(f, SCENARIOS))}
 DPI = config.get("figures", {}).get("dpi", 150)
+CHECKPOINT_EVERY = config.get("checkpoint_every", 300)
 
 
 def figure_runs(wildcards):
@@ -57,3 +65,4 @@ def figure_runs(wildcards):
 wildcard_constraints:
     scenario="|".join(SCENARIOS),
     run="|".join(SWEEP_RUNS) or "no_sweep_run",
+    hard_run="|".join(HARD_RUNS) or "no_hard_run",

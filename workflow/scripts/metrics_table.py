@@ -6,7 +6,6 @@ r_f, h_f, t_f and the mass balance are recomputed from each file's time
 series (solver.diagnostics) and checked against the values the run stored.
 """
 import argparse
-import os
 import sys
 
 import solver  # noqa: F401  (netCDF4 before dolfinx)
@@ -14,6 +13,7 @@ import pandas as pd
 
 from solver.archive import ArchiveError, metrics_dataset, metrics_row, write_atomic
 from solver.fields import METRICS
+from solver.atomic import atomic_output
 
 
 def main(argv=None):
@@ -29,9 +29,8 @@ def main(argv=None):
         return 2
     table = pd.DataFrame(rows)
     units = {name: f"{name} [{field.units}]" for name, field in METRICS.items()}
-    os.makedirs(os.path.dirname(os.path.abspath(args.csv)), exist_ok=True)
-    table.to_csv(args.csv + ".part", index=False, float_format="%.6g")
-    os.replace(args.csv + ".part", args.csv)
+    with atomic_output(args.csv) as partial:
+        table.to_csv(partial, index=False, float_format="%.6g")
     write_atomic(metrics_dataset(rows), args.nc)
     print(table.rename(columns=units).to_string(index=False))
     return 0

@@ -4,25 +4,34 @@
         --mesh results/mu_i_theta0/initial_mesh.msh --out results/mu_i_theta0/collapse.nc
 
 Progress goes to stderr.  The NetCDF file (CF-1.11 / UGRID-1.0, see
-solver/archive.py) appears only when the run has ended; a failed run exits
-with status 1 and a message naming scenario, step, time and cause.
+solver/archive.py) appears only when the run has ended.  A failed run exits
+with status 1 and a message naming scenario, step, time and cause, and
+archives what it produced next to the output as ``<out>.failed.nc``
+(``--keep-failed``: as the output itself, exit status 0).
+
+With ``--checkpoint PATH`` the run saves its state there every
+``--checkpoint-every`` seconds; started again with the same arguments after
+an interruption (SIGKILL, a lost machine), it continues from that state and
+ends as the uninterrupted run would.  The checkpoint is removed when the
+run ends; one of a scenario with other settings is ignored (and replaced).
 """
 import argparse
+import os
 import sys
 
 import numpy as np
 
 from solver.__main__ import Progress
 from solver.archive import write_result
-from solver.collapse import CollapseSimulation, SimulationError
+from solver.collapse import CheckpointError, CollapseSimulation, SimulationError
 from solver.errors import ParameterError
-from solver.remesh import read_mesh
+from solver.remesh import read_mesh_source
 from solver.study import add_scenario_arguments, scenario_from_arguments
 
 
-def check_mesh_fits(mesh, scenario, path):
-    """The mesh must be the scenario's column [0, r0] x [0, h0]."""
-    lo, hi = mesh.geometry.x[:, :2].min(axis=0), mesh.geometry.x[:, :2].max(axis=0)
+def check_mesh_fits(source, scenario, path):
+    """The mesh (a solver.remesh.MeshSource) must be the scenario's column [0, r0] x [0, h0]."""
+    lo, hi = source.x[:, :2].min(axis=0), source.x[:, :2].max(axis=0)
     expected = np.array([scenario.r0, scenario.h0])
     if np.any(np.abs(lo) > 1e-9) or np.any(np.abs(hi - expected) > 1e-9 * max(expected)):
         raise ParameterError(path, f"[{lo[0]:g}, {hi[0]:g}] x [{lo[1]:g}, {hi[1]:g}] m",
@@ -36,36 +45,62 @@ def main(argv=None):
     parser.add_argument("--out", required=True, help="NetCDF file to write")
     parser.add_argument("--progress-every", type=float, default=10.0, help="seconds between progress lines")
     parser.add_argument("--keep-failed", action="store_true",
-                        help="if the run fails, archive what it produced (stop_reason 'failed: ...') and exit 0; "
-                             "used by sweeps, where a failing setting is a result")
+                        help="if the run fails, archive what it produced (stop_reason 'failed: ...') as --out and "
+                             "exit 0; used by sweeps, where a failing setting is a result")
+    parser.add_argument("--checkpoint", help="checkpoint file: written during the run, resumed from if present")
+    parser.add_argument("--checkpoint-every", type=float, default=300.0,
+                        help="seconds of wall time between checkpoints (default 300)")
     args = parser.parse_args(argv)
     try:
         scenario = scenario_from_arguments(args)
+        if args.checkpoint_every < 0:
+            raise ParameterError("--checkpoint-every", args.checkpoint_every, "must be a number of seconds >= 0")
         initial_mesh = None
         if args.mesh:
-            initial_mesh = read_mesh(args.mesh)
-            check_mesh_fits(initial_mesh[0], scenario, args.mesh)
+            initial_mesh = read_mesh_source(args.mesh)
+            check_mesh_fits(initial_mesh, scenario, args.mesh)
     except (ParameterError, OSError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
-    simulation = CollapseSimulation(scenario, Progress(scenario, args.progress_every), initial_mesh=initial_mesh)
+    progress = Progress(scenario, args.progress_every)
+    simulation = None
+    if args.checkpoint and os.path.exists(args.checkpoint):
+        try:
+            simulation = CollapseSimulation.from_checkpoint(args.checkpoint, scenario, progress,
+                                                            checkpoint_interval=args.checkpoint_every)
+            print(f"[{scenario.name}] resumed from {args.checkpoint} at step {simulation.k}, "
+                  f"t = {simulation.t:.4f} s", file=sys.stderr)
+        except CheckpointError as err:
+            print(f"[{scenario.name}] ignoring the checkpoint: {err}", file=sys.stderr)
+    if simulation is None:
+        simulation = CollapseSimulation(scenario, progress, initial_mesh=initial_mesh,
+                                        checkpoint_path=args.checkpoint, checkpoint_interval=args.checkpoint_every)
     try:
         result = simulation.run()
     except SimulationError as err:
         print(f"error: {err}", file=sys.stderr)
-        partial = simulation.partial_result(str(err)) if args.keep_failed else None
+        _remove(args.checkpoint)
+        partial = simulation.partial_result(str(err))
         if partial is None:
+            print(f"[{scenario.name}] the run failed before its first step: nothing to archive", file=sys.stderr)
             return 1
-        write_result(partial, args.out)
-        print(f"[{scenario.name}] archived the failed run up to t = {simulation.t:.4f} s -> {args.out}",
-              file=sys.stderr)
-        return 0
+        path = args.out if args.keep_failed else args.out + ".failed.nc"
+        write_result(partial, path)
+        print(f"[{scenario.name}] archived the failed run up to t = {simulation.t:.4f} s -> {path}", file=sys.stderr)
+        return 0 if args.keep_failed else 1
     write_result(result, args.out)
+    _remove(args.checkpoint)
     m = result.metrics
     print(f"[{scenario.name}] {result.stop_reason}: r_f = {m['runout']:.4f} m, h_f = {m['final_height']:.4f} m, "
           f"t_f = {m['front_stop_time']:.3f} s, mass drift = {100 * m['mass_drift']:+.3f} %, {m['steps']} steps, "
-          f"{m['total_iterations']} ALG iterations, {m['remeshes']} remeshes, {m['wall_time']:.1f} s -> {args.out}")
+          f"{m['total_iterations']} ALG iterations, {m['remeshes']} remeshes, {m['time_step_cuts']} time-step cuts, "
+          f"{m['split_moves']} split moves, {m['restarts']} restarts, {m['wall_time']:.1f} s -> {args.out}")
     return 0
+
+
+def _remove(path):
+    if path and os.path.exists(path):
+        os.remove(path)
 
 
 if __name__ == "__main__":

@@ -15,6 +15,7 @@ import numpy as np
 from solver import AlgorithmSettings, Rheology, exact
 from solver.layers import uniform_layer_problem
 from solver.rheology import TABLE1
+from solver.atomic import atomic_output
 
 RHO, G = TABLE1["rho"], TABLE1["g"]
 
@@ -82,8 +83,8 @@ def main(argv=None):
     for path in (args.csv, args.png):
         os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
     table = pd.DataFrame(rows)
-    table.to_csv(args.csv + ".part", index=False)
-    os.replace(args.csv + ".part", args.csv)
+    with atomic_output(args.csv) as partial:
+        table.to_csv(partial, index=False)
     plot(profiles, args.png)
     print(table.to_string(index=False))
 

@@ -1,0 +1,219 @@
+"""Numerical stability on hard cases: the run set, the checks of each run, the summary table, figure and report.
+
+The config section ``hard_cases`` names cases (scenario entries: low
+viscosity, high bed friction, adherence, a slope close to the friction
+angle, tall columns, no gate, a large time step, a coarse and a fine mesh),
+settings shared by every run (``base``), and the mesh of the refined
+partner of each case (``refined``).  Every case is run at the base mesh
+and at the refined one, except cases that set their own mesh (``h_min``):
+they are run once, as steps of the mesh ladder of their law.
+
+Each run is checked (:data:`CHECKS`): it ended at rest or at t_max (no
+failure), every archived number is finite (the mu(I) law's sqrt(p) and
+1/||D|| at the zero-pressure free surface and in rigid zones), the mass
+(area) deviated by less than 0.8 %, and the kinetic energy never exceeded
+the potential energy released by more than 1 % of the largest released
+energy.  The change of r_f and h_f under refinement is reported, and
+flagged when above :data:`REFINEMENT_TOLERANCE`.
+"""
+from __future__ import annotations
+
+import math
+from typing import Dict, List
+
+import numpy as np
+
+from .archive import scenario_of
+from .errors import ParameterError
+from .report import cell
+from .study import _scenario
+
+#: The largest relative area deviation of a run allowed (the paper's "< 0.8 %").
+MASS_TOLERANCE = 0.008
+#: Largest allowed max_t (E_k - (E_p(0) - E_p(t))) relative to the largest energy released.
+ENERGY_TOLERANCE = 0.01
+#: Relative change of r_f under refinement above which a case is flagged.
+REFINEMENT_TOLERANCE = 0.05
+
+#: name -> what a run must satisfy (the columns of the summary's verdict).
+CHECKS = {
+    "completed": "ended at rest or at t_max (no failure)",
+    "finite": "every archived number is finite (no NaN; no inf except I = 2||D||k/sqrt(p) where p <= 0, eq. 10)",
+    "mass": f"largest area deviation below {100 * MASS_TOLERANCE:g} %",
+    "energy": f"E_k <= potential energy released + {100 * ENERGY_TOLERANCE:g} % of its maximum",
+}
+
+
+def hard_case_runs(section, source="config: hard_cases"):
+    """``(runs, levels)``: ``{run name: Scenario}`` and ``{case: [run names, base then refined]}``."""
+    if not isinstance(section, dict):
+        raise ParameterError(source, section, "must be a mapping with cases, base and refined")
+    for key in ("cases", "refined"):
+        if key not in section:
+            raise ParameterError(f"{source}: {key}", None, "is required")
+    cases, base, refined = section["cases"], section.get("base") or {}, section["refined"]
+    if not isinstance(cases, dict) or not cases:
+        raise ParameterError(f"{source}: cases", cases, "must be a non-empty mapping name -> scenario settings")
+    if not isinstance(refined, dict) or not refined:
+        raise ParameterError(f"{source}: refined", refined, "must be a mapping of mesh settings (h_min, h_max)")
+    runs, levels = {}, {}
+    for case, entries in cases.items():
+        entries = entries or {}
+        if not isinstance(entries, dict):
+            raise ParameterError(f"{source}: cases: {case}", entries, "must be a mapping of scenario keys")
+        settings = [{**base, **entries, "snapshot_times": []}]
+        if "h_min" not in entries:
+            settings.append({**settings[0], **refined})
+        levels[case] = []
+        for index, values in enumerate(settings):
+            name = f"hard_{case}" + ("_refined" if index else "")
+            runs[name] = _scenario(source, name, values)
+            levels[case].append(name)
+    return runs, levels
+
+
+def energy_excess(ds):
+    """max_t (E_k(t) - (E_p(0) - E_p(t))) / max_t (E_p(0) - E_p(t)); nan if the run did not record E_p."""
+    if "potential_energy_released" not in ds:
+        return float("nan")
+    released = ds["potential_energy_released"].values
+    kinetic = ds["kinetic_energy"].values
+    scale = max(float(np.max(released, initial=0.0)), 1e-300)
+    return float(np.max(kinetic - released, initial=0.0)) / scale
+
+
+def non_finite(ds):
+    """Names of the archived numeric variables with a NaN or inf.
+
+    The inertial number I = 2 ||D|| k / sqrt(p), eq. (10), is infinite by
+    definition where p <= 0 and the material deforms (the free surface):
+    :func:`solver.constitutive.inertial_number` returns +inf there, so only
+    a NaN counts for it.  Every field the solver computes with (velocity,
+    pressure, viscosity, yield limit, stresses) must be finite.
+    """
+    out = []
+    for name, v in ds.variables.items():
+        if not np.issubdtype(v.dtype, np.floating):
+            continue
+        values = v.values
+        allowed_inf = name.endswith("_inertial_number")
+        if np.any(np.isnan(values)) or (not allowed_inf and np.any(np.isinf(values))):
+            out.append(name)
+    return out
+
+
+def run_row(case, level, ds):
+    """The checks and metrics of one archived run."""
+    s = scenario_of(ds)
+    stop = ds.attrs.get("stop_reason", "")
+    failed = stop.startswith("failed")
+    bad = non_finite(ds)
+    excess = energy_excess(ds)
+    row = dict(case=case, level=level, run=ds.attrs["scenario_name"], law=s.law, h_min=s.h_min, h_max=s.h_max,
+               dt=s.dt, stop_reason=stop, end_time=float(ds["end_time"]), runout=float(ds["runout"]),
+               final_height=float(ds["final_height"]), front_stop_time=float(ds["front_stop_time"]),
+               max_mass_deviation=float(ds["max_mass_deviation"]), mass_drift=float(ds["mass_drift"]),
+               energy_excess=excess, max_speed_end=float(ds["max_speed"].values[-1]),
+               steps=int(ds["steps"]), wall_time=float(ds["wall_time"]), non_finite=" ".join(bad))
+    for name in ("time_step_cuts", "split_moves", "touchdowns"):
+        row[name] = int(ds[name]) if name in ds else 0
+    row["completed"] = not failed
+    row["finite"] = not bad
+    row["mass"] = abs(row["max_mass_deviation"]) < MASS_TOLERANCE
+    row["energy"] = bool(np.isfinite(excess) and excess <= ENERGY_TOLERANCE)
+    row["passed"] = all(row[check] for check in CHECKS)
+    return row
+
+
+def summary_table(datasets, levels) -> List[Dict]:
+    """One row per run (``level`` 0 base, 1 refined), with the change of r_f and h_f under refinement on level 1."""
+    rows = []
+    for case, names in levels.items():
+        case_rows = [run_row(case, index, datasets[name]) for index, name in enumerate(names)]
+        for row in case_rows:
+            row["runout_change"] = row["final_height_change"] = float("nan")
+        if len(case_rows) == 2 and case_rows[0]["completed"] and case_rows[1]["completed"]:
+            coarse, fine = case_rows
+            fine["runout_change"] = (coarse["runout"] - fine["runout"]) / abs(fine["runout"])
+            fine["final_height_change"] = (coarse["final_height"] - fine["final_height"]) / abs(fine["final_height"])
+        rows += case_rows
+    return rows
+
+
+def figure(rows, datasets, path, dpi=150):
+    """Final deposits h(x) of every case (base dashed, refined solid), with its checks in the panel title."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .plots import save
+
+    cases = list(dict.fromkeys(row["case"] for row in rows))
+    columns = 3
+    n_rows = math.ceil(len(cases) / columns)
+    fig, axes = plt.subplots(n_rows, columns, figsize=(4.6 * columns, 2.6 * n_rows), squeeze=False)
+    for ax, case in zip(axes.flat, cases):
+        case_rows = [row for row in rows if row["case"] == case]
+        x_max = 0.0
+        for row in case_rows:
+            ds = datasets[row["run"]]
+            x, h = ds["x"].values, ds["surface_height"].values[-1]
+            style = dict(color="C3" if not row["passed"] else "C0", lw=1.4, ls="-" if row["level"] else "--")
+            ax.plot(x, h, label=f"h_min {1e3 * row['h_min']:g} mm" + ("" if row["completed"] else " (failed)"),
+                    **style)
+            x_max = max(x_max, row["runout"] + scenario_of(ds).r0)
+        ax.set_xlim(0, 1.15 * x_max if x_max > 0 else 1)
+        fine = case_rows[-1]
+        change = (f"r_f {100 * fine['runout_change']:+.1f} % under refinement"
+                  if np.isfinite(fine["runout_change"]) else "one mesh")
+        worst = max(case_rows, key=lambda r: abs(r["max_mass_deviation"]))
+        ax.set_title(f"{case}: {change}\nmass {100 * worst['max_mass_deviation']:+.2f} %, energy excess "
+                     f"{100 * max(r['energy_excess'] for r in case_rows):.2f} %"
+                     + ("" if all(r["passed"] for r in case_rows) else "  FAILS A CHECK"), fontsize=8)
+        ax.set_xlabel("x (m)", fontsize=8)
+        ax.set_ylabel("h (m)", fontsize=8)
+        ax.tick_params(labelsize=7)
+        ax.legend(fontsize=7)
+        ax.grid(True, alpha=0.3)
+    for ax in list(axes.flat)[len(cases):]:
+        ax.set_visible(False)
+    fig.suptitle("Hard cases: final free surface (dashed: base mesh, solid: refined; red: a check fails)",
+                 fontsize=11)
+    fig.tight_layout()
+    save(fig, path, dpi)
+
+
+def _pct(value, digits=2):
+    return "n/a" if value is None or not np.isfinite(value) else f"{100 * value:+.{digits}f} %"
+
+
+def report_section(rows, figure_path=None):
+    """Markdown section of the reproduction report."""
+    passed = sum(row["passed"] for row in rows)
+    flagged = [row for row in rows if np.isfinite(row["runout_change"])
+               and abs(row["runout_change"]) > REFINEMENT_TOLERANCE]
+    lines = ["## Hard cases (numerical stability)", "",
+             "Every run must satisfy: " + "; ".join(CHECKS.values()) + ". The change under refinement is r_f (and "
+             f"h_f) of the base mesh against the refined mesh, flagged above {100 * REFINEMENT_TOLERANCE:g} %. "
+             "Energy excess: max(0, max_t (E_k - released E_p)) / max released E_p. "
+             "Remedies: time-step cuts after a failed solve, split mesh moves after inverted triangles "
+             "(solver/collapse.py).", "",
+             f"**{passed} of {len(rows)} runs pass every check; {len(flagged)} cases change by more than "
+             f"{100 * REFINEMENT_TOLERANCE:g} % in r_f under refinement.**", ""]
+    if figure_path:
+        lines += [f"![hard cases]({figure_path})", ""]
+    lines += ["| case | run | mesh h_min (mm) | dt (ms) | stop | r_f (m) | r_f change | h_f (m) | h_f change "
+              "| max mass dev. | energy excess | cuts / splits | wall (s) | checks |", "|" + "---|" * 14]
+    for r in rows:
+        failed_checks = [name for name in CHECKS if not r[name]]
+        verdict = "PASS" if not failed_checks else "FAIL: " + ", ".join(failed_checks)
+        if r["non_finite"]:
+            verdict += f" ({cell(r['non_finite'])})"
+        lines.append(
+            f"| {r['case']} | `{r['run']}` | {1e3 * r['h_min']:g} | {1e3 * r['dt']:g} | "
+            f"{cell(r['stop_reason'].split(' (')[0])} | {r['runout']:.4f} | {_pct(r['runout_change'], 1)} | "
+            f"{r['final_height']:.4f} | {_pct(r['final_height_change'], 1)} | {_pct(r['max_mass_deviation'], 3)} | "
+            f"{_pct(max(r['energy_excess'], 0.0), 2)} | {r['time_step_cuts']} / {r['split_moves']} | "
+            f"{r['wall_time']:.0f} | {verdict} |")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,52 @@
+# Numerical stability on hard cases (solver/hard_cases.py): each case of config["hard_cases"]
+# on the base mesh and on the refined one, then the checks, the figure and the report section.
+
+
+rule simulate_hard_case:
+    """One hard-case run (meshed in the run; a failure is archived as a result, stop_reason 'failed: ...')."""
+    output:
+        nc="results/hard_cases/{hard_run}/collapse.nc",
+    params:
+        scenario=lambda wildcards: json.dumps(HARD_RUNS[wildcards.hard_run].as_dict(), sort_keys=True),
+        checkpoint="results/hard_cases/{hard_run}/checkpoint.pkl",
+        checkpoint_every=CHECKPOINT_EVERY,
+    log:
+        "logs/hard_cases/{hard_run}.log",
+    benchmark:
+        "results/benchmarks/hard_cases/{hard_run}.tsv"
+    conda:
+        "../envs/study.yaml"
+    threads: 1
+    resources:
+        mem_mb=6000,
+        runtime=240,
+    shell:
+        "OMP_NUM_THREADS={threads} python workflow/scripts/simulate_collapse.py --scenario-json {params.scenario:q} "
+        "--keep-failed --checkpoint {params.checkpoint} --checkpoint-every {params.checkpoint_every} --out {output.nc} > {log} 2>&1"
+
+
+rule hard_cases:
+    """Checks of every hard-case run (completed, finite, mass, energy), change under refinement, figure, section."""
+    input:
+        nc=expand("results/hard_cases/{hard_run}/collapse.nc", hard_run=HARD_RUNS),
+    output:
+        csv="results/hard_cases/table.csv",
+        nc="results/hard_cases/table.nc",
+        png="paper_figures/hard_cases.png",
+        section="results/hard_cases/section.md",
+    params:
+        section=json.dumps(config.get("hard_cases", {})),  # in config order: the table follows it
+        dpi=DPI,
+    log:
+        "logs/hard_cases.log",
+    benchmark:
+        "results/benchmarks/hard_cases.tsv"
+    conda:
+        "../envs/study.yaml"
+    threads: 1
+    resources:
+        mem_mb=3000,
+        runtime=10,
+    shell:
+        "python workflow/scripts/hard_cases.py --section-json {params.section:q} --csv {output.csv} "
+        "--nc {output.nc} --figure {output.png} --section {output.section} --dpi {params.dpi} {input.nc} > {log} 2>&1"

@@ -1,0 +1,30 @@
+"""The hard-case summary: checks of every run, change under refinement, figure and report section (rule hard_cases).
+
+    python workflow/scripts/hard_cases.py --config config/config.yaml --csv results/hard_cases/table.csv \
+        --nc results/hard_cases/table.nc --figure paper_figures/hard_cases.png \
+        --section results/hard_cases/section.md results/hard_cases/*/collapse.nc
+
+The cases are read from the config's ``hard_cases`` section (solver/hard_cases.py);
+every run of it must be given.  Failed runs (archived with stop_reason
+"failed: ...") are results: they appear in the table as failing a check.
+"""
+import sys
+
+import solver  # noqa: F401  (netCDF4 before dolfinx)
+from solver import hard_cases
+from solver.summaries import figure_link, summary_main
+
+
+def summarise(args, section, levels, datasets):
+    rows = hard_cases.summary_table(datasets, levels)
+    hard_cases.figure(rows, datasets, args.figure, args.dpi)
+    return (rows, hard_cases.report_section(rows, figure_link(args)),
+            "Hard cases of the collapse solver (solver/hard_cases.py)", None)
+
+
+def main(argv=None):
+    return summary_main(argv, __doc__.splitlines()[0], "hard_cases", hard_cases.hard_case_runs, summarise)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
