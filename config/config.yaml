@@ -121,6 +121,9 @@ speed_vs_error:
       - {warm_start: extrapolated, min_iterations: 60}
     remesh_only_on_quality:
       - {remesh_every: 0}
+    # the size field's coarsening where the mass is deep and still (h_max 2 cm), against none
+    uniform_mesh:
+      - {h_max: 0.0066}
     # the cheaper settings on the paper's mesh (h 3.3 mm - 1 cm)
     paper_mesh_cheaper:
       - {h_min: 0.0033, h_max: 0.01, dt: 0.002, min_iterations: 20, warm_start: extrapolated}

@@ -1,6 +1,6 @@
 """Command line: run one collapse scenario from a config file.
 
-    python -m solver run CONFIG.yaml [--scenario NAME] [--set key=value ...] [--out DIR]
+    python -m solver run CONFIG.yaml [--scenario NAME] [--set key=value ...] [--out DIR] [--checkpoint FILE]
     python -m solver list CONFIG.yaml
 
 A config file is either one flat scenario mapping, or
@@ -79,6 +79,9 @@ def main(argv=None):
                      help="override a scenario key, e.g. --set dt=5e-4")
     run.add_argument("--out", help="folder for timeseries.csv, metrics.json and collapse.nc (NetCDF)")
     run.add_argument("--progress-every", type=float, default=2.0, help="seconds between progress lines")
+    run.add_argument("--checkpoint", help="checkpoint file: written during the run, resumed from if present, "
+                                          "removed at the end")
+    run.add_argument("--checkpoint-every", type=float, default=300.0, help="seconds between checkpoints")
     listing = sub.add_parser("list", help="list the scenarios of a config file")
     listing.add_argument("config")
     args = parser.parse_args(argv)
@@ -92,15 +95,22 @@ def main(argv=None):
         overrides = dict(parse_assignment(a) for a in args.set)
         if overrides:
             scenario = Scenario.from_dict({**scenario.as_dict(), **overrides})
+        if args.checkpoint_every < 0:
+            raise ParameterError("--checkpoint-every", args.checkpoint_every, "must be a number of seconds >= 0")
     except (ParameterError, OSError, yaml.YAMLError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
-    from .collapse import SimulationError, run_collapse
+    from .collapse import SimulationError, remove_checkpoint, resumable_simulation
+    simulation = resumable_simulation(scenario, args.checkpoint, args.checkpoint_every,
+                                      Progress(scenario, args.progress_every),
+                                      log=lambda message: print(message, file=sys.stderr))
     try:
-        result = run_collapse(scenario, progress=Progress(scenario, args.progress_every))
+        result = simulation.run()
     except SimulationError as err:
         print(f"error: {err}", file=sys.stderr)
+        remove_checkpoint(args.checkpoint)
         return 1
+    remove_checkpoint(args.checkpoint)
     m = result.metrics
     print(f"[{scenario.name}] {result.stop_reason}: r_f = {m['runout']:.4f} m, h_f = {m['final_height']:.4f} m, "
           f"t_f = {m['front_stop_time']:.3f} s, mass drift = {100 * m['mass_drift']:+.3f} %, "

@@ -678,6 +678,32 @@ class CollapseSimulation:
                     touchdowns=int(self.touchdowns), restarts=int(self.restarts))
 
 
+def resumable_simulation(scenario: Scenario, checkpoint_path=None, checkpoint_interval=300.0, progress=None,
+                         initial_mesh=None, log=None):
+    """A :class:`CollapseSimulation` that checkpoints to ``checkpoint_path``, continued from it if it holds a
+    checkpoint of this scenario (one of other settings, or damaged, is ignored and later replaced).
+
+    ``log`` (a callable taking a message) hears whether the run resumed.
+    Remove the checkpoint when the run has ended (:func:`remove_checkpoint`).
+    """
+    if checkpoint_path and os.path.exists(checkpoint_path):
+        try:
+            simulation = CollapseSimulation.from_checkpoint(checkpoint_path, scenario, progress, checkpoint_interval)
+            if log:
+                log(f"[{scenario.name}] resumed from {checkpoint_path} at step {simulation.k}, t = {simulation.t:.4f} s")
+            return simulation
+        except CheckpointError as err:
+            if log:
+                log(f"[{scenario.name}] ignoring the checkpoint: {err}")
+    return CollapseSimulation(scenario, progress, initial_mesh=initial_mesh, checkpoint_path=checkpoint_path,
+                              checkpoint_interval=checkpoint_interval)
+
+
+def remove_checkpoint(path):
+    if path and os.path.exists(path):
+        os.remove(path)
+
+
 def run_collapse(scenario: Scenario, progress=None) -> CollapseResult:
     """Run one scenario from release to rest (or t_max)."""
     return CollapseSimulation(scenario, progress).run()

@@ -30,9 +30,12 @@ def config(tmp_path):
 def test_list_and_run_with_outputs(config, tmp_path):
     assert run("list", str(config)).stdout.split() == ["with_gate", "no_gate"]
     out = tmp_path / "out"
-    done = run("run", str(config), "--scenario", "no_gate", "--out", str(out), "--progress-every", "0")
+    checkpoint = tmp_path / "no_gate.ckpt"
+    done = run("run", str(config), "--scenario", "no_gate", "--out", str(out), "--progress-every", "0",
+               "--checkpoint", str(checkpoint), "--checkpoint-every", "0")
     assert done.returncode == 0, done.stderr[-2000:]
     assert "t = 0.002 s" in done.stderr and "ETA" in done.stderr
+    assert not checkpoint.exists()      # written at every step, removed at the end
     series = pd.read_csv(out / "timeseries.csv")
     assert len(series) == 10 and series["time"].iloc[-1] == pytest.approx(0.02)
     metrics = json.loads((out / "metrics.json").read_text())
@@ -48,6 +51,9 @@ def test_list_and_run_with_outputs(config, tmp_path):
     (["--scenario", "nope"], "--scenario = 'nope': not in "),
     ([], "has several scenarios: with_gate, no_gate"),
     (["--scenario", "no_gate", "--set", "bogus=1"], "bogus = 1: unknown scenario key"),
+    (["--scenario", "no_gate", "--set", "gate=maybe"], "gate = 'maybe': must be true or false"),
+    (["--scenario", "no_gate", "--set", "rho"], "--set = 'rho': must be key=value"),
+    (["--scenario", "no_gate", "--checkpoint-every", "-5"], "--checkpoint-every = -5.0: must be a number of seconds"),
 ])
 def test_bad_input_is_rejected_before_simulating(config, extra, message):
     done = run("run", str(config), *extra)

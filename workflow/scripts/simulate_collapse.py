@@ -16,14 +16,13 @@ ends as the uninterrupted run would.  The checkpoint is removed when the
 run ends; one of a scenario with other settings is ignored (and replaced).
 """
 import argparse
-import os
 import sys
 
 import numpy as np
 
 from solver.__main__ import Progress
 from solver.archive import write_result
-from solver.collapse import CheckpointError, CollapseSimulation, SimulationError
+from solver.collapse import SimulationError, remove_checkpoint, resumable_simulation
 from solver.errors import ParameterError
 from solver.remesh import read_mesh_source
 from solver.study import add_scenario_arguments, scenario_from_arguments
@@ -62,24 +61,14 @@ def main(argv=None):
     except (ParameterError, OSError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
-    progress = Progress(scenario, args.progress_every)
-    simulation = None
-    if args.checkpoint and os.path.exists(args.checkpoint):
-        try:
-            simulation = CollapseSimulation.from_checkpoint(args.checkpoint, scenario, progress,
-                                                            checkpoint_interval=args.checkpoint_every)
-            print(f"[{scenario.name}] resumed from {args.checkpoint} at step {simulation.k}, "
-                  f"t = {simulation.t:.4f} s", file=sys.stderr)
-        except CheckpointError as err:
-            print(f"[{scenario.name}] ignoring the checkpoint: {err}", file=sys.stderr)
-    if simulation is None:
-        simulation = CollapseSimulation(scenario, progress, initial_mesh=initial_mesh,
-                                        checkpoint_path=args.checkpoint, checkpoint_interval=args.checkpoint_every)
+    simulation = resumable_simulation(scenario, args.checkpoint, args.checkpoint_every,
+                                      Progress(scenario, args.progress_every), initial_mesh,
+                                      log=lambda message: print(message, file=sys.stderr))
     try:
         result = simulation.run()
     except SimulationError as err:
         print(f"error: {err}", file=sys.stderr)
-        _remove(args.checkpoint)
+        remove_checkpoint(args.checkpoint)
         partial = simulation.partial_result(str(err))
         if partial is None:
             print(f"[{scenario.name}] the run failed before its first step: nothing to archive", file=sys.stderr)
@@ -89,18 +78,13 @@ def main(argv=None):
         print(f"[{scenario.name}] archived the failed run up to t = {simulation.t:.4f} s -> {path}", file=sys.stderr)
         return 0 if args.keep_failed else 1
     write_result(result, args.out)
-    _remove(args.checkpoint)
+    remove_checkpoint(args.checkpoint)
     m = result.metrics
     print(f"[{scenario.name}] {result.stop_reason}: r_f = {m['runout']:.4f} m, h_f = {m['final_height']:.4f} m, "
           f"t_f = {m['front_stop_time']:.3f} s, mass drift = {100 * m['mass_drift']:+.3f} %, {m['steps']} steps, "
           f"{m['total_iterations']} ALG iterations, {m['remeshes']} remeshes, {m['time_step_cuts']} time-step cuts, "
           f"{m['split_moves']} split moves, {m['restarts']} restarts, {m['wall_time']:.1f} s -> {args.out}")
     return 0
-
-
-def _remove(path):
-    if path and os.path.exists(path):
-        os.remove(path)
 
 
 if __name__ == "__main__":
