@@ -124,11 +124,16 @@ speed_vs_error:
     # the size field's coarsening where the mass is deep and still (h_max 2 cm), against none
     uniform_mesh:
       - {h_max: 0.0066}
+    # steps of 1, 2 or 4 ms from the Courant number U dt / h_min (solver/collapse.py)
+    courant_dt:
+      - {dt_control: courant, courant: 0.5}
+      - {dt_control: courant, courant: 0.25}
     # the cheaper settings on the paper's mesh (h 3.3 mm - 1 cm)
     paper_mesh_cheaper:
       - {h_min: 0.0033, h_max: 0.01, dt: 0.002, min_iterations: 20, warm_start: extrapolated}
       - {h_min: 0.0033, h_max: 0.01, dt: 0.002}
       - {h_min: 0.0033, h_max: 0.01, min_iterations: 20, warm_start: extrapolated}
+      - {h_min: 0.0033, h_max: 0.01, min_iterations: 20, warm_start: extrapolated, dt_control: courant}
 
 # Numerical stability on hard cases (solver/hard_cases.py; `snakemake -j2 hard_cases`): every case
 # on the base mesh (1.32-4 cm) and on the refined one (6.6 mm-2 cm), 1 ms steps, 60 ALG iterations;

@@ -175,6 +175,7 @@ class CollapseSimulation:
         self.checkpoint_path, self.checkpoint_interval = checkpoint_path, checkpoint_interval
         self._last_checkpoint = self._wall0
         self._step_dt = s.dt
+        self._step_multiple = 1     # the last step was _step_multiple x dt
         if initial_mesh is None:
             initial_mesh = initial_column_source(s, initial_polygon)
         if isinstance(initial_mesh, remesh.MeshSource):
@@ -432,25 +433,45 @@ class CollapseSimulation:
         raise SimulationError(f"scenario '{self.scenario.name}', step {self.k}, t = {self.t:.4f} s: {cause}")
 
     def step(self):
-        """Advance one time step of ``dt`` (as sub-steps if a remedy cut it); returns the diagnostics of its last part."""
+        """Advance one time step (as sub-steps if a remedy cut it); returns the diagnostics of its last part."""
         s = self.scenario
         self.k += 1
-        return self._advance(self.k * s.dt, s.dt, MAX_STEP_CUTS)
+        n = int(round(self.t / s.dt))       # the time grid of dt
+        self._step_multiple = self._next_step_multiple(n)
+        t_end = (n + self._step_multiple) * s.dt
+        return self._advance(t_end, self._step_multiple * s.dt, MAX_STEP_CUTS, t_end)
 
-    def _advance(self, t_end, dt, cuts_left):
+    def _next_step_multiple(self, n):
+        """m of the next step m dt: 1 for a fixed dt; else the largest power of two with m dt <= dt_max,
+        m dt U <= courant h_min, m at most twice the last one and the step ending by t_max."""
+        s = self.scenario
+        if s.dt_control == "fixed":
+            return 1
+        speed = self.series["max_speed"][-1] if self.series["max_speed"] else 0.0
+        if self._gate_active(self.t + s.dt):
+            speed = max(speed, s.gate_speed)
+        limit = min(s.dt_max, s.courant * s.h_min / speed if speed > 0 else s.dt_max,
+                    2 * self._step_multiple * s.dt)
+        remaining = max(1, int(round(s.t_max / s.dt)) - n)
+        m = 1
+        while 2 * m * s.dt <= limit * (1 + 1e-12) and 2 * m <= remaining:
+            m *= 2
+        return m
+
+    def _advance(self, t_end, dt, cuts_left, step_end):
         """Advance from ``t_end - dt`` to ``t_end``; on a failed solve, retry as two steps of dt/2."""
         saved = self.problem.state()
         try:
-            return self._substep(t_end, dt)
+            return self._substep(t_end, dt, step_end)
         except _StepFailure as failure:
             if cuts_left == 0:
                 self._fail(f"{failure}, after cutting the time step {MAX_STEP_CUTS} times to dt = {dt:g} s")
             self.problem.restore(saved)
             self.time_step_cuts += 1
-            self._advance(t_end - dt / 2, dt / 2, cuts_left - 1)
-            return self._advance(t_end, dt / 2, cuts_left - 1)
+            self._advance(t_end - dt / 2, dt / 2, cuts_left - 1, step_end)
+            return self._advance(t_end, dt / 2, cuts_left - 1, step_end)
 
-    def _substep(self, t_end, dt):
+    def _substep(self, t_end, dt, step_end):
         s = self.scenario
         p = self.problem
         if GATE in p.boundary_conditions:
@@ -478,7 +499,7 @@ class CollapseSimulation:
         self.total_iterations += result.iterations
         p.accept_step()
         self._take_due_snapshots()
-        if abs(t_end - self.k * s.dt) < 1e-9 * s.dt and self._is_last_step():
+        if abs(t_end - step_end) < 1e-9 * s.dt and self._is_last_step():
             # the final state, before the mesh moves (a remesh would leave
             # the derived fields of the new problem unsolved)
             self.final_snapshot = self.snapshot()
@@ -588,6 +609,7 @@ class CollapseSimulation:
     _CHECKPOINTED = ("t", "k", "series", "snapshots", "_pending_snapshots", "remesh_count", "touchdowns",
                      "closed_notches", "final_snapshot", "total_iterations", "time_step_cuts", "split_moves",
                      "restarts", "_flow_started", "_linear_algebra", "area0", "potential_energy0", "_step_dt",
+                     "_step_multiple",
                      "_gate_facets_now", "_operator_stale")
 
     def write_checkpoint(self, path):
@@ -690,7 +712,8 @@ def resumable_simulation(scenario: Scenario, checkpoint_path=None, checkpoint_in
         try:
             simulation = CollapseSimulation.from_checkpoint(checkpoint_path, scenario, progress, checkpoint_interval)
             if log:
-                log(f"[{scenario.name}] resumed from {checkpoint_path} at step {simulation.k}, t = {simulation.t:.4f} s")
+                log(f"[{scenario.name}] resumed from {checkpoint_path} at step {simulation.k}, "
+                    f"t = {simulation.t:.4f} s")
             return simulation
         except CheckpointError as err:
             if log:

@@ -17,8 +17,10 @@ from .errors import ParameterError, require, require_non_negative, require_posit
 from .rheology import TABLE1, Rheology, RheologyParameters
 
 
-#: Nonlinear-solver variants (issue: speed against error); the defaults are the paper's ALG2.
-VARIANT_KEYS = ("accelerator", "anderson_depth", "warm_start")
+#: Solver variants added after the first study (speed against error): the nonlinear iteration and the
+#: time-step control; their defaults are the paper's method (ALG2 from the previous step, a fixed dt).
+VARIANT_KEYS = ("accelerator", "anderson_depth", "warm_start", "dt_control", "courant", "dt_max")
+DT_CONTROLS = ("fixed", "courant")
 
 
 @dataclass(frozen=True)
@@ -55,6 +57,12 @@ class Scenario(RheologyParameters):
     mixes the iterates of a step (converges in 5 instead of 15-67 iterations
     on the steady layer; in the collapse it keeps the mu(I) front from stopping
     at 20 iterations per step).
+
+    Time-step control (``dt_control``; default ``"fixed"``, the paper's):
+    ``"courant"`` takes steps of ``2^j dt`` up to ``dt_max`` such that
+    ``2^j dt U <= courant h_min``, with ``U`` the largest speed of the last
+    step (at least the gate speed while the gate is down); a step at most
+    doubles the previous one and ends on the grid of ``dt``.
     """
 
     name: str = "collapse"
@@ -82,7 +90,10 @@ class Scenario(RheologyParameters):
     size_pressure: Optional[float] = None   # p_ref of the size field, Pa (default rho g h0 / 2)
     size_speed: float = 0.2         # u_ref of the size field, m/s
     # time (s)
-    dt: float = 1e-3
+    dt: float = 1e-3                # the time step ("fixed"), or the smallest one ("courant")
+    dt_control: str = "fixed"       # "fixed", or "courant": dt = 2^j dt <= dt_max with 2^j dt U <= courant h_min
+    courant: float = 0.25           # Courant number of the "courant" control (U: max |u|, or the gate speed)
+    dt_max: float = 0.004           # largest step of the "courant" control
     t_max: float = 2.0
     snapshot_times: tuple = (0.06, 0.18, 0.3, 0.5, 0.76)
     # stop rules (m/s)
@@ -125,6 +136,10 @@ class Scenario(RheologyParameters):
         require(isinstance(self.anderson_depth, int) and self.anderson_depth >= 1,
                 "anderson_depth", self.anderson_depth, "must be an integer >= 1")
         require(self.warm_start in WARM_STARTS, "warm_start", self.warm_start, f"must be one of {WARM_STARTS}")
+        require(self.dt_control in DT_CONTROLS, "dt_control", self.dt_control, f"must be one of {DT_CONTROLS}")
+        require_positive("courant", self.courant)
+        require_positive("dt_max", self.dt_max)
+        require(self.dt_max >= self.dt, "dt_max", self.dt_max, f"must be >= dt = {self.dt} s")
         if self.size_pressure is not None:
             require_positive("size_pressure", self.size_pressure)
         require_positive("r", self.r)

@@ -42,7 +42,8 @@ def _label(value, unit_scale, unit):
 #: (mesh size, time step and minimum iterations are always named).
 NAMED_SETTINGS = {"tol": "tol", "max_iterations": "max", "r": "r", "pressure_relaxation": "omega",
                   "accelerator": "", "anderson_depth": "depth", "warm_start": "", "remesh_every": "remesh",
-                  "remesh_quality": "quality", "size_speed": "usize"}
+                  "remesh_quality": "quality", "size_speed": "usize", "dt_control": "", "courant": "C",
+                  "dt_max": "dtmax"}
 
 
 def run_name(case, scenario):

@@ -123,6 +123,22 @@ def test_a_run_killed_by_sigkill_resumes_and_ends_with_the_same_metrics(tmp_path
     assert np.array_equal(a["surface_height"].values, b["surface_height"].values)
 
 
+@pytest.mark.verification
+def test_the_script_ignores_a_checkpoint_of_other_settings_and_starts_afresh(tmp_path):
+    checkpoint = str(tmp_path / "run.ckpt")
+    sim = CollapseSimulation(Scenario(**{**COARSE, "dt": 0.001}))
+    sim.step()
+    sim.write_checkpoint(checkpoint)
+    out = tmp_path / "run.nc"
+    job = simulate("--scenario-json", json.dumps({**COARSE, "t_max": 0.02, "snapshot_times": []}), "--out", str(out),
+                   "--checkpoint", checkpoint)
+    _, err = job.communicate(timeout=600)
+    assert job.returncode == 0, err[-2000:]
+    assert "ignoring the checkpoint" in err
+    assert "['dt', 'snapshot_times', 't_max']: the checkpoint is of a scenario" in err
+    assert int(open_result(str(out))["steps"]) == 10 and not os.path.exists(checkpoint)
+
+
 # ------------------------------------------------------------------ recovery
 def failing_solve(step, before):
     """A ViscoplasticProblem.solve that fails once at ``step`` of the full dt (before or after solving)."""

@@ -153,3 +153,27 @@ def test_a_failed_run_is_archived_with_its_cause(tmp_path):
     ds = open_result(str(tmp_path / "failed.nc"))
     assert ds.attrs["stop_reason"] == result.stop_reason
     assert float(ds["front_position"][-1]) >= 0.23 - 0.02
+
+
+@pytest.mark.verification
+def test_courant_control_takes_doubling_steps_on_the_grid_of_dt():
+    """dt_control courant: steps 2^j dt <= dt_max, at most doubling, Courant-limited, on the grid, fewer than fixed."""
+    s = Scenario(law="constant", eta=1.0, h_min=0.02, h_max=0.04, dt=1e-3, min_iterations=20, t_max=0.3,
+                 snapshot_times=(0.05, 0.25), dt_control="courant", courant=0.25, dt_max=0.004)
+    result = CollapseSimulation(s).run()
+    ts = result.time_series
+    multiples = ts["dt"] / s.dt
+    assert np.allclose(multiples, np.round(multiples)) and set(np.round(multiples)) <= {1, 2, 4}
+    assert np.all(multiples[1:] <= 2 * multiples[:-1] + 1e-9)
+    grid = ts["time"] / s.dt
+    assert np.allclose(grid, np.round(grid), atol=1e-6) and ts["time"][-1] == pytest.approx(s.t_max)
+    speed = np.maximum(ts["max_speed"][:-1], np.where(ts["time"][:-1] < s.gate_lift_time - s.dt, s.gate_speed, 0))
+    bigger = multiples[1:] > 1
+    assert np.all(ts["dt"][1:][bigger] * speed[bigger] <= s.courant * s.h_min * (1 + 1e-9))
+    assert ts["dt"][0] == pytest.approx(2e-3)        # the gate speed limits the first step: 0.25 x 2 cm / 2.3 m/s
+    assert result.metrics["steps"] == len(ts["time"]) < 0.5 * s.t_max / s.dt
+    assert [snap.time for snap in result.snapshots][:2] == pytest.approx([0.05, 0.25], abs=4e-3)
+    with pytest.raises(ParameterError, match=r"dt_max = 0.0005: must be >= dt = 0.001 s"):
+        Scenario(dt_control="courant", dt_max=5e-4)
+    with pytest.raises(ParameterError, match=r"dt_control = 'cfl': must be one of \('fixed', 'courant'\)"):
+        Scenario(dt_control="cfl")
