@@ -7,7 +7,7 @@ them next to the paper's statements (Section 3.1).  Goal: under 3 minutes
 for constant eta = 1 (a benchmark, never a test).
 
 Usage: python benchmarks/collapse_paper.py [--law constant|mu_i] [--theta 0] [--min-iterations 60]
-       [--warm-start previous|extrapolated] [--out FILE.json]
+       [--warm-start previous|extrapolated] [--dt-control fixed|courant] [--out FILE.json]
 """
 import argparse
 import json
@@ -28,11 +28,12 @@ def main(argv=None):
     parser.add_argument("--theta", type=float, default=0.0)
     parser.add_argument("--min-iterations", type=int, default=60)
     parser.add_argument("--warm-start", default="previous", choices=["previous", "extrapolated"])
+    parser.add_argument("--dt-control", default="fixed", choices=["fixed", "courant"])
     parser.add_argument("--out", default="results/benchmarks/collapse_paper.json")
     args = parser.parse_args(argv)
     scenario = Scenario(name=f"paper_{args.law}_theta{args.theta:g}", law=args.law, eta=1.0,
                         theta=args.theta, snapshot_times=(), min_iterations=args.min_iterations,
-                        warm_start=args.warm_start)
+                        warm_start=args.warm_start, dt_control=args.dt_control)
     result = run_collapse(scenario, progress=Progress(scenario, every=10.0))
     m = dict(result.metrics, stop_reason=result.stop_reason)
     out = dict(scenario=scenario.as_dict(), metrics=m)
