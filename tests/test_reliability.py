@@ -374,3 +374,42 @@ def test_post_processing_scripts_reject_a_damaged_result_file(damaged_results, t
     assert done.returncode == 2, done.stderr[-2000:]
     assert nc in done.stderr and ("not a readable NetCDF file" in done.stderr or "does not exist" in done.stderr)
     assert os.listdir(tmp_path) == []
+
+
+@pytest.mark.verification
+def test_an_inverting_boundary_ear_is_remeshed_without_its_tip():
+    """The last remedy drops the middle vertex of an ear (three consecutive boundary vertices); other cells refuse."""
+    from solver import meshtools
+
+    from solver.remesh import BED, FREE_SURFACE, WALL
+
+    # a column with a 4 mm nose at the foot of its front: shorter than h_min, so the nose is one ear
+    scenario = Scenario(**{**COARSE, "gate": False})
+    nose = np.array([[0, 0], [0.2, 0], [0.204, 0.002], [0.2, 0.004], [0.2, 0.14], [0, 0.14]])
+    kinds = np.array([BED, FREE_SURFACE, FREE_SURFACE, FREE_SURFACE, FREE_SURFACE, WALL])
+    sim = CollapseSimulation(scenario, initial_polygon=(nose, kinds))
+    loop = sim._boundary_motion.loop
+    position = {int(v): i for i, v in enumerate(loop)}
+    cells = meshtools.cell_nodes(sim.mesh)
+    n = len(loop)
+
+    def is_ear(cell):
+        where = sorted(position.get(int(v), -10) for v in cell)
+        return min(where) >= 0 and any({(i - 1) % n, (i + 1) % n} <= set(where) for i in where)
+    ears = [c for c, cell in enumerate(cells) if is_ear(cell)]
+    interior = [c for c, cell in enumerate(cells) if not any(int(v) in position for v in cell)]
+    assert ears and interior
+    quality = np.ones(len(cells))
+    quality[interior[0]] = -1.0
+    assert not sim._drop_inverted_ears(COARSE["dt"], quality) and sim.sliver_drops == 0
+    quality = np.ones(len(cells))
+    quality[ears[0]] = -1.0
+    tip = next(int(v) for v in cells[ears[0]] if {(position[int(v)] - 1) % n, (position[int(v)] + 1) % n}
+               <= {position[int(w)] for w in cells[ears[0]]})
+    tip_xy = sim.mesh.geometry.x[tip, :2].copy()
+    assert tip_xy == pytest.approx([0.204, 0.002], abs=1e-12)
+    area = sim.area()
+    assert sim._drop_inverted_ears(COARSE["dt"], quality) and sim.sliver_drops == 1
+    boundary = sim.mesh.geometry.x[sim._boundary_motion.loop, :2]
+    assert np.min(np.linalg.norm(boundary - tip_xy, axis=1)) > 1e-6
+    assert sim.area() < area and abs(sim.area() / area - 1) < 0.05
