@@ -27,11 +27,7 @@ Recovery (documented remedies, each counted in the run's metrics):
 - triangles invert within one step even on a fresh mesh: the mesh is
   moved by dt/2, remeshed, and moved by the remaining dt/2 with the
   transferred velocity (the Lagrangian update of each material point is
-  unchanged), at most :data:`MAX_MOVE_SPLITS` times; if a triangle still
-  inverts however short the move, and it is an ear of the boundary (three
-  consecutive boundary vertices: a sliver at a folding front tip), the
-  domain is remeshed without the ear's middle vertex (the area changes by
-  the sliver's);
+  unchanged), at most :data:`MAX_MOVE_SPLITS` times;
 - the front reaches the end of the bed: no remedy (``bed_length`` is a
   setting); the run stops.
 
@@ -172,7 +168,6 @@ class CollapseSimulation:
         self.total_iterations = 0
         self.time_step_cuts = 0
         self.split_moves = 0
-        self.sliver_drops = 0
         self.restarts = 0
         self._flow_started = False
         self._wall0 = time.perf_counter()
@@ -281,19 +276,17 @@ class CollapseSimulation:
         return dict(factorisation_time=factorisation, back_substitution_time=back_substitution,
                     cost_floor_ratio=wall / floor if floor > 0 else float("nan"))
 
-    def remesh(self, moved=None, drop=()):
+    def remesh(self, moved=None):
         """Remesh the current domain with the adaptive size field and transfer every state field.
 
         ``moved`` (vertex positions after a step) remeshes the moved domain
         instead, with the fields taken from the current mesh at the new
         points (used when the move flattens triangles: see :meth:`_move_mesh`).
-        ``drop``: boundary vertices (node indices) left out of the new boundary.
         """
         s = self.scenario
         mesh = self.mesh
         # the topology has not changed since set-up: the loop is still valid
         loop = self._boundary_motion.loop
-        loop = loop[~np.isin(loop, np.asarray(drop, dtype=loop.dtype))]
         points = (mesh.geometry.x[loop, :2] if moved is None else moved[loop]).copy()
         locator = remesh.PointLocator(mesh)
         speed_of = lambda pts: np.linalg.norm(locator.evaluate(self.problem.u, pts), axis=1)  # noqa: E731
@@ -561,8 +554,6 @@ class CollapseSimulation:
                     self.touchdowns += 1
                     return True
                 if splits_left == 0:
-                    if self._drop_inverted_ears(dt, quality):
-                        return True
                     self._fail(f"{np.sum(quality <= 0)} triangles invert within one move of dt = {dt:g} s even "
                                f"on a fresh mesh, after splitting the move {MAX_MOVE_SPLITS} times")
                 # move half-way, remesh there, and move on with the transferred velocity
@@ -580,31 +571,6 @@ class CollapseSimulation:
             self.remesh()
             return True
         return False
-
-    def _drop_inverted_ears(self, dt, quality):
-        """Last remedy for triangles that invert however short the move: if each is an ear of the boundary
-        (three consecutive boundary vertices: a sliver at a folding front tip), remesh without its middle
-        vertex (the area changes by the sliver's) and move; True if the move is then valid."""
-        loop = self._boundary_motion.loop
-        position = {int(node): i for i, node in enumerate(loop)}
-        n = len(loop)
-        middles = []
-        for cell in meshtools.cell_nodes(self.mesh)[quality <= 0.0]:
-            if not all(int(v) in position for v in cell):
-                return False
-            where = sorted(position[int(v)] for v in cell)
-            middle = [i for i in where if {(i - 1) % n, (i + 1) % n} <= set(where)]
-            if len(middle) != 1:
-                return False
-            middles.append(loop[middle[0]])
-        self.remesh(drop=middles)
-        x_new = self._moved_positions(dt)
-        if meshtools.shape_quality(self.mesh, x_new).min() <= 0.0:
-            return False
-        self.sliver_drops += len(middles)
-        self.mesh.geometry.x[:, :2] = x_new
-        self._operator_stale = True
-        return True
 
     def _is_touchdown(self, x_new, quality):
         """True if every flattened or inverted triangle has two vertices on the bed or the upper wall after the move."""
@@ -642,7 +608,7 @@ class CollapseSimulation:
     #: Attributes of a run saved as they are (the mesh and the problem are rebuilt).
     _CHECKPOINTED = ("t", "k", "series", "snapshots", "_pending_snapshots", "remesh_count", "touchdowns",
                      "closed_notches", "final_snapshot", "total_iterations", "time_step_cuts", "split_moves",
-                     "sliver_drops", "restarts", "_flow_started", "_linear_algebra", "area0", "potential_energy0",
+                     "restarts", "_flow_started", "_linear_algebra", "area0", "potential_energy0",
                      "_step_dt", "_step_multiple", "_gate_facets_now", "_operator_stale")
 
     def write_checkpoint(self, path):
@@ -730,8 +696,7 @@ class CollapseSimulation:
     def run_events(self):
         """Counts of the remedies applied and of the restarts (:data:`~solver.fields.RUN_EVENTS`)."""
         return dict(time_step_cuts=int(self.time_step_cuts), split_moves=int(self.split_moves),
-                    sliver_drops=int(self.sliver_drops), touchdowns=int(self.touchdowns),
-                    restarts=int(self.restarts))
+                    touchdowns=int(self.touchdowns), restarts=int(self.restarts))
 
 
 def resumable_simulation(scenario: Scenario, checkpoint_path=None, checkpoint_interval=300.0, progress=None,

@@ -81,7 +81,6 @@ SOLVER_COSTS: Dict[str, Field] = {
 RUN_EVENTS: Dict[str, Field] = {
     "time_step_cuts": Field("1", "steps retried as two steps of dt/2 after a failed solve"),
     "split_moves": Field("1", "mesh moves split in two with a remesh in between (inverted triangles)"),
-    "sliver_drops": Field("1", "boundary vertices dropped at the tip of an ear that inverts however short the move"),
     "touchdowns": Field("1", "remeshes of a moved domain whose free surface landed on the bed or the wall"),
     "restarts": Field("1", "continuations from a checkpoint"),
 }

@@ -175,9 +175,10 @@ def test_speed_against_error_table_figure_and_report_section(workdir):
 def test_hard_cases_table_figure_and_report_section(workdir):
     """Each quick hard case on two meshes: checks pass, the change under refinement is given, in the report."""
     cases = quick_scenarios()["hard_cases"]["cases"]
+    levels = {case: 1 if "h_min" in entries else 2 for case, entries in cases.items()}   # own mesh: one run
     table = pd.read_csv(workdir / "results/hard_cases/table.csv")
-    assert list(table["case"]) == [case for case in cases for _ in range(2)]
-    assert list(table["level"]) == [0, 1] * len(cases)
+    assert list(table["case"]) == [case for case, n in levels.items() for _ in range(n)]
+    assert list(table["level"]) == [level for n in levels.values() for level in range(n)]
     assert table["passed"].all() and table["completed"].all() and table["finite"].all()
     assert (table["max_mass_deviation"].abs() < 0.008).all() and (table["energy_excess"] <= 0.01).all()
     refined = table[table["level"] == 1]
@@ -216,7 +217,7 @@ def test_a_new_scenario_is_one_config_entry(workdir, tmp_path):
     config["scenarios"]["eta0p5_theta0"] = {"law": "constant", "eta": 0.5}
     config["scenarios"]["mu_i_theta0"]["dt"] = 5e-4        # a changed entry reruns that scenario
     path = tmp_path / "more.yaml"
-    path.write_text(yaml.safe_dump(config))
+    path.write_text(yaml.safe_dump(config, sort_keys=False))   # the hard-case table follows the config's order
     dry = snakemake(workdir, "-n", "--configfile", str(path))
     assert dry.returncode == 0, dry.stderr[-2000:]
     counts = job_counts(dry.stdout + dry.stderr)
