@@ -22,7 +22,7 @@ import yaml
 
 from .errors import ParameterError
 from .scenario import Scenario
-from .study import load_scenarios, select_scenario
+from .study import add_checkpoint_arguments, check_checkpoint_arguments, load_scenarios, select_scenario
 
 
 def parse_assignment(text):
@@ -79,9 +79,7 @@ def main(argv=None):
                      help="override a scenario key, e.g. --set dt=5e-4")
     run.add_argument("--out", help="folder for timeseries.csv, metrics.json and collapse.nc (NetCDF)")
     run.add_argument("--progress-every", type=float, default=2.0, help="seconds between progress lines")
-    run.add_argument("--checkpoint", help="checkpoint file: written during the run, resumed from if present, "
-                                          "removed at the end")
-    run.add_argument("--checkpoint-every", type=float, default=300.0, help="seconds between checkpoints")
+    add_checkpoint_arguments(run)
     listing = sub.add_parser("list", help="list the scenarios of a config file")
     listing.add_argument("config")
     args = parser.parse_args(argv)
@@ -95,8 +93,7 @@ def main(argv=None):
         overrides = dict(parse_assignment(a) for a in args.set)
         if overrides:
             scenario = Scenario.from_dict({**scenario.as_dict(), **overrides})
-        if args.checkpoint_every < 0:
-            raise ParameterError("--checkpoint-every", args.checkpoint_every, "must be a number of seconds >= 0")
+        check_checkpoint_arguments(args)
     except (ParameterError, OSError, yaml.YAMLError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2

@@ -56,6 +56,7 @@ from . import meshtools, motion, remesh
 from .diagnostics import deposit_metrics, surface_profile
 from .fields import CELL_FIELDS, TIME_SERIES
 from .boundary import CoulombFriction, FrictionlessSlip, NoSlip
+from .atomic import atomic_output
 from .errors import ConvergenceError, ParameterError
 from .remesh import BED, FREE_SURFACE, GATE, WALL
 from .rheology import gravity_vector
@@ -154,6 +155,18 @@ class CollapseSimulation:
 
     def __init__(self, scenario: Scenario, progress: Optional[Callable[[dict], None]] = None,
                  initial_polygon=None, initial_mesh=None, checkpoint_path=None, checkpoint_interval=300.0):
+        self._start(scenario, progress, checkpoint_path, checkpoint_interval)
+        if initial_mesh is None:
+            initial_mesh = initial_column_source(scenario, initial_polygon)
+        if isinstance(initial_mesh, remesh.MeshSource):
+            self._setup(*remesh.mesh_from_source(initial_mesh), source=initial_mesh)
+        else:
+            self._setup(*initial_mesh)
+        self.area0 = self.area()
+        self.potential_energy0 = self.potential_energy()
+
+    def _start(self, scenario, progress, checkpoint_path, checkpoint_interval):
+        """The state of a run before its first step (no mesh yet)."""
         self.scenario = s = scenario
         self.progress = progress
         self.gravity = gravity_vector(s.theta, s.g)
@@ -176,14 +189,6 @@ class CollapseSimulation:
         self._last_checkpoint = self._wall0
         self._step_dt = s.dt
         self._step_multiple = 1     # the last step was _step_multiple x dt
-        if initial_mesh is None:
-            initial_mesh = initial_column_source(s, initial_polygon)
-        if isinstance(initial_mesh, remesh.MeshSource):
-            self._setup(*remesh.mesh_from_source(initial_mesh), source=initial_mesh)
-        else:
-            self._setup(*initial_mesh)
-        self.area0 = self.area()
-        self.potential_energy0 = self.potential_energy()
 
     # ----------------------------------------------------------------- meshes
     def _conditions(self, tags, t):
@@ -624,16 +629,13 @@ class CollapseSimulation:
                     elapsed=time.perf_counter() - self._wall0,
                     mesh_source=self._mesh_source._asdict(), setup_time=self._setup_time,
                     positions=self.mesh.geometry.x.copy(), problem_state=self.problem.state(),
-                    problem_dt=self.problem.dt, problem_costs=dict(self.problem.linear_algebra),
+                    problem_costs=dict(self.problem.linear_algebra),
                     material_coordinates=self.material_coordinates.x.array.copy(),
                     attributes={name: getattr(self, name) for name in self._CHECKPOINTED})
-        os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
-        partial = path + ".part"
-        with open(partial, "wb") as fh:
+        with atomic_output(path) as partial, open(partial, "wb") as fh:
             pickle.dump(data, fh, protocol=pickle.HIGHEST_PROTOCOL)
             fh.flush()
             os.fsync(fh.fileno())
-        os.replace(partial, path)
         self._last_checkpoint = time.perf_counter()
         return True
 
@@ -657,11 +659,10 @@ class CollapseSimulation:
                              if data["scenario"].get(k) != scenario.as_dict().get(k))
             raise CheckpointError(path, changed, "the checkpoint is of a scenario with other settings")
         source = remesh.MeshSource(**data["mesh_source"])
-        run = cls(scenario, progress, initial_mesh=source, checkpoint_path=path,
-                  checkpoint_interval=checkpoint_interval)
-        run.problem.destroy()
+        run = cls.__new__(cls)
+        run._start(scenario, progress, path, checkpoint_interval)
         # the problem as it was built (time, dt, node positions), then its state on the current positions
-        run.t, run._step_dt = data["setup_time"], data["problem_dt"]
+        run.t, run._step_dt = data["setup_time"], data["attributes"]["_step_dt"]
         run._setup(*remesh.mesh_from_source(source), source=source)
         run.mesh.geometry.x[:] = data["positions"]
         run.problem.restore(data["problem_state"])

@@ -66,6 +66,20 @@ def add_scenario_arguments(parser):
     parser.add_argument("--scenario", help="name of the scenario in --config")
 
 
+def add_checkpoint_arguments(parser):
+    """``--checkpoint FILE`` and ``--checkpoint-every SECONDS`` (see :func:`solver.collapse.resumable_simulation`)."""
+    parser.add_argument("--checkpoint", help="checkpoint file: written during the run, resumed from if present, "
+                                             "removed at the end")
+    parser.add_argument("--checkpoint-every", type=float, default=300.0,
+                        help="seconds of wall time between checkpoints (default 300)")
+
+
+def check_checkpoint_arguments(args):
+    """Reject a negative ``--checkpoint-every`` (:class:`ParameterError`)."""
+    if not args.checkpoint_every >= 0:
+        raise ParameterError("--checkpoint-every", args.checkpoint_every, "must be a number of seconds >= 0")
+
+
 def scenario_from_arguments(args):
     """The :class:`Scenario` named by :func:`add_scenario_arguments`' options."""
     import json

@@ -25,7 +25,8 @@ from solver.archive import write_result
 from solver.collapse import SimulationError, remove_checkpoint, resumable_simulation
 from solver.errors import ParameterError
 from solver.remesh import read_mesh_source
-from solver.study import add_scenario_arguments, scenario_from_arguments
+from solver.study import (add_checkpoint_arguments, add_scenario_arguments, check_checkpoint_arguments,
+                          scenario_from_arguments)
 
 
 def check_mesh_fits(source, scenario, path):
@@ -46,14 +47,11 @@ def main(argv=None):
     parser.add_argument("--keep-failed", action="store_true",
                         help="if the run fails, archive what it produced (stop_reason 'failed: ...') as --out and "
                              "exit 0; used by sweeps, where a failing setting is a result")
-    parser.add_argument("--checkpoint", help="checkpoint file: written during the run, resumed from if present")
-    parser.add_argument("--checkpoint-every", type=float, default=300.0,
-                        help="seconds of wall time between checkpoints (default 300)")
+    add_checkpoint_arguments(parser)
     args = parser.parse_args(argv)
     try:
         scenario = scenario_from_arguments(args)
-        if args.checkpoint_every < 0:
-            raise ParameterError("--checkpoint-every", args.checkpoint_every, "must be a number of seconds >= 0")
+        check_checkpoint_arguments(args)
         initial_mesh = None
         if args.mesh:
             initial_mesh = read_mesh_source(args.mesh)
