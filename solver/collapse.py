@@ -21,13 +21,29 @@ Recovery (documented remedies, each counted in the run's metrics):
 
 - the ALG iteration does not meet its tolerance within ``max_iterations``,
   or the velocity or pressure is not finite: the step is retried from the
-  state it started from as two steps of dt/2 (inertia rho/dt makes the
-  step-1 operator better conditioned), at most :data:`MAX_STEP_CUTS` times
-  (dt/8) before the run stops;
-- triangles invert within one step even on a fresh mesh: the mesh is
-  moved by dt/2, remeshed, and moved by the remaining dt/2 with the
-  transferred velocity (the Lagrangian update of each material point is
-  unchanged), at most :data:`MAX_MOVE_SPLITS` times;
+  state it started from, first on a fresh mesh with the normal stress of
+  the Coulomb threshold relaxed (:data:`RETRY_NORMAL_STRESS_RELAXATION`:
+  under a high mu_b the iteration can cycle between two states at a front
+  node that sticks and slips in turn, and the relaxation damps the cycle;
+  the converged step is a solution of the same discrete problem), then as
+  two steps of dt/2 (inertia rho/dt makes the step-1 operator better
+  conditioned), at most :data:`MAX_STEP_CUTS` times (dt/8) before the run
+  stops; the next step is solved with the paper's scheme again;
+- triangles invert within one step even on a fresh mesh, or the free
+  surface crosses itself (a thin tongue slides over another part of the
+  domain: every triangle keeps its orientation, the mesh overlaps itself):
+  the mesh is moved by dt/2, remeshed, and moved by the remaining dt/2
+  with the transferred velocity (the Lagrangian update of each material
+  point is unchanged), at most :data:`MAX_MOVE_SPLITS` times;
+- this persists however short the move, and the inverting triangle has
+  its three vertices on the free surface or at its ends (or the crossing
+  segments are there): the boundary folds onto itself below the mesh size
+  (a tongue rolling over a front stuck on the bed).  The fold is cut: the
+  free-surface vertices of the fold, or the chain between two of them,
+  whose removal changes the area least are left out of the boundary (the
+  new boundary must stay simple before and after the move), and the
+  domain is remeshed; at most :data:`MAX_FOLD_CUTS` cuts per move.  The
+  area cut off or filled in shows in the mass balance (``fold_cut_area``);
 - the front reaches the end of the bed: no remedy (``bed_length`` is a
   setting); the run stops.
 
@@ -66,8 +82,12 @@ from .viscoplastic import AlgorithmSettings, ViscoplasticProblem
 #: Recovery limits: time-step halvings of one step, and move splittings of one move.
 MAX_STEP_CUTS = 3
 MAX_MOVE_SPLITS = 3
+#: omega_n of the Coulomb normal stress in the retries of a failed step (1 is the paper's scheme).
+RETRY_NORMAL_STRESS_RELAXATION = 0.3
+#: Boundary folds cut in one mesh move at the shortest split (see :meth:`CollapseSimulation._cut_fold`).
+MAX_FOLD_CUTS = 3
 #: Format of the checkpoint files written by :meth:`CollapseSimulation.write_checkpoint`.
-CHECKPOINT_VERSION = 1
+CHECKPOINT_VERSION = 2
 
 
 class SimulationError(RuntimeError):
@@ -181,6 +201,10 @@ class CollapseSimulation:
         self.total_iterations = 0
         self.time_step_cuts = 0
         self.split_moves = 0
+        self.relaxed_retries = 0
+        self._normal_stress_relaxation = 1.0
+        self.fold_cuts = 0
+        self.fold_cut_area = 0.0
         self.restarts = 0
         self._flow_started = False
         self._wall0 = time.perf_counter()
@@ -216,6 +240,7 @@ class CollapseSimulation:
             settings=AlgorithmSettings(r=s.r, tol=s.tol, max_iterations=s.max_iterations,
                                        min_iterations=s.min_iterations,
                                        pressure_relaxation=s.pressure_relaxation,
+                                       normal_stress_relaxation=self._normal_stress_relaxation,
                                        accelerator=s.accelerator, anderson_depth=s.anderson_depth,
                                        warm_start=s.warm_start,
                                        velocity_scale=math.sqrt(s.g * s.h0),
@@ -281,17 +306,19 @@ class CollapseSimulation:
         return dict(factorisation_time=factorisation, back_substitution_time=back_substitution,
                     cost_floor_ratio=wall / floor if floor > 0 else float("nan"))
 
-    def remesh(self, moved=None):
+    def remesh(self, moved=None, drop=()):
         """Remesh the current domain with the adaptive size field and transfer every state field.
 
         ``moved`` (vertex positions after a step) remeshes the moved domain
         instead, with the fields taken from the current mesh at the new
         points (used when the move flattens triangles: see :meth:`_move_mesh`).
+        ``drop``: boundary nodes left out of the new boundary (:meth:`_cut_fold`).
         """
         s = self.scenario
         mesh = self.mesh
         # the topology has not changed since set-up: the loop is still valid
         loop = self._boundary_motion.loop
+        loop = loop[~np.isin(loop, np.asarray(drop, dtype=loop.dtype))]
         points = (mesh.geometry.x[loop, :2] if moved is None else moved[loop]).copy()
         locator = remesh.PointLocator(mesh)
         speed_of = lambda pts: np.linalg.norm(locator.evaluate(self.problem.u, pts), axis=1)  # noqa: E731
@@ -304,7 +331,11 @@ class CollapseSimulation:
         # straight parts keep their end points only; gmsh subdivides them
         # with the size field; the free surface keeps its vertices, thinned
         points, kinds = self._simplify_boundary(points, kinds, size)
-        source = remesh.polygon_source(points, kinds, size)
+        try:
+            source = remesh.polygon_source(points, kinds, size, label=f"scenario '{s.name}', step {self.k}, "
+                                                                       f"t = {self.t:.4f} s, remesh")
+        except ValueError as err:
+            self._fail(f"remeshing is impossible: {err}")
         previous = (self.problem, self.material_coordinates, mesh)
         self._setup(*remesh.mesh_from_source(source), previous, source=source)
         self.remesh_count += 1
@@ -444,7 +475,15 @@ class CollapseSimulation:
         n = int(round(self.t / s.dt))       # the time grid of dt
         self._step_multiple = self._next_step_multiple(n)
         t_end = (n + self._step_multiple) * s.dt
-        return self._advance(t_end, self._step_multiple * s.dt, MAX_STEP_CUTS, t_end)
+        try:
+            return self._advance(t_end, self._step_multiple * s.dt, MAX_STEP_CUTS, t_end)
+        finally:
+            self._set_normal_stress_relaxation(1.0)
+
+    def _set_normal_stress_relaxation(self, omega):
+        """omega_n of the current problem and of those remeshing builds (see :data:`RETRY_NORMAL_STRESS_RELAXATION`)."""
+        self._normal_stress_relaxation = omega
+        self.problem.settings.normal_stress_relaxation = omega
 
     def _next_step_multiple(self, n):
         """m of the next step m dt: 1 for a fixed dt; else the largest power of two with m dt <= dt_max,
@@ -464,14 +503,21 @@ class CollapseSimulation:
         return m
 
     def _advance(self, t_end, dt, cuts_left, step_end):
-        """Advance from ``t_end - dt`` to ``t_end``; on a failed solve, retry as two steps of dt/2."""
+        """Advance from ``t_end - dt`` to ``t_end``; on a failed solve, retry on a fresh mesh with the normal
+        stress relaxed, then as two steps of dt/2."""
         saved = self.problem.state()
         try:
             return self._substep(t_end, dt, step_end)
         except _StepFailure as failure:
             if cuts_left == 0:
-                self._fail(f"{failure}, after cutting the time step {MAX_STEP_CUTS} times to dt = {dt:g} s")
+                self._fail(f"{failure}, after a relaxed retry on a fresh mesh and cutting the time step "
+                           f"{MAX_STEP_CUTS} times to dt = {dt:g} s")
             self.problem.restore(saved)
+            if self._normal_stress_relaxation == 1.0:
+                self.relaxed_retries += 1
+                self._set_normal_stress_relaxation(RETRY_NORMAL_STRESS_RELAXATION)
+                self.remesh()
+                return self._advance(t_end, dt, cuts_left, step_end)
             self.time_step_cuts += 1
             self._advance(t_end - dt / 2, dt / 2, cuts_left - 1, step_end)
             return self._advance(t_end, dt / 2, cuts_left - 1, step_end)
@@ -537,19 +583,22 @@ class CollapseSimulation:
         x_new[:, 0] = np.maximum(x_new[:, 0], 0.0)
         return x_new
 
-    def _move_mesh(self, dt, splits_left=None):
+    def _move_mesh(self, dt, splits_left=None, cuts_left=None):
         """Move the mesh with the material; remesh on degraded quality or on cadence."""
         s = self.scenario
         splits_left = MAX_MOVE_SPLITS if splits_left is None else splits_left
+        cuts_left = MAX_FOLD_CUTS if cuts_left is None else cuts_left
         x_new = self._moved_positions(dt)
         quality = meshtools.shape_quality(self.mesh, x_new)
-        if quality.min() <= 0.0:
+        crossings = self._free_surface_crossings(x_new)
+        if quality.min() <= 0.0 or len(crossings):
             # remesh the current (valid) domain, then move the new mesh
             self.remesh()
             x_new = self._moved_positions(dt)
             quality = meshtools.shape_quality(self.mesh, x_new)
-            if quality.min() <= 0.0:
-                if self._is_touchdown(x_new, quality):
+            crossings = self._free_surface_crossings(x_new)
+            if quality.min() <= 0.0 or len(crossings):
+                if not len(crossings) and self._is_touchdown(x_new, quality):
                     # free-surface material lands on the bed (or the wall) and
                     # flattens the triangles under it: remesh the moved domain,
                     # whose boundary runs straight along the bed (see
@@ -559,13 +608,20 @@ class CollapseSimulation:
                     self.touchdowns += 1
                     return True
                 if splits_left == 0:
-                    self._fail(f"{np.sum(quality <= 0)} triangles invert within one move of dt = {dt:g} s even "
-                               f"on a fresh mesh, after splitting the move {MAX_MOVE_SPLITS} times")
+                    if cuts_left > 0 and self._cut_fold(x_new, quality, crossings):
+                        return self._move_mesh(dt, 0, cuts_left - 1)
+                    defects = ([f"{np.sum(quality <= 0)} triangles invert"] if quality.min() <= 0.0 else []) + (
+                        [f"the free surface crosses itself ({len(crossings)} pairs of segments)"]
+                        if len(crossings) else [])
+                    self._fail(" and ".join(defects) + f" within one move of dt = {dt:g} s even on a fresh mesh, "
+                               f"after splitting the move {MAX_MOVE_SPLITS} times"
+                               + (f" and cutting {MAX_FOLD_CUTS} boundary folds" if cuts_left == 0 else
+                                  " (not a fold of the free surface that can be cut)"))
                 # move half-way, remesh there, and move on with the transferred velocity
                 self.split_moves += 1
-                self._move_mesh(dt / 2, splits_left - 1)
+                self._move_mesh(dt / 2, splits_left - 1, cuts_left)
                 self.remesh()
-                self._move_mesh(dt / 2, splits_left - 1)
+                self._move_mesh(dt / 2, splits_left - 1, cuts_left)
                 return True
             self.mesh.geometry.x[:, :2] = x_new
             self._operator_stale = True
@@ -576,6 +632,71 @@ class CollapseSimulation:
             self.remesh()
             return True
         return False
+
+    def _free_surface_crossings(self, x_new):
+        """Pairs of free-surface segments (loop positions) that meet after the move to ``x_new``.
+
+        The triangles can all keep their orientation while a thin tongue
+        slides over another part of the domain: the mesh then overlaps
+        itself, which only the boundary shows.
+        """
+        loop = self._boundary_motion.loop
+        kinds = self._segment_kinds(self.mesh.geometry.x[loop, :2])
+        return meshtools.crossing_segments(x_new[loop], among=kinds == FREE_SURFACE)
+
+    def _cut_fold(self, x_new, quality, crossings):
+        """Cut the boundary fold that an inverting triangle, or two crossing segments, span (see the module
+        docstring); False if there is none to cut.
+
+        The corners of the fold are the vertices of the first inverted cell
+        if they are all on the boundary, else the ends of the first pair of
+        crossing segments.  Candidates: leave out one corner, or the chain of
+        boundary vertices between two corners (the shorter way round); only
+        free-surface vertices between free-surface segments are left out,
+        so the bed, the wall and the gate keep their ends.  The candidate
+        whose boundary is simple now and after the move and changes the
+        area least is remeshed.
+        """
+        loop = self._boundary_motion.loop
+        n = len(loop)
+        position = {int(node): i for i, node in enumerate(loop)}
+        bad = meshtools.cell_nodes(self.mesh)[quality <= 0.0]
+        corners = [position.get(int(v)) for v in bad[0]] if len(bad) else [None]
+        if None in corners:
+            if not len(crossings):
+                return False
+            i, j = crossings[0]
+            corners = [i, (i + 1) % n, j, (j + 1) % n]
+        x = self.mesh.geometry.x[:, :2]
+        kinds = self._segment_kinds(x[loop])
+        free = kinds == FREE_SURFACE
+        free_vertex = free & np.roll(free, 1)
+        candidates = {frozenset([i]) for i in corners}
+        for a in corners:
+            for b in corners:
+                gap = (b - a) % n
+                if a != b and 1 < gap <= n // 2:
+                    candidates.add(frozenset((a + j) % n for j in range(1, gap)))
+        area = meshtools.polygon_area(x[loop])
+        best = None
+        for chain in candidates:
+            if not all(free_vertex[i] for i in chain):
+                continue
+            kept = np.setdiff1d(np.arange(n), sorted(chain))
+            keep = loop[kept]
+            if (len(meshtools.crossing_segments(x[keep]))
+                    or len(meshtools.crossing_segments(x_new[keep], among=free[kept]))):
+                continue
+            change = meshtools.polygon_area(x[keep]) - area
+            if best is None or abs(change) < abs(best[0]):
+                best = (change, chain)
+        if best is None:
+            return False
+        change, chain = best
+        self.remesh(drop=loop[sorted(chain)])
+        self.fold_cuts += 1
+        self.fold_cut_area += change
+        return True
 
     def _is_touchdown(self, x_new, quality):
         """True if every flattened or inverted triangle has two vertices on the bed or the upper wall after the move."""
@@ -613,7 +734,8 @@ class CollapseSimulation:
     #: Attributes of a run saved as they are (the mesh and the problem are rebuilt).
     _CHECKPOINTED = ("t", "k", "series", "snapshots", "_pending_snapshots", "remesh_count", "touchdowns",
                      "closed_notches", "final_snapshot", "total_iterations", "time_step_cuts", "split_moves",
-                     "restarts", "_flow_started", "_linear_algebra", "area0", "potential_energy0",
+                     "relaxed_retries", "fold_cuts", "fold_cut_area", "restarts", "_flow_started",
+                     "_linear_algebra", "area0", "potential_energy0",
                      "_step_dt", "_step_multiple", "_gate_facets_now", "_operator_stale")
 
     def write_checkpoint(self, path):
@@ -696,7 +818,9 @@ class CollapseSimulation:
 
     def run_events(self):
         """Counts of the remedies applied and of the restarts (:data:`~solver.fields.RUN_EVENTS`)."""
-        return dict(time_step_cuts=int(self.time_step_cuts), split_moves=int(self.split_moves),
+        return dict(time_step_cuts=int(self.time_step_cuts), relaxed_retries=int(self.relaxed_retries),
+                    split_moves=int(self.split_moves),
+                    fold_cuts=int(self.fold_cuts), fold_cut_area=float(self.fold_cut_area),
                     touchdowns=int(self.touchdowns), restarts=int(self.restarts))
 
 

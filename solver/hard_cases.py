@@ -115,8 +115,9 @@ def run_row(case, level, ds):
                max_mass_deviation=float(ds["max_mass_deviation"]), mass_drift=float(ds["mass_drift"]),
                energy_excess=excess, max_speed_end=float(ds["max_speed"].values[-1]),
                steps=int(ds["steps"]), wall_time=float(ds["wall_time"]), non_finite=" ".join(bad))
-    for name in ("time_step_cuts", "split_moves", "touchdowns"):
+    for name in ("relaxed_retries", "time_step_cuts", "split_moves", "fold_cuts", "touchdowns"):
         row[name] = int(ds[name]) if name in ds else 0
+    row["fold_cut_area"] = float(ds["fold_cut_area"]) / float(ds["initial_area"]) if "fold_cut_area" in ds else 0.0
     row["completed"] = not failed
     row["finite"] = not bad
     row["mass"] = abs(row["max_mass_deviation"]) < MASS_TOLERANCE
@@ -197,14 +198,17 @@ def report_section(rows, figure_path=None):
              "Every run must satisfy: " + "; ".join(CHECKS.values()) + ". The change under refinement is r_f (and "
              f"h_f) of the base mesh against the refined mesh, flagged above {100 * REFINEMENT_TOLERANCE:g} %. "
              "Energy excess: max(0, max_t (E_k - released E_p)) / max released E_p. "
-             "Remedies: time-step cuts after a failed solve, split mesh moves after inverted triangles "
-             "(solver/collapse.py).", "",
+             "Remedies (solver/collapse.py): a relaxed retry on a fresh mesh, then time-step cuts, after a failed "
+             "solve; "
+             "split mesh moves after "
+             "inverted triangles; fold cuts where the free surface folds onto itself below the mesh size "
+             "(area change in % of the initial area).", "",
              f"**{passed} of {len(rows)} runs pass every check; {len(flagged)} cases change by more than "
              f"{100 * REFINEMENT_TOLERANCE:g} % in r_f under refinement.**", ""]
     if figure_path:
         lines += [f"![hard cases]({figure_path})", ""]
     lines += ["| case | run | mesh h_min (mm) | dt (ms) | stop | r_f (m) | r_f change | h_f (m) | h_f change "
-              "| max mass dev. | energy excess | cuts / splits | wall (s) | checks |", "|" + "---|" * 14]
+              "| max mass dev. | energy excess | relaxed retries / dt cuts / splits / folds (area) | wall (s) | checks |", "|" + "---|" * 14]
     for r in rows:
         failed_checks = [name for name in CHECKS if not r[name]]
         verdict = "PASS" if not failed_checks else "FAIL: " + ", ".join(failed_checks)
@@ -214,6 +218,7 @@ def report_section(rows, figure_path=None):
             f"| {r['case']} | `{r['run']}` | {1e3 * r['h_min']:g} | {1e3 * r['dt']:g} | "
             f"{cell(r['stop_reason'].split(' (')[0])} | {r['runout']:.4f} | {_pct(r['runout_change'], 1)} | "
             f"{r['final_height']:.4f} | {_pct(r['final_height_change'], 1)} | {_pct(r['max_mass_deviation'], 3)} | "
-            f"{_pct(max(r['energy_excess'], 0.0), 2)} | {r['time_step_cuts']} / {r['split_moves']} | "
+            f"{_pct(max(r['energy_excess'], 0.0), 2)} | {r['relaxed_retries']} / {r['time_step_cuts']} / {r['split_moves']} / {r['fold_cuts']}"
+            f"{' (' + _pct(r['fold_cut_area'], 3) + ')' if r['fold_cuts'] else ''} | "
             f"{r['wall_time']:.0f} | {verdict} |")
     return "\n".join(lines) + "\n"

@@ -109,3 +109,38 @@ def polygon_area(points):
     """Area of a closed polygon (n, 2), positive if counter-clockwise."""
     x, y = points[:, 0], points[:, 1]
     return 0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)
+
+
+def crossing_segments(points, among=None):
+    """Pairs ``(i, j)``, ``i < j``, of non-adjacent segments of a closed polygon (n, 2) that meet.
+
+    Segment ``i`` runs from vertex ``i`` to vertex ``i + 1``; ``among``
+    (n,) bool: only these segments are tested.  Touching counts as meeting:
+    a polygon without such pairs is simple, which gmsh needs (it does not
+    return on some self-intersecting boundaries).
+    """
+    a = np.asarray(points, dtype=np.float64)
+    b = np.roll(a, -1, axis=0)
+    n = len(a)
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    tested = np.arange(n) if among is None else np.flatnonzero(among)
+    # candidate pairs by overlapping bounding boxes: sweep over the left ends
+    order = tested[np.argsort(lo[tested, 0], kind="stable")]
+    stop = np.searchsorted(lo[order, 0], hi[order, 0], side="right")
+    counts = np.maximum(stop - np.arange(len(order)) - 1, 0)
+    first = np.repeat(np.arange(len(order)), counts)
+    offset = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
+    i, j = order[first], order[first + 1 + offset]
+    gap = np.abs(i - j)
+    keep = (lo[i, 1] <= hi[j, 1]) & (hi[i, 1] >= lo[j, 1]) & (gap != 1) & (gap != n - 1)
+    i, j = i[keep], j[keep]
+    p, r = a[i], b[i] - a[i]
+    q, s = a[j], b[j] - a[j]
+
+    def side(o, d, x):
+        return np.sign(d[:, 0] * (x[:, 1] - o[:, 1]) - d[:, 1] * (x[:, 0] - o[:, 0]))
+
+    # collinear pairs (all signs zero) meet only if their boxes overlap, which they do here
+    meet = (side(p, r, q) * side(p, r, q + s) <= 0) & (side(q, s, p) * side(q, s, p + r) <= 0)
+    pairs = np.sort(np.column_stack([i[meet], j[meet]]), axis=1)
+    return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))] if len(pairs) else np.zeros((0, 2), dtype=int)

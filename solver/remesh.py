@@ -10,13 +10,23 @@ polynomial, so fields the new mesh can represent are transferred exactly.
 """
 from __future__ import annotations
 
+import contextlib
 import os
+import sys
+import threading
 from typing import NamedTuple
 
 import numpy as np
 from dolfinx import geometry
 from mpi4py import MPI
 
+from .meshtools import crossing_segments
+
+
+#: Wall time (s) after which a triangulation that has not returned ends the process (:func:`watchdog`).
+GMSH_TIMEOUT = 600.0
+#: Exit status of a process ended by :func:`watchdog`.
+WATCHDOG_EXIT_STATUS = 3
 
 #: Facet tags of a collapse mesh.
 BED, WALL, GATE, FREE_SURFACE = 1, 2, 3, 4
@@ -200,7 +210,31 @@ def read_mesh(path):
     return mesh_from_source(read_mesh_source(path))
 
 
-def polygon_source(points, kinds, size, algorithm=6, msh_path=None):
+@contextlib.contextmanager
+def watchdog(seconds, message):
+    """End the process with :data:`WATCHDOG_EXIT_STATUS` and ``message`` on stderr if the block runs longer.
+
+    A call into gmsh's library cannot be interrupted from Python (it holds
+    no signal handler); it releases the interpreter lock, so a timer thread
+    can end the process, which is better than a job that never returns.
+    Whatever the process wrote before (its checkpoint) is kept.
+    """
+    def expire():
+        sys.stderr.write(f"{message} (no return within {seconds:g} s); the process ends with status "
+                         f"{WATCHDOG_EXIT_STATUS}\n")
+        sys.stderr.flush()
+        os._exit(WATCHDOG_EXIT_STATUS)
+
+    timer = threading.Timer(seconds, expire)
+    timer.daemon = True
+    timer.start()
+    try:
+        yield
+    finally:
+        timer.cancel()
+
+
+def polygon_source(points, kinds, size, algorithm=6, msh_path=None, label="gmsh"):
     """Triangulate a closed polygon with gmsh; returns its :class:`MeshSource`.
 
     Args:
@@ -210,9 +244,16 @@ def polygon_source(points, kinds, size, algorithm=6, msh_path=None):
         size: a :class:`SizeField`.
         msh_path: if given, the mesh is also written there in gmsh's format
             (atomically: a partial file never has the final name).
+        label: who triangulates (named if gmsh does not return within
+            :data:`GMSH_TIMEOUT` s, see :func:`watchdog`).
     """
     import gmsh
 
+    crossing = crossing_segments(points)
+    if len(crossing):
+        i, j = crossing[0]
+        raise ValueError(f"the boundary polygon must be simple: its segments {i} (from {tuple(points[i])}) and "
+                         f"{j} (from {tuple(points[j])}) meet ({len(crossing)} such pairs)")
     if not gmsh.isInitialized():
         gmsh.initialize()
     gmsh.option.setNumber("General.Terminal", 0)
@@ -232,7 +273,8 @@ def polygon_source(points, kinds, size, algorithm=6, msh_path=None):
         gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 0)
         gmsh.option.setNumber("Mesh.Algorithm", algorithm)
         gmsh.model.mesh.setSizeCallback(lambda dim, tag, x, y, z, lc: size(x, y))
-        gmsh.model.mesh.generate(2)
+        with watchdog(GMSH_TIMEOUT, f"{label}: gmsh did not triangulate the boundary ({len(points)} vertices)"):
+            gmsh.model.mesh.generate(2)
         if msh_path is not None:
             partial = msh_path + ".part.msh"
             gmsh.write(partial)

@@ -105,6 +105,12 @@ class AlgorithmSettings:
             ``p^{k,n}``.  1 is the paper's scheme; a converged iteration has
             ``p_bar = p^k`` for any omega, so the fixed point is the same,
             but omega < 1 damps the feedback of the pressure on the yield limit.
+        normal_stress_relaxation: the same for the normal stress of the
+            Coulomb threshold (34): ``sigma_n <- sigma_n + omega_n (R_n -
+            sigma_n)`` with ``R_n`` the reaction of the iterate; 1 (the
+            paper's scheme) uses the reaction itself.  Below 1 it damps the
+            stick-slip cycle of a front node under a high mu_C, where the
+            threshold mu_C |sigma_n| amplifies each swing of the reaction.
     """
 
     r: Optional[float] = None
@@ -117,6 +123,7 @@ class AlgorithmSettings:
     stress_scale: Optional[float] = None
     raise_on_failure: bool = True
     pressure_relaxation: float = 1.0
+    normal_stress_relaxation: float = 1.0
     accelerator: str = "none"
     anderson_depth: int = 5
     warm_start: str = "previous"
@@ -131,6 +138,8 @@ class AlgorithmSettings:
                 "max_iterations", self.max_iterations, "must be an integer >= 1")
         require(isinstance(self.pressure_relaxation, (int, float)) and 0 < self.pressure_relaxation <= 1,
                 "pressure_relaxation", self.pressure_relaxation, "must be in (0, 1]")
+        require(isinstance(self.normal_stress_relaxation, (int, float)) and 0 < self.normal_stress_relaxation <= 1,
+                "normal_stress_relaxation", self.normal_stress_relaxation, "must be in (0, 1]")
         require(isinstance(self.min_iterations, int) and 1 <= self.min_iterations <= self.max_iterations,
                 "min_iterations", self.min_iterations, "must be an integer in [1, max_iterations]")
         require(self.accelerator in ACCELERATORS, "accelerator", self.accelerator, f"must be one of {ACCELERATORS}")
@@ -651,7 +660,9 @@ class ViscoplasticProblem:
             z = self._multiplier_vector() if mixing is not None and self._p_relaxed is not None else None
             self._solve_stokes_step()
             D = self._D_nodes.x.array.reshape(-1, 3)
-            if self._p_relaxed is None:
+            # the relaxations start from the second iteration on this mesh
+            relax = self._p_relaxed is not None
+            if not relax:
                 self._p_relaxed = self._p_nodes.x.array.copy()
             else:
                 self._p_relaxed += s.pressure_relaxation * (self._p_nodes.x.array - self._p_relaxed)
@@ -662,7 +673,7 @@ class ViscoplasticProblem:
             gamma_change = gamma_new - gamma
             sigma += self.r * (D - gamma_new)
             gamma[:] = gamma_new
-            slip = self._friction_step()
+            slip = self._friction_step(relax)
             if z is not None:
                 self._set_multiplier_vector(mixing.update(z, self._multiplier_vector()))
 
@@ -733,16 +744,20 @@ class ViscoplasticProblem:
             self._p_mass = fem.assemble_vector(fem.form(ufl.TestFunction(self.P) * ufl.dx)).array.copy()
         return float(self._p_mass @ p / self._p_mass.sum())
 
-    def _friction_step(self):
-        """Steps 2-3 on the Coulomb parts: (34) and the sigma_T update; returns the slip criterion."""
+    def _friction_step(self, relax):
+        """Steps 2-3 on the Coulomb parts: (34) and the sigma_T update; returns the slip criterion.
+
+        ``relax``: relax sigma_n (``settings.normal_stress_relaxation``) from its last value."""
         if not self._coulomb:
             return 0.0
         self.A0.mult(self.x, self.reaction)
         self.reaction.axpy(-1.0, self.b_raw)
         R, x = self.reaction.array, self.x.array
         change2 = norm2 = length = 0.0
+        omega = self.settings.normal_stress_relaxation
         for part in self._coulomb:
-            part.sigma_n = part.normal_sign * R[part.normal_dofs] / part.lumped_mass
+            reaction = part.normal_sign * R[part.normal_dofs] / part.lumped_mass
+            part.sigma_n = reaction if omega == 1.0 or not relax else part.sigma_n + omega * (reaction - part.sigma_n)
             u_T = x[part.tangent_dofs]
             delta = law.slip_multiplier(part.sigma_T - part.r_f * u_T, part.sigma_n,
                                         part.mu, part.eta_f, part.r_f)

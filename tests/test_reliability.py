@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 
 import solver  # noqa: F401  (netCDF4 before dolfinx)
-from solver import collapse
+from solver import collapse, meshtools, remesh
 from solver.archive import open_result, write_result
 from solver.collapse import CheckpointError, CollapseSimulation, SimulationError
 from solver.errors import ConvergenceError, ParameterError
 from solver.scenario import Scenario
-from solver.viscoplastic import ViscoplasticProblem
+from solver.viscoplastic import AlgorithmSettings, ViscoplasticProblem
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SIMULATE = os.path.join(ROOT, "workflow", "scripts", "simulate_collapse.py")
@@ -140,15 +140,15 @@ def test_the_script_ignores_a_checkpoint_of_other_settings_and_starts_afresh(tmp
 
 
 # ------------------------------------------------------------------ recovery
-def failing_solve(step, before):
-    """A ViscoplasticProblem.solve that fails once at ``step`` of the full dt (before or after solving)."""
+def failing_solve(step, before, discarded):
+    """A ViscoplasticProblem.solve that fails at ``step`` whenever it is tried with the full dt (on the mesh
+    of the step and on the fresh one), before or after solving (iterations of those solves in ``discarded``)."""
     real = ViscoplasticProblem.solve
-    state = {"failed": False}
 
     def solve(problem, simulation):
-        if simulation.k == step and not state["failed"] and problem.dt == simulation.scenario.dt:
-            state["failed"] = True
+        if simulation.k == step and problem.dt == simulation.scenario.dt:
             result = None if before else real(problem)
+            discarded.append(result.iterations if result else 0)
             raise ConvergenceError("forced failure", result or type("R", (), {"iterations": 0})())
         return real(problem)
     return solve
@@ -156,21 +156,25 @@ def failing_solve(step, before):
 
 def run_with_failure(monkeypatch, before):
     sim = CollapseSimulation(Scenario(**COARSE))
-    solve = failing_solve(5, before)
+    discarded = []
+    solve = failing_solve(5, before, discarded)
     monkeypatch.setattr(ViscoplasticProblem, "solve", lambda problem: solve(problem, sim))
-    return sim.run()
+    return sim.run(), discarded
 
 
 @pytest.mark.verification
-def test_a_failed_solve_is_retried_as_two_half_steps_from_the_state_it_started_from(monkeypatch):
-    untouched = run_with_failure(monkeypatch, before=True)
-    # the failing attempt has changed the state: it must be restored
-    modified = run_with_failure(monkeypatch, before=False)
-    counted = dict(modified.metrics, total_iterations=modified.metrics["total_iterations"] - COARSE["min_iterations"])
+def test_a_failed_solve_is_retried_on_a_fresh_mesh_then_as_two_half_steps_from_the_state_it_started_from(
+        monkeypatch):
+    untouched, none = run_with_failure(monkeypatch, before=True)
+    # the failing attempts have changed the state: it must be restored
+    modified, discarded = run_with_failure(monkeypatch, before=False)
+    assert none == [0, 0] and len(discarded) == 2 and min(discarded) >= COARSE["min_iterations"]
+    counted = dict(modified.metrics, total_iterations=modified.metrics["total_iterations"] - sum(discarded))
     assert_same_run(untouched.time_series, untouched.metrics, modified.time_series, counted)
     ts = untouched.time_series
     dt = COARSE["dt"]
-    assert untouched.metrics["time_step_cuts"] == 1 and untouched.metrics["steps"] == 60
+    assert untouched.metrics["relaxed_retries"] == 1 and untouched.metrics["time_step_cuts"] == 1
+    assert untouched.metrics["steps"] == 60
     assert np.allclose(ts["time"][3:6], [4 * dt, 4.5 * dt, 5 * dt], rtol=0, atol=1e-15)
     assert np.allclose(ts["dt"][3:6], [dt, dt / 2, dt / 2])
     assert len(ts["time"]) == 61 and ts["time"][-1] == pytest.approx(COARSE["t_max"], abs=1e-12)
@@ -185,8 +189,8 @@ def test_an_unrecoverable_solve_stops_naming_scenario_step_time_and_remedy():
         sim.run()
     message = str(err.value)
     assert "scenario 'stuck', step 1, t = 0.0000 s" in message
-    assert "did not converge" in message and "after cutting the time step 3 times to dt = 0.00025 s" in message
-    assert sim.time_step_cuts == 3 and sim.partial_result("x") is None
+    assert "did not converge" in message and "after a relaxed retry on a fresh mesh and cutting the time step 3 times to dt = 0.00025 s" in message
+    assert sim.relaxed_retries == 1 and sim.time_step_cuts == 3 and sim.partial_result("x") is None
 
 
 @pytest.mark.verification
@@ -198,8 +202,93 @@ def test_triangles_inverting_within_a_step_are_recovered_by_splitting_the_move(m
     assert abs(result.metrics["max_mass_deviation"]) < 2e-3
     assert np.all(np.isfinite(result.time_series["max_speed"]))
     monkeypatch.setattr(collapse, "MAX_MOVE_SPLITS", 0)
-    with pytest.raises(SimulationError, match=r"step 44, t = 0\.1760 s: \d+ triangles invert within one move"):
+    monkeypatch.setattr(collapse, "MAX_FOLD_CUTS", 0)
+    with pytest.raises(SimulationError, match=r"step 44, t = 0\.1760 s: \d+ triangles invert within one move .* "
+                                              r"after splitting the move 0 times and cutting 0 boundary folds"):
         CollapseSimulation(hard).run()
+
+
+@pytest.mark.verification
+def test_a_boundary_fold_below_the_mesh_size_is_cut_and_the_run_goes_on():
+    # mu(I) on an adhering bed, 6.6 mm: the flow rolls over its stuck front tip; at t = 0.212 s a tongue
+    # about 3 mm long folds back onto itself and its root triangle inverts even in a move of dt/8
+    hard = Scenario(law="mu_i", bed="adherence", h_min=0.0066, h_max=0.02, dt=0.001, t_max=0.22,
+                    bed_length=2.0, snapshot_times=[])
+    sim = CollapseSimulation(hard)
+    result = sim.run()
+    assert result.metrics["fold_cuts"] == 1 and result.metrics["split_moves"] >= 3
+    # the tongue cut off: 3.2 mm^2 of the 0.028 m^2 column (0.011 %)
+    assert -1e-5 < result.metrics["fold_cut_area"] < 0
+    assert abs(result.metrics["max_mass_deviation"]) < 2e-3
+    assert result.time_series["time"][-1] == pytest.approx(0.22, abs=1e-12)
+    assert len(meshtools.crossing_segments(sim.mesh.geometry.x[sim._boundary_motion.loop, :2])) == 0
+
+
+@pytest.mark.verification
+def test_a_free_surface_sliding_over_itself_is_cut_although_no_triangle_inverts(monkeypatch):
+    # the same case on the 1.32 cm mesh: at t = 0.370 s a folded film 2-3 mm thick near the stuck front
+    # slides over itself; every triangle keeps its orientation, only the boundary crosses itself
+    hard = Scenario(law="mu_i", bed="adherence", h_min=0.0132, h_max=0.04, dt=0.001, t_max=0.375,
+                    bed_length=2.0, snapshot_times=[])
+    calls = []
+    real = CollapseSimulation._cut_fold
+
+    def record(self, x_new, quality, crossings):
+        calls.append((self.k, float(quality.min()), len(crossings)))
+        return real(self, x_new, quality, crossings)
+    monkeypatch.setattr(CollapseSimulation, "_cut_fold", record)
+    sim = CollapseSimulation(hard)
+    result = sim.run()
+    assert any(quality > 0 and crossed > 0 for _, quality, crossed in calls), calls
+    assert result.metrics["fold_cuts"] == len(calls) >= 2
+    assert abs(result.metrics["fold_cut_area"]) < 1e-6          # m^2, of 0.028 m^2
+    assert result.time_series["time"][-1] == pytest.approx(0.375, abs=1e-12)
+    loop = sim._boundary_motion.loop
+    assert len(meshtools.crossing_segments(sim.mesh.geometry.x[loop, :2])) == 0
+
+
+@pytest.mark.unit
+@pytest.mark.parametrize("wall_x", [0.0, 1e-22, 3e-10])
+def test_the_surface_height_at_the_wall_sees_wall_nodes_moved_by_round_off(wall_x):
+    from dolfinx.mesh import create_rectangle
+    from mpi4py import MPI
+
+    from solver.diagnostics import surface_profile
+    mesh = create_rectangle(MPI.COMM_SELF, [np.array([0.0, 0.0]), np.array([0.2, 0.14])], [10, 7])
+    x = mesh.geometry.x
+    x[x[:, 0] < 1e-12, 0] = wall_x      # the sticky-bed runs end with their wall nodes at x ~ 1e-22 m
+    h = surface_profile(mesh, np.array([0.0, 0.1, 0.2]))
+    assert h == pytest.approx([0.14, 0.14, 0.14], abs=1e-12)
+
+
+@pytest.mark.unit
+@pytest.mark.parametrize("polygon, pairs", [
+    ([[0, 0], [1, 0], [1, 1], [0, 1]], []),                                    # square
+    ([[0, 0], [1, 1], [1, 0], [0, 1]], [[0, 2]]),                              # bow tie
+    ([[0, 0], [2, 0], [2, 1], [1, 0], [0, 1]], [[0, 2], [0, 3]]),              # a vertex on a segment
+    ([[0, 0], [3, 0], [3, 1], [2, 1], [2, 1e-9], [1, 1e-9], [1, 1], [0, 1]], []),  # a notch 1 nm off the bed
+    ([[0, 0], [3, 0], [3, 1], [2, 1], [2, 0], [1, 0], [1, 1], [0, 1]], [[0, 3], [0, 4], [0, 5]]),  # onto the bed
+], ids=["square", "bow tie", "touching vertex", "near miss", "collinear overlap"])
+def test_crossing_segments_of_a_closed_polygon(polygon, pairs):
+    found = meshtools.crossing_segments(np.array(polygon, dtype=float))
+    assert sorted(map(list, found)) == pairs
+
+
+@pytest.mark.unit
+def test_a_self_intersecting_boundary_is_refused_before_gmsh():
+    size = remesh.SizeField(np.array([-1.0, 2.0]), np.array([-1.0, 2.0]), np.full((2, 2), 0.2))
+    kinds = np.full(4, remesh.FREE_SURFACE)
+    with pytest.raises(ValueError, match=r"polygon must be simple: its segments 0 .* and 2 .* meet"):
+        remesh.polygon_source(np.array([[0, 0], [1, 1], [1, 0], [0, 1]], dtype=float), kinds, size)
+
+
+@pytest.mark.unit
+def test_a_call_that_does_not_return_ends_the_process_with_a_message():
+    code = ("import time; from solver import remesh\n"
+            "with remesh.watchdog(0.3, 'remesh of test'):\n    time.sleep(30)\nprint('returned')")
+    job = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert job.returncode == remesh.WATCHDOG_EXIT_STATUS == 3
+    assert "remesh of test (no return within 0.3 s)" in job.stderr and "returned" not in job.stdout
 
 
 @pytest.mark.verification
@@ -293,6 +382,15 @@ def test_the_api_rejects_a_bad_value_naming_key_and_rule(entries, key, rule):
     with pytest.raises(ParameterError) as err:
         Scenario.from_dict(entries)
     assert err.value.key == key and rule in str(err.value)
+
+
+@pytest.mark.unit
+@pytest.mark.parametrize("key, value", [("pressure_relaxation", 0.0), ("normal_stress_relaxation", 0.0),
+                                        ("normal_stress_relaxation", 1.5), ("normal_stress_relaxation", "0.3")])
+def test_the_algorithm_settings_reject_a_relaxation_outside_zero_one(key, value):
+    with pytest.raises(ParameterError) as err:
+        AlgorithmSettings(**{key: value})
+    assert err.value.key == key and "must be in (0, 1]" in str(err.value)
 
 
 BAD_SECTIONS = [

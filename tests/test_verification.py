@@ -79,9 +79,13 @@ def test_bingham_layer_plug_within_one_cell():
     assert np.abs(u[:, 0] - u_exact).max() / u_exact.max() < 0.01
 
 
+@pytest.mark.parametrize("omega_n", [1.0, 0.3])
 @pytest.mark.parametrize("theta_deg", [30.0, 20.0])
-def test_rigid_block_slides_or_sticks(theta_deg):
+def test_rigid_block_slides_or_sticks(theta_deg, omega_n):
     """Test 4: a rigid block (kappa0 = 1e5 Pa) on a Coulomb bed, one backward-Euler step from rest.
+
+    With the normal stress of the threshold relaxed (omega_n = 0.3, the
+    retry of a failed collapse step) the iteration has the same fixed point.
 
     A thin block (H/L = 0.04) keeps the tipping couple of the basal friction
     small: it concentrates normal stress at the block's ends and can put
@@ -93,7 +97,7 @@ def test_rigid_block_slides_or_sticks(theta_deg):
     problem = ViscoplasticProblem(
         msh, tags, Rheology(law="constant", eta=1.0, mu_s=0.0, kappa0=1e5),
         {meshes.BOTTOM: CoulombFriction(mu=mu_b)}, density=RHO,
-        gravity=gravity_vector(theta_deg, G), dt=dt, settings=AlgorithmSettings(r=100.0, tol=1e-8))
+        gravity=gravity_vector(theta_deg, G), dt=dt, settings=AlgorithmSettings(r=100.0, tol=1e-8, normal_stress_relaxation=omega_n))
     problem.solve()
     u = problem.u.x.array.reshape(-1, 2)
     theta = np.deg2rad(theta_deg)

@@ -80,8 +80,9 @@ def main(argv=None):
     m = result.metrics
     print(f"[{scenario.name}] {result.stop_reason}: r_f = {m['runout']:.4f} m, h_f = {m['final_height']:.4f} m, "
           f"t_f = {m['front_stop_time']:.3f} s, mass drift = {100 * m['mass_drift']:+.3f} %, {m['steps']} steps, "
-          f"{m['total_iterations']} ALG iterations, {m['remeshes']} remeshes, {m['time_step_cuts']} time-step cuts, "
-          f"{m['split_moves']} split moves, {m['restarts']} restarts, {m['wall_time']:.1f} s -> {args.out}")
+          f"{m['total_iterations']} ALG iterations, {m['remeshes']} remeshes, remedies: {m['relaxed_retries']} relaxed "
+          f"retries, {m['time_step_cuts']} time-step cuts, {m['split_moves']} split moves, {m['fold_cuts']} fold cuts "
+          f"({1e6 * m['fold_cut_area']:+.2f} mm^2), {m['restarts']} restarts, {m['wall_time']:.1f} s -> {args.out}")
     return 0
 
 
