@@ -198,17 +198,18 @@ def report_section(rows, figure_path=None):
              "Every run must satisfy: " + "; ".join(CHECKS.values()) + ". The change under refinement is r_f (and "
              f"h_f) of the base mesh against the refined mesh, flagged above {100 * REFINEMENT_TOLERANCE:g} %. "
              "Energy excess: max(0, max_t (E_k - released E_p)) / max released E_p. "
-             "Remedies (solver/collapse.py): a relaxed retry on a fresh mesh, then time-step cuts, after a failed "
-             "solve; "
-             "split mesh moves after "
-             "inverted triangles; fold cuts where the free surface folds onto itself below the mesh size "
-             "(area change in % of the initial area).", "",
+             "Remedies (solver/collapse.py): after a failed solve, a retry on a fresh mesh with the Coulomb normal "
+             "stress relaxed, then time-step cuts; after inverted triangles or a self-crossing free surface, split "
+             "mesh moves, then fold cuts where the free surface folds onto itself below the mesh size (area change "
+             "in % of the initial area).", "",
              f"**{passed} of {len(rows)} runs pass every check; {len(flagged)} cases change by more than "
              f"{100 * REFINEMENT_TOLERANCE:g} % in r_f under refinement.**", ""]
     if figure_path:
         lines += [f"![hard cases]({figure_path})", ""]
     lines += ["| case | run | mesh h_min (mm) | dt (ms) | stop | r_f (m) | r_f change | h_f (m) | h_f change "
-              "| max mass dev. | energy excess | relaxed retries / dt cuts / splits / folds (area) | wall (s) | checks |", "|" + "---|" * 14]
+              "| max mass dev. | energy excess | relaxed retries / dt cuts / splits / folds (area) | wall (s) "
+              "| checks |",
+              "|" + "---|" * 14]
     for r in rows:
         failed_checks = [name for name in CHECKS if not r[name]]
         verdict = "PASS" if not failed_checks else "FAIL: " + ", ".join(failed_checks)
@@ -218,7 +219,8 @@ def report_section(rows, figure_path=None):
             f"| {r['case']} | `{r['run']}` | {1e3 * r['h_min']:g} | {1e3 * r['dt']:g} | "
             f"{cell(r['stop_reason'].split(' (')[0])} | {r['runout']:.4f} | {_pct(r['runout_change'], 1)} | "
             f"{r['final_height']:.4f} | {_pct(r['final_height_change'], 1)} | {_pct(r['max_mass_deviation'], 3)} | "
-            f"{_pct(max(r['energy_excess'], 0.0), 2)} | {r['relaxed_retries']} / {r['time_step_cuts']} / {r['split_moves']} / {r['fold_cuts']}"
+            f"{_pct(max(r['energy_excess'], 0.0), 2)} | {r['relaxed_retries']} / {r['time_step_cuts']} / "
+            f"{r['split_moves']} / {r['fold_cuts']}"
             f"{' (' + _pct(r['fold_cut_area'], 3) + ')' if r['fold_cuts'] else ''} | "
             f"{r['wall_time']:.0f} | {verdict} |")
     return "\n".join(lines) + "\n"
