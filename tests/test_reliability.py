@@ -159,7 +159,10 @@ def run_with_failure(monkeypatch, before):
     discarded = []
     solve = failing_solve(5, before, discarded)
     monkeypatch.setattr(ViscoplasticProblem, "solve", lambda problem: solve(problem, sim))
-    return sim.run(), discarded
+    result = sim.run()
+    # the relaxed normal stress is for the failed step only: the run goes on with the paper's scheme
+    assert sim.problem.settings.normal_stress_relaxation == 1.0 and sim._normal_stress_relaxation == 1.0
+    return result, discarded
 
 
 @pytest.mark.verification
