@@ -70,7 +70,7 @@ from petsc4py import PETSc
 
 from . import meshtools, motion, remesh
 from .diagnostics import deposit_metrics, surface_profile
-from .fields import CELL_FIELDS, TIME_SERIES
+from .fields import CELL_FIELDS, RUN_EVENTS, TIME_SERIES
 from .boundary import CoulombFriction, FrictionlessSlip, NoSlip
 from .atomic import atomic_output
 from .errors import ConvergenceError, ParameterError
@@ -588,15 +588,11 @@ class CollapseSimulation:
         s = self.scenario
         splits_left = MAX_MOVE_SPLITS if splits_left is None else splits_left
         cuts_left = MAX_FOLD_CUTS if cuts_left is None else cuts_left
-        x_new = self._moved_positions(dt)
-        quality = meshtools.shape_quality(self.mesh, x_new)
-        crossings = self._free_surface_crossings(x_new)
+        x_new, quality, crossings = self._trial_move(dt)
         if quality.min() <= 0.0 or len(crossings):
             # remesh the current (valid) domain, then move the new mesh
             self.remesh()
-            x_new = self._moved_positions(dt)
-            quality = meshtools.shape_quality(self.mesh, x_new)
-            crossings = self._free_surface_crossings(x_new)
+            x_new, quality, crossings = self._trial_move(dt)
             if quality.min() <= 0.0 or len(crossings):
                 if not len(crossings) and self._is_touchdown(x_new, quality):
                     # free-surface material lands on the bed (or the wall) and
@@ -633,16 +629,19 @@ class CollapseSimulation:
             return True
         return False
 
-    def _free_surface_crossings(self, x_new):
-        """Pairs of free-surface segments (loop positions) that meet after the move to ``x_new``.
+    def _trial_move(self, dt):
+        """The vertex positions after a move of ``dt``, the triangle qualities there, and the pairs of
+        free-surface segments (loop positions) that meet there.
 
         The triangles can all keep their orientation while a thin tongue
         slides over another part of the domain: the mesh then overlaps
         itself, which only the boundary shows.
         """
+        x_new = self._moved_positions(dt)
         loop = self._boundary_motion.loop
         kinds = self._segment_kinds(self.mesh.geometry.x[loop, :2])
-        return meshtools.crossing_segments(x_new[loop], among=kinds == FREE_SURFACE)
+        return (x_new, meshtools.shape_quality(self.mesh, x_new),
+                meshtools.crossing_segments(x_new[loop], among=kinds == FREE_SURFACE))
 
     def _cut_fold(self, x_new, quality, crossings):
         """Cut the boundary fold that an inverting triangle, or two crossing segments, span (see the module
@@ -732,11 +731,10 @@ class CollapseSimulation:
 
     # ------------------------------------------------------------ checkpoints
     #: Attributes of a run saved as they are (the mesh and the problem are rebuilt).
-    _CHECKPOINTED = ("t", "k", "series", "snapshots", "_pending_snapshots", "remesh_count", "touchdowns",
-                     "closed_notches", "final_snapshot", "total_iterations", "time_step_cuts", "split_moves",
-                     "relaxed_retries", "fold_cuts", "fold_cut_area", "restarts", "_flow_started",
-                     "_linear_algebra", "area0", "potential_energy0",
-                     "_step_dt", "_step_multiple", "_gate_facets_now", "_operator_stale")
+    _CHECKPOINTED = ("t", "k", "series", "snapshots", "_pending_snapshots", "remesh_count", "closed_notches",
+                     "final_snapshot", "total_iterations", *RUN_EVENTS, "_flow_started", "_linear_algebra",
+                     "area0", "potential_energy0", "_step_dt", "_step_multiple", "_gate_facets_now",
+                     "_operator_stale")
 
     def write_checkpoint(self, path):
         """Write the whole state of the run to ``path`` (pickle; atomically, via ``path.part``).
@@ -818,10 +816,8 @@ class CollapseSimulation:
 
     def run_events(self):
         """Counts of the remedies applied and of the restarts (:data:`~solver.fields.RUN_EVENTS`)."""
-        return dict(time_step_cuts=int(self.time_step_cuts), relaxed_retries=int(self.relaxed_retries),
-                    split_moves=int(self.split_moves),
-                    fold_cuts=int(self.fold_cuts), fold_cut_area=float(self.fold_cut_area),
-                    touchdowns=int(self.touchdowns), restarts=int(self.restarts))
+        return {name: (int if field.units == "1" else float)(getattr(self, name))
+                for name, field in RUN_EVENTS.items()}
 
 
 def resumable_simulation(scenario: Scenario, checkpoint_path=None, checkpoint_interval=300.0, progress=None,

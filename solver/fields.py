@@ -82,7 +82,8 @@ RUN_EVENTS: Dict[str, Field] = {
     "time_step_cuts": Field("1", "steps retried as two steps of dt/2 after a failed solve"),
     "relaxed_retries": Field("1", "failed steps retried on a fresh mesh with the Coulomb normal stress relaxed"),
     "split_moves": Field("1", "mesh moves split in two with a remesh in between (inverted triangles)"),
-    "fold_cuts": Field("1", "boundary folds cut below the mesh size (a triangle inverting however short the move)"),
+    "fold_cuts": Field("1", "boundary folds cut below the mesh size (a triangle inverting, or the free surface "
+                                 "crossing itself, however short the move)"),
     "fold_cut_area": Field("m2", "area added by the fold cuts (negative: material cut off), per unit width"),
     "touchdowns": Field("1", "remeshes of a moved domain whose free surface landed on the bed or the wall"),
     "restarts": Field("1", "continuations from a checkpoint"),
