@@ -7,7 +7,7 @@ export MKL_NUM_THREADS := 1
 .PHONY: setup test figures benchmark lint
 
 setup:
-	bash scripts/setup.sh
+	bash tools/setup.sh
 
 ## test: the whole test suite (unit, verification, pipeline smoke)
 test: setup

@@ -11,17 +11,22 @@ Usage: python benchmarks/alg_core.py [--out results/benchmarks/alg_core.csv] [--
 Writes a CSV table and prints it as Markdown.
 """
 import argparse
+import dataclasses
 import os
 import sys
 import time
 
-import numpy as np
-
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
+from solver import runtime  # first: thread variables, netCDF4 before dolfinx, logging
+
+runtime.configure()
+
+import numpy as np  # noqa: E402
+
 from solver import AlgorithmSettings, Rheology  # noqa: E402
-from solver import exact  # noqa: E402
-from solver.layers import uniform_layer_problem  # noqa: E402
+from solver.verification import exact  # noqa: E402
+from solver.verification.layers import uniform_layer_problem  # noqa: E402
 from solver.atomic import write_text  # noqa: E402
 
 RHO, G, H, THETA, ETA = 1550.0, 9.81, 0.1, 30.0, 1.0
@@ -54,7 +59,7 @@ def main(argv=None):
     problem = layer(1.0, args.nx, args.ny)
     factorisation = median_time(problem._assemble_operator, 3)
     back_substitution = median_time(lambda: problem.ksp.solve(problem.b, problem.x), 20)
-    problem.settings.max_iterations = problem.settings.min_iterations = 1
+    problem.settings = dataclasses.replace(problem.settings, max_iterations=1, min_iterations=1)
     iteration = median_time(problem.solve, 20)
     rows = []
     for r in args.r:

@@ -16,9 +16,13 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from solver.__main__ import Progress  # noqa: E402
-from solver.collapse import run_collapse  # noqa: E402
-from solver.scenario import Scenario  # noqa: E402
+from solver import runtime  # first: thread variables, netCDF4 before dolfinx, logging
+
+runtime.configure()
+
+from solver.cli import Progress  # noqa: E402
+from solver.collapse.simulation import run_collapse  # noqa: E402
+from solver.collapse.scenario import Scenario  # noqa: E402
 from solver.atomic import write_text  # noqa: E402
 
 

@@ -11,16 +11,21 @@ Usage: python benchmarks/nonlinear_solvers.py [--law constant|mu_i] [--h-min 0.0
        [--times 0.05 0.15 0.3] [--tol 1e-4] [--out FILE.csv]
 """
 import argparse
+import dataclasses
 import os
 import sys
 import time
 
-import numpy as np
-
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from solver.collapse import CollapseSimulation  # noqa: E402
-from solver.scenario import Scenario  # noqa: E402
+from solver import runtime  # first: thread variables, netCDF4 before dolfinx, logging
+
+runtime.configure()
+
+import numpy as np  # noqa: E402
+
+from solver.collapse.simulation import CollapseSimulation  # noqa: E402
+from solver.collapse.scenario import Scenario  # noqa: E402
 from solver.atomic import atomic_output  # noqa: E402
 
 VARIANTS = [("plain ALG2", dict(accelerator="none")),
@@ -63,16 +68,12 @@ def main(argv=None):
         simulation._operator_stale = True
         state = saved_state(p)
         settings = p.settings
-        saved = (settings.accelerator, settings.anderson_depth, settings.tol, settings.min_iterations,
-                 settings.max_iterations, settings.raise_on_failure)
         for tol in args.tol:
             plain_u = None
             for label, changes in VARIANTS:
                 restore(p, state)
-                for key, value in changes.items():
-                    setattr(settings, key, value)
-                settings.tol, settings.min_iterations = tol, 1
-                settings.max_iterations, settings.raise_on_failure = args.max_iterations, False
+                p.settings = dataclasses.replace(settings, **changes, tol=tol, min_iterations=1,
+                                                 max_iterations=args.max_iterations, raise_on_failure=False)
                 t0 = time.perf_counter()
                 result = p.solve()
                 wall = time.perf_counter() - t0
@@ -84,8 +85,7 @@ def main(argv=None):
                                  difference_from_plain=float(np.abs(u - plain_u).max() / np.abs(plain_u).max())))
                 print(rows[-1], flush=True)
         restore(p, state)
-        (settings.accelerator, settings.anderson_depth, settings.tol, settings.min_iterations,
-         settings.max_iterations, settings.raise_on_failure) = saved
+        p.settings = settings
     import pandas as pd
 
     table = pd.DataFrame(rows)

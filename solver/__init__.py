@@ -3,32 +3,47 @@
 Public API::
 
     from solver import (Rheology, gravity_vector, ViscoplasticProblem, AlgorithmSettings,
-                        CoulombFriction, NoSlip, Velocity, FrictionlessSlip, StressFree, Traction)
+                        CoulombFriction, NoSlip, Velocity, FrictionlessSlip, StressFree, Traction, meshes)
 
-See README.md for an example on a user's own mesh.
+Subpackages, each importing only those before it:
+
+- :mod:`solver.physics`: constitutive laws (one function per equation), Table 1, rheology, boundary kinds;
+- :mod:`solver.mesh`: facet tags, geometry helpers, gmsh meshing, field transfer, motion, simple meshes;
+- :mod:`solver.alg`: the augmented Lagrangian iteration (settings, forms, Coulomb part, operator, problem);
+- :mod:`solver.collapse`: the collapse experiment (scenario, config, domain, recovery, checkpoints, run);
+- :mod:`solver.io`: the NetCDF archive;
+- :mod:`solver.verification`: exact solutions and layer problems.
+
+Importing :mod:`solver` loads nothing heavy (the names above are imported
+on first use) and changes no process state: scripts call
+:func:`solver.runtime.configure` first (thread variables, the netCDF4 /
+DOLFINx load order, logging).  See README.md for an example on a user's own mesh.
 """
-import os as _os
-import sys as _sys
+import importlib as _importlib
 
-for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-    _os.environ.setdefault(_var, "1")
+#: public name -> module that defines it (imported on first access, PEP 562)
+_EXPORTS = {
+    **dict.fromkeys(("CoulombFriction", "FrictionlessSlip", "NoPenetration", "NoSlip", "StressFree", "Traction",
+                     "Velocity"), "solver.physics.boundary"),
+    **dict.fromkeys(("ConvergenceError", "ParameterError"), "solver.errors"),
+    **dict.fromkeys(("Rheology",), "solver.physics.rheology"),
+    **dict.fromkeys(("TABLE1", "gravity_vector"), "solver.physics.parameters"),
+    **dict.fromkeys(("AlgorithmSettings", "SolveResult"), "solver.alg.settings"),
+    **dict.fromkeys(("ViscoplasticProblem",), "solver.alg.problem"),
+}
+#: public submodules under their short names
+_MODULES = {"meshes": "solver.mesh.simple", "exact": "solver.verification.exact", "runtime": "solver.runtime"}
 
-# dolfinx sets RTLD_GLOBAL when imported (and leaves it set): the netCDF4
-# wheel's own HDF5 would then bind to the system HDF5 that dolfinx loads,
-# and writing a compressed file segfaults.  Loaded first, it keeps its own.
-#: True if netCDF4 was first imported after dolfinx (then writing NetCDF would crash; see solver.archive)
-NETCDF_AFTER_DOLFINX = "dolfinx" in _sys.modules and "netCDF4" not in _sys.modules
-try:
-    import netCDF4 as _netCDF4  # noqa: F401
-except ImportError:  # the archive is optional for the solver itself
-    pass
+__all__ = sorted(_EXPORTS) + sorted(_MODULES)
 
-from .boundary import (CoulombFriction, FrictionlessSlip, NoPenetration, NoSlip,  # noqa: E402
-                       StressFree, Traction, Velocity)
-from .errors import ConvergenceError, ParameterError  # noqa: E402
-from .rheology import TABLE1, Rheology, gravity_vector  # noqa: E402
-from .viscoplastic import AlgorithmSettings, SolveResult, ViscoplasticProblem  # noqa: E402
 
-__all__ = ["Rheology", "gravity_vector", "TABLE1", "ViscoplasticProblem", "AlgorithmSettings",
-           "SolveResult", "CoulombFriction", "FrictionlessSlip", "NoPenetration", "NoSlip",
-           "StressFree", "Traction", "Velocity", "ConvergenceError", "ParameterError"]
+def __getattr__(name):
+    if name in _EXPORTS:
+        return getattr(_importlib.import_module(_EXPORTS[name]), name)
+    if name in _MODULES:
+        return _importlib.import_module(_MODULES[name])
+    raise AttributeError(f"module 'solver' has no attribute {name!r}")
+
+
+def __dir__():
+    return __all__

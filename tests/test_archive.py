@@ -5,11 +5,11 @@ import os
 import numpy as np
 import pytest
 
-from solver.archive import (CONVENTIONS, ArchiveError, metrics_row, open_result, recomputed_metrics,
+from solver.io.archive import (CONVENTIONS, ArchiveError, metrics_row, open_result, recomputed_metrics,
                             scenario_of, snapshot_meshes, write_result)
-from solver.collapse import run_collapse
+from solver.collapse.simulation import run_collapse
 from solver.fields import CELL_FIELDS, METRICS, NODE_FIELDS, TIME_SERIES
-from solver.scenario import Scenario
+from solver.collapse.scenario import Scenario
 
 pytestmark = pytest.mark.unit
 

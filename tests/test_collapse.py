@@ -3,11 +3,11 @@ import numpy as np
 import pytest
 
 from solver import ParameterError
-from solver import meshtools
-from solver.collapse import CollapseSimulation, SimulationError
-from solver.diagnostics import front_stop_time
-from solver.remesh import BED
-from solver.scenario import Scenario
+from solver.mesh import geometry
+from solver.collapse.simulation import CollapseSimulation, SimulationError
+from solver.collapse.diagnostics import front_stop_time
+from solver.mesh.tags import BED
+from solver.collapse.scenario import Scenario
 
 pytestmark = pytest.mark.verification
 
@@ -64,10 +64,10 @@ def test_field_transfer_is_exact_for_linear_fields():
     bed_xy = p.coulomb_state()[BED].xy
     p.set_coulomb_state(BED, 100.0 - 50.0 * bed_xy[:, 0], 0.01 * bed_xy[:, 0])
     sim.material_coordinates.interpolate(lambda x: x[:2] * 2.0)
-    old_cells = len(meshtools.cell_nodes(sim.mesh))
+    old_cells = len(geometry.cell_nodes(sim.mesh))
     sim.remesh()
     p = sim.problem
-    assert len(meshtools.cell_nodes(sim.mesh)) != old_cells or sim.remesh_count == 1
+    assert len(geometry.cell_nodes(sim.mesh)) != old_cells or sim.remesh_count == 1
     xy = p.V.tabulate_dof_coordinates()
     np.testing.assert_allclose(p.u.x.array.reshape(-1, 2), linear(xy.T).T, atol=1e-12)
     xq = p.Q.tabulate_dof_coordinates()

@@ -1,6 +1,5 @@
 """The study configuration: schema, defaults, and the message of every kind of bad entry."""
 import copy
-import dataclasses
 import os
 
 import pytest
@@ -8,8 +7,8 @@ import yaml
 from snakemake.utils import validate
 
 from solver.errors import ParameterError
-from solver.scenario import Scenario
-from solver.study import scenarios_from_config
+from solver.collapse.scenario import Scenario
+from solver.collapse.config import scenarios_from_config
 
 pytestmark = pytest.mark.unit
 
@@ -29,12 +28,10 @@ def scenario_schema():
 
 def test_schema_documents_every_scenario_key_with_the_code_default():
     properties = scenario_schema()
-    fields = {f.name: f for f in dataclasses.fields(Scenario) if f.name != "name"}
-    assert set(properties) == set(fields)
-    for name, field in fields.items():
-        default = properties[name]["default"]
-        expected = list(field.default) if isinstance(field.default, tuple) else field.default
-        assert default == expected, name
+    defaults = {k: v for k, v in Scenario.defaults().items() if k != "name"}
+    assert set(properties) == set(defaults)
+    for name, expected in defaults.items():
+        assert properties[name]["default"] == expected, name
         assert properties[name].get("description"), name
 
 
@@ -128,8 +125,8 @@ def test_rules_between_keys_name_scenario_key_and_rule(entries, key, words):
 
 
 def test_families_pick_up_a_new_scenario_without_code_changes():
-    from solver.report import FAMILIES
-    from solver.study import family, matching
+    from study.report import FAMILIES
+    from study.selection import family, matching
     config = load("config.yaml")
     title, wanted, vary = FAMILIES[0]
     names = [s.name for s in family(scenarios_from_config(config), vary, **wanted)]

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from solver import Rheology, ParameterError, gravity_vector
-from solver import constitutive as law
+from solver.physics import constitutive as law
 
 pytestmark = pytest.mark.unit
 

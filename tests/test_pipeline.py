@@ -11,9 +11,9 @@ import pytest
 import xarray as xr
 import yaml
 
-from solver.claims import CLAIMS, MASS_CLAIM
+from study.claims import CLAIMS, MASS_CLAIM
 from solver.fields import METRICS, NODE_FIELDS
-from solver.paper import FIGURES
+from study.figures import FIGURES
 
 pytestmark = pytest.mark.pipeline
 
@@ -66,13 +66,13 @@ def test_every_rule_left_its_log_and_benchmark(workdir):
     for name in quick_scenarios()["scenarios"]:
         for rule in ("mesh_column", "simulate_collapse"):
             assert (workdir / f"logs/{name}/{rule}.log").exists()
-            table = pd.read_csv(workdir / f"results/benchmarks/{name}/{rule}.tsv", sep="\t")
+            table = pd.read_csv(workdir / f"logs/{name}/{rule}.tsv", sep="\t")
             assert table["s"].iloc[0] > 0
     rules = ["metrics_table", "deposits_figure", "verification_layers", "benchmark_alg_core", "reproduction_report"]
     rules += [f"paper_figure_{figure.name}" for figure in FIGURES]
     for rule in rules:
         assert (workdir / f"logs/{rule}.log").exists(), rule
-        assert (workdir / f"results/benchmarks/{rule}.tsv").exists(), rule
+        assert (workdir / f"logs/{rule}.tsv").exists(), rule
 
 
 def test_each_scenario_archived_as_cf_ugrid_netcdf(workdir):

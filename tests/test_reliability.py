@@ -9,13 +9,15 @@ import time
 import numpy as np
 import pytest
 
-import solver  # noqa: F401  (netCDF4 before dolfinx)
-from solver import collapse, meshtools, remesh
-from solver.archive import open_result, write_result
-from solver.collapse import CheckpointError, CollapseSimulation, SimulationError
+from solver.collapse import simulation as collapse
+from solver.mesh import geometry
+from solver.mesh import generation, transfer
+from solver.mesh.tags import FREE_SURFACE
+from solver.io.archive import open_result, write_result
+from solver.collapse.simulation import CheckpointError, CollapseSimulation, SimulationError
 from solver.errors import ConvergenceError, ParameterError
-from solver.scenario import Scenario
-from solver.viscoplastic import AlgorithmSettings, ViscoplasticProblem
+from solver.collapse.scenario import Scenario
+from solver.alg.problem import AlgorithmSettings, ViscoplasticProblem
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SIMULATE = os.path.join(ROOT, "workflow", "scripts", "simulate_collapse.py")
@@ -224,7 +226,7 @@ def test_a_boundary_fold_below_the_mesh_size_is_cut_and_the_run_goes_on():
     assert -1e-5 < result.metrics["fold_cut_area"] < 0
     assert abs(result.metrics["max_mass_deviation"]) < 2e-3
     assert result.time_series["time"][-1] == pytest.approx(0.22, abs=1e-12)
-    assert len(meshtools.crossing_segments(sim.mesh.geometry.x[sim._boundary_motion.loop, :2])) == 0
+    assert len(geometry.crossing_segments(sim.mesh.geometry.x[sim._boundary_motion.loop, :2])) == 0
 
 
 @pytest.mark.verification
@@ -247,7 +249,7 @@ def test_a_free_surface_sliding_over_itself_is_cut_although_no_triangle_inverts(
     assert abs(result.metrics["fold_cut_area"]) < 1e-6          # m^2, of 0.028 m^2
     assert result.time_series["time"][-1] == pytest.approx(0.375, abs=1e-12)
     loop = sim._boundary_motion.loop
-    assert len(meshtools.crossing_segments(sim.mesh.geometry.x[loop, :2])) == 0
+    assert len(geometry.crossing_segments(sim.mesh.geometry.x[loop, :2])) == 0
 
 
 @pytest.mark.unit
@@ -256,7 +258,7 @@ def test_the_surface_height_at_the_wall_sees_wall_nodes_moved_by_round_off(wall_
     from dolfinx.mesh import create_rectangle
     from mpi4py import MPI
 
-    from solver.diagnostics import surface_profile
+    from solver.collapse.diagnostics import surface_profile
     mesh = create_rectangle(MPI.COMM_SELF, [np.array([0.0, 0.0]), np.array([0.2, 0.14])], [10, 7])
     x = mesh.geometry.x
     x[x[:, 0] < 1e-12, 0] = wall_x      # the sticky-bed runs end with their wall nodes at x ~ 1e-22 m
@@ -273,24 +275,24 @@ def test_the_surface_height_at_the_wall_sees_wall_nodes_moved_by_round_off(wall_
     ([[0, 0], [3, 0], [3, 1], [2, 1], [2, 0], [1, 0], [1, 1], [0, 1]], [[0, 3], [0, 4], [0, 5]]),  # onto the bed
 ], ids=["square", "bow tie", "touching vertex", "near miss", "collinear overlap"])
 def test_crossing_segments_of_a_closed_polygon(polygon, pairs):
-    found = meshtools.crossing_segments(np.array(polygon, dtype=float))
+    found = geometry.crossing_segments(np.array(polygon, dtype=float))
     assert sorted(map(list, found)) == pairs
 
 
 @pytest.mark.unit
 def test_a_self_intersecting_boundary_is_refused_before_gmsh():
-    size = remesh.SizeField(np.array([-1.0, 2.0]), np.array([-1.0, 2.0]), np.full((2, 2), 0.2))
-    kinds = np.full(4, remesh.FREE_SURFACE)
+    size = generation.SizeField(np.array([-1.0, 2.0]), np.array([-1.0, 2.0]), np.full((2, 2), 0.2))
+    kinds = np.full(4, FREE_SURFACE)
     with pytest.raises(ValueError, match=r"polygon must be simple: its segments 0 .* and 2 .* meet"):
-        remesh.polygon_source(np.array([[0, 0], [1, 1], [1, 0], [0, 1]], dtype=float), kinds, size)
+        generation.polygon_source(np.array([[0, 0], [1, 1], [1, 0], [0, 1]], dtype=float), kinds, size)
 
 
 @pytest.mark.unit
 def test_a_call_that_does_not_return_ends_the_process_with_a_message():
-    code = ("import time; from solver import remesh\n"
-            "with remesh.watchdog(0.3, 'remesh of test'):\n    time.sleep(30)\nprint('returned')")
+    code = ("import time; from solver.mesh import generation\n"
+            "with generation.watchdog(0.3, 'remesh of test'):\n    time.sleep(30)\nprint('returned')")
     job = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
-    assert job.returncode == remesh.WATCHDOG_EXIT_STATUS == 3
+    assert job.returncode == generation.WATCHDOG_EXIT_STATUS == 3
     assert "remesh of test (no return within 0.3 s)" in job.stderr and "returned" not in job.stdout
 
 
@@ -312,7 +314,7 @@ def test_a_failed_run_keeps_its_diagnostics_next_to_the_output(tmp_path):
 # ------------------------------------------------------------------ hard-case checks
 @pytest.mark.unit
 def test_energy_and_finiteness_checks_of_a_run(coarse_run, tmp_path):
-    from solver import hard_cases
+    from study import hard_cases
 
     path = str(tmp_path / "run.nc")
     write_result(coarse_run, path)
@@ -334,8 +336,8 @@ def test_energy_and_finiteness_checks_of_a_run(coarse_run, tmp_path):
 @pytest.mark.unit
 @pytest.mark.parametrize("p, D", [(0.0, 0.0), (0.0, 5.0), (-3.0, 0.0), (-3.0, 2.0), (1e-300, 0.0), (1e-300, 1e300)])
 def test_the_mu_i_law_at_zero_pressure_and_rest_is_finite(p, D):
-    from solver import constitutive as law
-    from solver.rheology import Rheology
+    from solver.physics import constitutive as law
+    from solver.physics.rheology import Rheology
 
     rheology = Rheology(law="mu_i")
     eta = rheology.viscosity(np.array([D]), np.array([p]))
@@ -388,12 +390,15 @@ def test_the_api_rejects_a_bad_value_naming_key_and_rule(entries, key, rule):
 
 
 @pytest.mark.unit
-@pytest.mark.parametrize("key, value", [("pressure_relaxation", 0.0), ("normal_stress_relaxation", 0.0),
-                                        ("normal_stress_relaxation", 1.5), ("normal_stress_relaxation", "0.3")])
-def test_the_algorithm_settings_reject_a_relaxation_outside_zero_one(key, value):
+@pytest.mark.parametrize("key, value, rule", [("pressure_relaxation", 0.0, "must be in (0, 1]"),
+                                              ("normal_stress_relaxation", 0.0, "must be in (0, 1]"),
+                                              ("normal_stress_relaxation", 1.5, "must be in (0, 1]"),
+                                              ("normal_stress_relaxation", "0.3", "must be a number"),
+                                              ("max_iterations", True, "must be an integer")])
+def test_the_algorithm_settings_reject_a_relaxation_outside_zero_one(key, value, rule):
     with pytest.raises(ParameterError) as err:
         AlgorithmSettings(**{key: value})
-    assert err.value.key == key and "must be in (0, 1]" in str(err.value)
+    assert err.value.key == key and rule in str(err.value)
 
 
 BAD_SECTIONS = [
@@ -408,8 +413,8 @@ BAD_SECTIONS = [
 @pytest.mark.unit
 @pytest.mark.parametrize("name, section, words", BAD_SECTIONS, ids=[c[2][:30] for c in BAD_SECTIONS])
 def test_config_sections_reject_missing_keys_and_bad_values(name, section, words):
-    from solver.hard_cases import hard_case_runs
-    from solver.speed import sweep_runs
+    from study.hard_cases import hard_case_runs
+    from study.speed_vs_error import sweep_runs
 
     reader = hard_case_runs if name == "hard_cases" else sweep_runs
     with pytest.raises(ParameterError) as err:

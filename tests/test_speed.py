@@ -3,18 +3,19 @@ import math
 
 import numpy as np
 
-import solver  # noqa: F401  (netCDF4 before dolfinx: see solver/__init__.py)
 import pytest
 from dolfinx import fem
 
-from solver import AlgorithmSettings, Rheology, exact
-from solver.acceleration import AndersonAcceleration
-from solver.collapse import CollapseSimulation
+from solver import AlgorithmSettings, Rheology
+
+from solver.verification import exact
+from solver.alg.acceleration import AndersonAcceleration
+from solver.collapse.simulation import CollapseSimulation
 from solver.errors import ParameterError
-from solver.layers import uniform_layer_problem
-from solver.scenario import Scenario
-from solver import speed
-from solver.viscoplastic import strain_rate_components
+from solver.verification.layers import uniform_layer_problem
+from solver.collapse.scenario import Scenario
+from study import speed_vs_error as speed
+from solver.alg.problem import strain_rate_components
 
 
 @pytest.mark.verification
@@ -138,8 +139,8 @@ def test_sweep_refuses_a_swept_setting_missing_from_the_run_name():
 @pytest.mark.verification
 def test_a_failed_run_is_archived_with_its_cause(tmp_path):
     """A sweep keeps a failing setting as a result: what was computed, stop_reason 'failed: <cause>'."""
-    from solver.archive import open_result, write_result
-    from solver.collapse import SimulationError
+    from solver.io.archive import open_result, write_result
+    from solver.collapse.simulation import SimulationError
 
     s = Scenario(name="short_bed", law="constant", eta=1.0, h_min=0.02, h_max=0.04, dt=2e-3, t_max=0.5,
                  bed_length=0.23, snapshot_times=(0.02,))

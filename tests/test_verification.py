@@ -10,8 +10,9 @@ from dolfinx import fem
 
 from solver import (AlgorithmSettings, ConvergenceError, CoulombFriction, NoSlip, ParameterError,
                     Rheology, Traction, Velocity, ViscoplasticProblem, gravity_vector)
-from solver import exact, meshes
-from solver.layers import uniform_layer_problem
+from solver.verification import exact
+from solver.mesh import simple as meshes
+from solver.verification.layers import uniform_layer_problem
 
 pytestmark = pytest.mark.verification
 

@@ -8,7 +8,7 @@ rule benchmark_alg_core:
     log:
         "logs/benchmark_alg_core.log",
     benchmark:
-        "results/benchmarks/benchmark_alg_core.tsv"
+        "logs/benchmark_alg_core.tsv"
     conda:
         "../envs/study.yaml"
     threads: 1
@@ -30,7 +30,7 @@ rule benchmark_collapse_paper:
     log:
         "logs/benchmark_collapse_paper_{law}.log",
     benchmark:
-        "results/benchmarks/benchmark_collapse_paper_{law}.tsv"
+        "logs/benchmark_collapse_paper_{law}.tsv"
     conda:
         "../envs/study.yaml"
     threads: 1
@@ -51,7 +51,7 @@ rule profile_collapse:
     log:
         "logs/profile_collapse_{law}.log",
     benchmark:
-        "results/benchmarks/benchmark_profile_{law}.tsv"
+        "logs/benchmark_profile_{law}.tsv"
     conda:
         "../envs/study.yaml"
     threads: 1
@@ -72,7 +72,7 @@ rule benchmark_nonlinear_solvers:
     log:
         "logs/benchmark_nonlinear_solvers_{law}.log",
     benchmark:
-        "results/benchmarks/benchmark_nonlinear_solvers_{law}.tsv"
+        "logs/benchmark_nonlinear_solvers_{law}.tsv"
     conda:
         "../envs/study.yaml"
     threads: 1

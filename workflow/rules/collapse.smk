@@ -10,7 +10,7 @@ rule mesh_column:
     log:
         "logs/{scenario}/mesh_column.log",
     benchmark:
-        "results/benchmarks/{scenario}/mesh_column.tsv"
+        "logs/{scenario}/mesh_column.tsv"
     conda:
         "../envs/study.yaml"
     threads: 1
@@ -34,7 +34,7 @@ rule simulate_collapse:
     log:
         "logs/{scenario}/simulate_collapse.log",
     benchmark:
-        "results/benchmarks/{scenario}/simulate_collapse.tsv"
+        "logs/{scenario}/simulate_collapse.tsv"
     conda:
         "../envs/study.yaml"
     threads: 1

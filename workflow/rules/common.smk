@@ -1,6 +1,5 @@
 # Scenarios of the config and the helpers the rules share.
 import json
-import logging
 import os
 import sys
 
@@ -16,13 +15,9 @@ envvars:
 _search_path = os.environ["PATH"]
 os.environ["PATH"] = os.path.dirname(sys.executable) + os.pathsep + _search_path
 
-# importing dolfinx (through solver) adds a root logging handler, which would
-# print every Snakemake message twice: keep the handlers as they were
-_handlers = list(logging.root.handlers)
+# the config's scenarios, sweeps and figures (none of these modules loads dolfinx)
 from solver.errors import ParameterError  # noqa: E402
-from solver.study import scenarios_from_config  # noqa: E402
-
-logging.root.handlers[:] = _handlers
+from solver.collapse.config import scenarios_from_config  # noqa: E402
 
 try:
     SCENARIOS = scenarios_from_config(config, source="config")
@@ -35,23 +30,23 @@ def scenario_json(wildcards):
     return json.dumps(SCENARIOS[wildcards.scenario].as_dict(), sort_keys=True)
 
 
-from solver.speed import sweep_runs  # noqa: E402
+from study.speed_vs_error import sweep_runs  # noqa: E402
 
 try:
     SWEEP_RUNS, _ = sweep_runs(config["speed_vs_error"]) if "speed_vs_error" in config else ({}, {})
 except ParameterError as err:
     raise WorkflowError(f"invalid configuration, nothing was run: {err}")
 
-from solver.hard_cases import hard_case_runs  # noqa: E402
+from study.hard_cases import hard_case_runs  # noqa: E402
 
 try:
     HARD_RUNS, _ = hard_case_runs(config["hard_cases"]) if "hard_cases" in config else ({}, {})
 except ParameterError as err:
     raise WorkflowError(f"invalid configuration, nothing was run: {err}")
 
-from solver.paper import FIGURES, runs_of  # noqa: E402
+from study.figures import FIGURES, runs_of  # noqa: E402
 
-#: figure name -> {role: scenario}, for the figures whose runs are in the config (solver/paper.py)
+#: figure name -> {role: scenario}, for the figures whose runs are in the config (study/figures.py)
 PAPER_FIGURES = {f.name: runs for f in FIGURES if (runs := runs_of(f, SCENARIOS))}
 DPI = config.get("figures", {}).get("dpi", 150)
 CHECKPOINT_EVERY = config.get("checkpoint_every", 300)

@@ -14,7 +14,7 @@ rule paper_figure:
     log:
         "logs/paper_figure_{figure}.log",
     benchmark:
-        "results/benchmarks/paper_figure_{figure}.tsv"
+        "logs/paper_figure_{figure}.tsv"
     conda:
         "../envs/study.yaml"
     threads: 1
@@ -37,7 +37,7 @@ rule deposits_figure:
     log:
         "logs/deposits_figure.log",
     benchmark:
-        "results/benchmarks/deposits_figure.tsv"
+        "logs/deposits_figure.tsv"
     conda:
         "../envs/study.yaml"
     threads: 1
@@ -63,7 +63,7 @@ rule reproduction_report:
     log:
         "logs/reproduction_report.log",
     benchmark:
-        "results/benchmarks/reproduction_report.tsv"
+        "logs/reproduction_report.tsv"
     conda:
         "../envs/study.yaml"
     threads: 1

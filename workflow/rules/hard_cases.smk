@@ -13,7 +13,7 @@ rule simulate_hard_case:
     log:
         "logs/hard_cases/{hard_run}.log",
     benchmark:
-        "results/benchmarks/hard_cases/{hard_run}.tsv"
+        "logs/hard_cases/{hard_run}.tsv"
     conda:
         "../envs/study.yaml"
     threads: 1
@@ -40,7 +40,7 @@ rule hard_cases:
     log:
         "logs/hard_cases.log",
     benchmark:
-        "results/benchmarks/hard_cases.tsv"
+        "logs/hard_cases.tsv"
     conda:
         "../envs/study.yaml"
     threads: 1

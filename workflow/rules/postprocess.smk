@@ -11,7 +11,7 @@ rule metrics_table:
     log:
         "logs/metrics_table.log",
     benchmark:
-        "results/benchmarks/metrics_table.tsv"
+        "logs/metrics_table.tsv"
     conda:
         "../envs/study.yaml"
     threads: 1

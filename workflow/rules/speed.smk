@@ -11,7 +11,7 @@ rule simulate_sweep_run:
     log:
         "logs/speed_vs_error/{run}.log",
     benchmark:
-        "results/benchmarks/speed_vs_error/{run}.tsv"
+        "logs/speed_vs_error/{run}.tsv"
     conda:
         "../envs/study.yaml"
     threads: 1
@@ -38,7 +38,7 @@ rule speed_vs_error:
     log:
         "logs/speed_vs_error.log",
     benchmark:
-        "results/benchmarks/speed_vs_error.tsv"
+        "logs/speed_vs_error.tsv"
     conda:
         "../envs/study.yaml"
     threads: 1

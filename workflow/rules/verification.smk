@@ -9,7 +9,7 @@ rule verification_layers:
     log:
         "logs/verification_layers.log",
     benchmark:
-        "results/benchmarks/verification_layers.tsv"
+        "logs/verification_layers.tsv"
     conda:
         "../envs/study.yaml"
     threads: 1

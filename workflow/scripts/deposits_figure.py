@@ -5,9 +5,12 @@
 import argparse
 import sys
 
-import solver  # noqa: F401  (netCDF4 before dolfinx)
-from solver.archive import ArchiveError, open_results
-from solver.plots import deposits_figure
+from solver import runtime  # first: thread variables, netCDF4 before dolfinx, logging
+
+runtime.configure()
+
+from solver.io.archive import ArchiveError, open_results  # noqa: E402
+from study.plots import deposits_figure  # noqa: E402
 
 
 def main(argv=None):

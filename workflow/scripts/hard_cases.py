@@ -10,9 +10,12 @@ every run of it must be given.  Failed runs (archived with stop_reason
 """
 import sys
 
-import solver  # noqa: F401  (netCDF4 before dolfinx)
-from solver import hard_cases
-from solver.summaries import figure_link, summary_main
+from solver import runtime  # first: thread variables, netCDF4 before dolfinx, logging
+
+runtime.configure()
+
+from study import hard_cases  # noqa: E402
+from study.summaries import figure_link, summary_main  # noqa: E402
 
 
 def summarise(args, section, levels, datasets):

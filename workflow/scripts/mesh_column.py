@@ -9,12 +9,16 @@ of the paper): h_min where the pressure is small, h_max deep in the column.
 import argparse
 import sys
 
-import numpy as np
+from solver import runtime  # first: thread variables, netCDF4 before dolfinx, logging
 
-from solver.collapse import initial_column_mesh
-from solver.errors import ParameterError
-from solver.meshtools import shape_quality
-from solver.study import add_scenario_arguments, scenario_from_arguments
+runtime.configure()
+
+import numpy as np  # noqa: E402
+
+from solver.collapse.simulation import initial_column_mesh  # noqa: E402
+from solver.errors import ParameterError  # noqa: E402
+from solver.mesh.geometry import shape_quality  # noqa: E402
+from solver.collapse.config import add_scenario_arguments, scenario_from_arguments  # noqa: E402
 
 
 def main(argv=None):

@@ -8,12 +8,15 @@ series (solver.diagnostics) and checked against the values the run stored.
 import argparse
 import sys
 
-import solver  # noqa: F401  (netCDF4 before dolfinx)
-import pandas as pd
+from solver import runtime  # first: thread variables, netCDF4 before dolfinx, logging
 
-from solver.archive import ArchiveError, metrics_dataset, metrics_row, write_atomic
-from solver.fields import METRICS
-from solver.atomic import atomic_output
+runtime.configure()
+
+import pandas as pd  # noqa: E402
+
+from solver.io.archive import ArchiveError, metrics_dataset, metrics_row, write_atomic  # noqa: E402
+from solver.fields import METRICS  # noqa: E402
+from solver.atomic import atomic_output  # noqa: E402
 
 
 def main(argv=None):

@@ -9,9 +9,12 @@ The figures and the runs each needs are listed in solver/paper.py.
 import argparse
 import sys
 
-import solver  # noqa: F401  (netCDF4 before dolfinx)
-from solver.archive import ArchiveError, open_result
-from solver.paper import BY_NAME, draw
+from solver import runtime  # first: thread variables, netCDF4 before dolfinx, logging
+
+runtime.configure()
+
+from solver.io.archive import ArchiveError, open_result  # noqa: E402
+from study.figures import BY_NAME, draw  # noqa: E402
 
 
 def main(argv=None):

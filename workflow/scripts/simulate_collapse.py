@@ -18,14 +18,18 @@ run ends; one of a scenario with other settings is ignored (and replaced).
 import argparse
 import sys
 
-import numpy as np
+from solver import runtime  # first: thread variables, netCDF4 before dolfinx, logging
 
-from solver.__main__ import Progress
-from solver.archive import write_result
-from solver.collapse import SimulationError, remove_checkpoint, resumable_simulation
-from solver.errors import ParameterError
-from solver.remesh import read_mesh_source
-from solver.study import (add_checkpoint_arguments, add_scenario_arguments, check_checkpoint_arguments,
+runtime.configure()
+
+import numpy as np  # noqa: E402
+
+from solver.cli import Progress  # noqa: E402
+from solver.io.archive import write_result  # noqa: E402
+from solver.collapse.simulation import SimulationError, remove_checkpoint, resumable_simulation  # noqa: E402
+from solver.errors import ParameterError  # noqa: E402
+from solver.mesh.generation import read_mesh_source  # noqa: E402
+from solver.collapse.config import (add_checkpoint_arguments, add_scenario_arguments, check_checkpoint_arguments,  # noqa: E402
                           scenario_from_arguments)
 
 

@@ -9,9 +9,12 @@ The sweep (cases, base settings, levels) is read from the config's
 """
 import sys
 
-import solver  # noqa: F401  (netCDF4 before dolfinx)
-from solver import speed
-from solver.summaries import figure_link, summary_main
+from solver import runtime  # first: thread variables, netCDF4 before dolfinx, logging
+
+runtime.configure()
+
+from study import speed_vs_error as speed  # noqa: E402
+from study.summaries import figure_link, summary_main  # noqa: E402
 
 
 def summarise(args, section, membership, datasets):

@@ -10,12 +10,18 @@ Runs with Snakemake (``snakemake.params``) or alone:
 import argparse
 import os
 
-import numpy as np
+from solver import runtime  # first: thread variables, netCDF4 before dolfinx, logging
 
-from solver import AlgorithmSettings, Rheology, exact
-from solver.layers import uniform_layer_problem
-from solver.rheology import TABLE1
-from solver.atomic import atomic_output
+runtime.configure()
+
+import numpy as np  # noqa: E402
+
+from solver import AlgorithmSettings, Rheology  # noqa: E402
+
+from solver.verification import exact  # noqa: E402
+from solver.verification.layers import uniform_layer_problem  # noqa: E402
+from solver.physics.parameters import TABLE1  # noqa: E402
+from solver.atomic import atomic_output  # noqa: E402
 
 RHO, G = TABLE1["rho"], TABLE1["g"]
 

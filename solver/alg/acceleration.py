@@ -26,7 +26,7 @@ from collections import deque
 
 import numpy as np
 
-from .errors import require
+from solver.errors import require
 
 #: Nonlinear solver variants: the paper's ALG2 (the reference) and ALG2 with Anderson mixing.
 ACCELERATORS = ("none", "anderson")

@@ -20,10 +20,10 @@ from typing import Dict, List
 
 import numpy as np
 
-from .archive import scenario_of
-from .report import cell
-from .errors import ParameterError
-from .study import _scenario
+from solver.io.archive import scenario_of
+from study.report import cell
+from solver.errors import ParameterError
+from solver.collapse.config import scenario_from_entries
 
 #: The error measures of one run against its case's reference: name -> (column, long name, units)
 ERRORS = {
@@ -48,9 +48,7 @@ NAMED_SETTINGS = {"tol": "tol", "max_iterations": "max", "r": "r", "pressure_rel
 
 def run_name(case, scenario):
     """Name of a run from its case and its numerical settings (identical settings, identical name)."""
-    from dataclasses import fields
-
-    defaults = {f.name: f.default for f in fields(scenario)}
+    defaults = scenario.defaults()
     name = (f"{case}_h{_label(scenario.h_min, 1e3, 'mm')}-{_label(scenario.h_max, 1e3, 'mm')}"
             f"_dt{_label(scenario.dt, 1e3, 'ms')}_it{scenario.min_iterations}")
     for key, short in NAMED_SETTINGS.items():
@@ -77,7 +75,7 @@ def sweep_runs(section, source="config: speed_vs_error"):
                 raise ParameterError(f"{source}: sweeps: {sweep}", levels, "must be a non-empty list of settings")
             for index, level in enumerate(levels):
                 settings = {**(entries or {}), **base, **level, "snapshot_times": []}
-                scenario = _scenario(source, f"{case}/{sweep}[{index}]", settings)
+                scenario = scenario_from_entries(source, f"{case}/{sweep}[{index}]", settings)
                 name = run_name(case, scenario)
                 scenario = scenario.replace(name=name)
                 if name in runs and runs[name] != scenario:
@@ -195,7 +193,7 @@ def figure(rows, estimates, path, dpi=150):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .plots import save
+    from study.plots import save
 
     cases = sorted({row["case"] for row in rows})
     measures = [("runout_error", "runout error |r_f - r_ref| / r_ref"),

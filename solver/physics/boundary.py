@@ -21,10 +21,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Callable, Union
 
-import numpy as np
-
-from .errors import ParameterError, require, require_non_negative, require_positive
-from .rheology import TABLE1
+from solver.errors import require, require_non_negative, require_positive
+from solver.physics.parameters import TABLE1
 
 
 @dataclass(frozen=True)
@@ -73,14 +71,15 @@ class CoulombFriction:
     """No penetration and Coulomb friction with coefficient ``mu``, eq. (20) regularised by (25).
 
     Attributes:
-        mu: Coulomb coefficient mu_C (dimensionless): mu_b = 0.48 at the bed,
-            mu_w = 0.18 at the upper wall in the paper.
+        mu: Coulomb coefficient mu_C of eq. (20) (dimensionless; required):
+            the paper's mu_b = 0.48 at the bed and mu_w = 0.18 at the upper
+            wall (scenario keys, :data:`~solver.physics.parameters.TABLE1`).
         eta_f: regularisation friction viscosity in Pa s/m (paper: 0.1).
         r_f: augmentation parameter of the friction in Pa s/m; ``None``
             takes the problem's default (see ``AlgorithmSettings``).
     """
 
-    mu: float = TABLE1["mu_b"]
+    mu: float
     eta_f: float = TABLE1["eta_f"]
     r_f: Union[float, None] = None
 
@@ -98,29 +97,3 @@ KINDS = (StressFree, Traction, NoSlip, Velocity, FrictionlessSlip, CoulombFricti
 def check_condition(tag, condition):
     require(isinstance(condition, KINDS), f"boundary_conditions[{tag}]", condition,
             "must be one of " + ", ".join(k.__name__ for k in KINDS))
-
-
-def axis_aligned_normal(mesh, facets, tag):
-    """Outward normal of a straight, axis-aligned boundary part: (axis, sign).
-
-    ``axis`` is 0 for a normal along x, 1 along y; ``sign`` is +1 or -1.
-    Raises :class:`ParameterError` if the part is not straight and aligned
-    with x or y, since its no-penetration condition is imposed on one
-    velocity component.
-    """
-    from .meshtools import cell_nodes, facet_cells, facet_nodes
-    x = mesh.geometry.x[:, :2]
-    coords = x[facet_nodes(mesh, facets)]
-    edge = coords[:, 1, :] - coords[:, 0, :]
-    normal = np.stack([edge[:, 1], -edge[:, 0]], axis=1) / np.linalg.norm(edge, axis=1)[:, None]
-    # an exterior facet has one cell: orient the normal away from its midpoint
-    cell_mid = x[cell_nodes(mesh)[facet_cells(mesh, facets)]].mean(axis=1)
-    normal *= np.sign(np.einsum("ij,ij->i", normal, coords.mean(axis=1) - cell_mid))[:, None]
-    for axis in (0, 1):
-        if np.all(np.abs(normal[:, axis]) > 1.0 - 1e-10):
-            signs = np.sign(normal[:, axis])
-            if np.all(signs == signs[0]):
-                return axis, int(signs[0])
-    raise ParameterError(f"boundary_conditions[{tag}]", "no-penetration",
-                         "the boundary part must be straight and aligned with x or y "
-                         "(one outward normal +-e_x or +-e_y) to impose u.n = 0")

@@ -11,9 +11,9 @@ import os
 
 import yaml
 
-from .archive import open_results, rows_dataset, write_atomic
-from .atomic import atomic_output, write_text
-from .errors import ParameterError
+from solver.io.archive import open_results, rows_dataset, write_atomic
+from solver.atomic import atomic_output, write_text
+from solver.errors import ParameterError
 
 
 def add_summary_arguments(parser, section):
@@ -75,7 +75,7 @@ def summary_main(argv, description, section_name, reader, summarise):
     import argparse
     import sys
 
-    from .archive import ArchiveError
+    from solver.io.archive import ArchiveError
 
     parser = argparse.ArgumentParser(description=description)
     add_summary_arguments(parser, section_name)

@@ -38,10 +38,11 @@ from typing import Dict, List
 
 import numpy as np
 
-from .errors import ParameterError
-from .fields import BED_X, CELL_FIELDS, METRICS, NODE_FIELDS, RUN_EVENTS, SOLVER_COSTS, SURFACE_HEIGHT, TIME_SERIES
-from .remesh import BED, FREE_SURFACE, GATE, WALL
-from .atomic import atomic_output
+from solver import runtime
+from solver.errors import ParameterError
+from solver.fields import BED_X, CELL_FIELDS, METRICS, NODE_FIELDS, RUN_EVENTS, SOLVER_COSTS, SURFACE_HEIGHT, TIME_SERIES
+from solver.mesh.tags import BED, FREE_SURFACE, GATE, WALL
+from solver.atomic import atomic_output
 
 CONVENTIONS = "CF-1.11 UGRID-1.0"
 BOUNDARY_FLAGS = {"bed": BED, "upper_wall": WALL, "gate": GATE, "free_surface": FREE_SURFACE}
@@ -162,13 +163,9 @@ def result_dataset(result, attrs=None):
 
 
 def _check_hdf5_order():
-    import sys
-
-    from . import NETCDF_AFTER_DOLFINX
-
-    if NETCDF_AFTER_DOLFINX or ("netCDF4" not in sys.modules and "dolfinx" in sys.modules):
-        raise RuntimeError("netCDF4 must be imported before dolfinx (import solver first): dolfinx loads the "
-                           "system HDF5 globally and netCDF4's own HDF5 would crash on writing")
+    if runtime.netcdf_after_dolfinx():
+        raise RuntimeError("netCDF4 must be imported before dolfinx (call solver.runtime.configure() first): "
+                           "dolfinx loads the system HDF5 globally and netCDF4's own HDF5 would crash on writing")
 
 
 def write_atomic(dataset, path):
@@ -217,7 +214,7 @@ def open_results(paths):
 
 def scenario_of(ds):
     """The :class:`~solver.scenario.Scenario` stored in a result dataset."""
-    from .scenario import Scenario
+    from solver.collapse.scenario import Scenario
 
     return Scenario.from_dict(json.loads(ds.attrs["scenario"]))
 
@@ -238,7 +235,7 @@ def snapshot_meshes(ds) -> List[Dict]:
 
 def recomputed_metrics(ds):
     """r_f, h_f, t_f and the mass balance recomputed from the archived time series."""
-    from .diagnostics import deposit_metrics
+    from solver.collapse.diagnostics import deposit_metrics
 
     scenario = scenario_of(ds)
     return deposit_metrics(ds["time"].values, ds["front_position"].values, ds["wall_thickness"].values,

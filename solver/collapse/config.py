@@ -1,4 +1,4 @@
-"""The study configuration: named scenarios over shared defaults.
+"""Configs of named collapse scenarios over shared defaults, and the command-line options that name one.
 
 A config (a YAML file or Snakemake's ``config``) has the form::
 
@@ -17,8 +17,8 @@ from __future__ import annotations
 
 import yaml
 
-from .errors import ParameterError
-from .scenario import Scenario
+from solver.errors import ParameterError
+from solver.collapse.scenario import Scenario
 
 
 def scenarios_from_config(config, source="config"):
@@ -27,7 +27,7 @@ def scenarios_from_config(config, source="config"):
         raise ParameterError(source, type(config).__name__, "a config must be a mapping")
     if "scenarios" not in config:
         name = config.get("name", "collapse")
-        return {name: _scenario(source, name, config)}
+        return {name: scenario_from_entries(source, name, config)}
     defaults = config.get("defaults") or {}
     scenarios = config["scenarios"] or {}
     if not isinstance(defaults, dict):
@@ -38,7 +38,7 @@ def scenarios_from_config(config, source="config"):
     for name, entries in scenarios.items():
         if entries is not None and not isinstance(entries, dict):
             raise ParameterError(f"{source}: scenario '{name}'", entries, "must be a mapping of scenario keys")
-        out[str(name)] = _scenario(source, str(name), {**defaults, **(entries or {})})
+        out[str(name)] = scenario_from_entries(source, str(name), {**defaults, **(entries or {})})
     return out
 
 
@@ -49,7 +49,8 @@ def load_scenarios(path):
     return scenarios_from_config(data, source=str(path))
 
 
-def _scenario(source, name, entries):
+def scenario_from_entries(source, name, entries):
+    """The :class:`Scenario` ``name`` of ``entries`` (a mapping of scenario keys); errors name ``source`` and ``name``."""
     try:
         return Scenario.from_dict({k: v for k, v in entries.items() if k != "name"}, name=name)
     except ParameterError as err:
@@ -91,7 +92,7 @@ def scenario_from_arguments(args):
             raise ParameterError("--scenario-json", args.scenario_json[:80], f"not valid JSON ({err})") from None
         if not isinstance(entries, dict):
             raise ParameterError("--scenario-json", entries, "must be a JSON mapping of scenario keys")
-        return _scenario("--scenario-json", entries.get("name", "collapse"), entries)
+        return scenario_from_entries("--scenario-json", entries.get("name", "collapse"), entries)
     return select_scenario(load_scenarios(args.config), args.scenario, args.config)
 
 
@@ -104,40 +105,3 @@ def select_scenario(scenarios, name, source):
     if name not in scenarios:
         raise ParameterError("--scenario", name, f"not in {source}; known: " + ", ".join(scenarios))
     return scenarios[name]
-
-
-#: Keys that change the physics of a run (the rest are numerics and output settings).
-GEOMETRY_KEYS = ("r0", "h0", "theta")
-BOUNDARY_KEYS = ("bed", "mu_b", "mu_w", "eta_f", "gate", "gate_speed")
-RHEOLOGY_KEYS = {"constant": ("law", "mu_s", "eta", "kappa0"),
-                 "mu_i": ("law", "mu_s", "mu_2", "I0", "k", "eta_min", "kappa0")}
-
-
-def physics(scenario):
-    """The settings that define the physical problem of a scenario (not the mesh, dt or solver)."""
-    keys = GEOMETRY_KEYS + ("rho", "g") + BOUNDARY_KEYS + RHEOLOGY_KEYS[scenario.law]
-    values = {key: getattr(scenario, key) for key in keys}
-    if scenario.bed == "adherence":
-        values.pop("mu_b")
-    if not scenario.gate:
-        values.pop("gate_speed")
-    return values
-
-
-def matching(scenarios, **wanted):
-    """Scenarios (in config order) that are the paper's set-up except for ``wanted`` physics values.
-
-    ``matching(s, law="constant", eta=1.0, gate=False)`` finds the paper's
-    "no gate, eta = 1 Pa s" run whatever its name, mesh or time step.
-    """
-    reference = physics(Scenario(**wanted))
-    return [scenario for scenario in scenarios.values() if physics(scenario) == reference]
-
-
-def family(scenarios, vary, **wanted):
-    """Scenarios equal to the paper's set-up with ``wanted`` except in the keys ``vary`` (in config order)."""
-    def fixed(scenario):
-        return {k: v for k, v in physics(scenario).items() if k not in vary and not (
-            "law" in vary and k in RHEOLOGY_KEYS["constant"] + RHEOLOGY_KEYS["mu_i"])}
-    reference = fixed(Scenario(**wanted))
-    return [scenario for scenario in scenarios.values() if fixed(scenario) == reference]

@@ -19,9 +19,9 @@ from matplotlib.colors import LogNorm, Normalize, TwoSlopeNorm  # noqa: E402
 from matplotlib.patches import Polygon  # noqa: E402
 from matplotlib.tri import LinearTriInterpolator, Triangulation  # noqa: E402
 
-from .archive import scenario_of, snapshot_meshes  # noqa: E402
-from .fields import BED_X, CELL_FIELDS, NODE_FIELDS, SURFACE_HEIGHT  # noqa: E402
-from .atomic import atomic_output  # noqa: E402
+from solver.io.archive import scenario_of, snapshot_meshes  # noqa: E402
+from solver.fields import BED_X, CELL_FIELDS, NODE_FIELDS, SURFACE_HEIGHT  # noqa: E402
+from solver.atomic import atomic_output  # noqa: E402
 
 #: How each field is coloured: colour map and scale ("linear", "log", "diverging").
 STYLE = {

@@ -8,9 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import meshtools
-
-#: Window (s) over which the front speed is averaged for t_f.
+from solver.mesh import geometry
 FRONT_SPEED_WINDOW = 0.02
 
 
@@ -38,8 +36,8 @@ def surface_profile(mesh, x_grid):
     x ~ 1e-22 m after moving, and h(0) must still see the wall's top.
     """
     tolerance = 1e-9
-    facets = meshtools.exterior_facets(mesh)
-    ends = mesh.geometry.x[meshtools.facet_nodes(mesh, facets), :2]
+    facets = geometry.exterior_facets(mesh)
+    ends = mesh.geometry.x[geometry.facet_nodes(mesh, facets), :2]
     not_bed = ~np.all(np.abs(ends[:, :, 1]) < tolerance, axis=1)
     a, b = ends[not_bed, 0], ends[not_bed, 1]
     x0, x1 = np.minimum(a[:, 0], b[:, 0]), np.maximum(a[:, 0], b[:, 0])

@@ -56,6 +56,7 @@ the uninterrupted run.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import pickle
@@ -68,16 +69,20 @@ import ufl
 from dolfinx import fem
 from petsc4py import PETSc
 
-from . import meshtools, motion, remesh
-from .diagnostics import deposit_metrics, surface_profile
-from .fields import CELL_FIELDS, RUN_EVENTS, TIME_SERIES
-from .boundary import CoulombFriction, FrictionlessSlip, NoSlip
-from .atomic import atomic_output
-from .errors import ConvergenceError, ParameterError
-from .remesh import BED, FREE_SURFACE, GATE, WALL
-from .rheology import gravity_vector
-from .scenario import Scenario
-from .viscoplastic import AlgorithmSettings, ViscoplasticProblem
+from solver.mesh import geometry
+
+from solver.mesh import motion
+
+from solver.mesh import generation, transfer
+from solver.collapse.diagnostics import deposit_metrics, surface_profile
+from solver.fields import CELL_FIELDS, RUN_EVENTS, TIME_SERIES
+from solver.physics.boundary import FrictionlessSlip
+from solver.atomic import atomic_output
+from solver.errors import ConvergenceError, ParameterError
+from solver.mesh.tags import BED, FREE_SURFACE, GATE, WALL
+from solver.physics.parameters import gravity_vector
+from solver.collapse.scenario import Scenario
+from solver.alg.problem import ViscoplasticProblem
 
 #: Recovery limits: time-step halvings of one step, and move splittings of one move.
 MAX_STEP_CUTS = 3
@@ -139,7 +144,7 @@ def initial_column_mesh(scenario: Scenario, polygon=None, msh_path=None):
 
     Returns ``(mesh, facet_tags)``; ``msh_path`` also writes it as a gmsh file.
     """
-    return remesh.mesh_from_source(initial_column_source(scenario, polygon, msh_path))
+    return generation.mesh_from_source(initial_column_source(scenario, polygon, msh_path))
 
 
 def initial_column_source(scenario: Scenario, polygon=None, msh_path=None):
@@ -152,12 +157,12 @@ def initial_column_source(scenario: Scenario, polygon=None, msh_path=None):
         points, kinds = np.asarray(polygon[0], dtype=float), np.asarray(polygon[1])
     top = points[:, 1].max()
     cos = math.cos(math.radians(s.theta))
-    size = remesh.SizeField.from_fields(
+    size = generation.SizeField.from_fields(
         pressure=lambda p: s.rho * s.g * cos * np.clip(top - p[:, 1], 0, None),
         speed=lambda p: np.zeros(len(p)), h_min=s.h_min, h_max=s.h_max,
         p_ref=s.pressure_scale, u_ref=s.size_speed,
         bounds=(points.min(axis=0), points.max(axis=0)), spacing=s.h_min / 2)
-    return remesh.polygon_source(points, kinds, size, msh_path=msh_path)
+    return generation.polygon_source(points, kinds, size, msh_path=msh_path)
 
 
 class CollapseSimulation:
@@ -178,8 +183,8 @@ class CollapseSimulation:
         self._start(scenario, progress, checkpoint_path, checkpoint_interval)
         if initial_mesh is None:
             initial_mesh = initial_column_source(scenario, initial_polygon)
-        if isinstance(initial_mesh, remesh.MeshSource):
-            self._setup(*remesh.mesh_from_source(initial_mesh), source=initial_mesh)
+        if isinstance(initial_mesh, generation.MeshSource):
+            self._setup(*generation.mesh_from_source(initial_mesh), source=initial_mesh)
         else:
             self._setup(*initial_mesh)
         self.area0 = self.area()
@@ -219,8 +224,7 @@ class CollapseSimulation:
         """The boundary conditions of a problem built at time ``t`` (the gate while it is down)."""
         s = self.scenario
         present = set(np.unique(tags.values).tolist())
-        conditions = {BED: CoulombFriction(mu=s.mu_b, eta_f=s.eta_f) if s.bed == "coulomb" else NoSlip(),
-                      WALL: CoulombFriction(mu=s.mu_w, eta_f=s.eta_f)}
+        conditions = {BED: s.bed_condition(), WALL: s.wall_condition()}
         if self._gate_active(t + s.dt) and GATE in present:
             conditions[GATE] = FrictionlessSlip()
         return {tag: c for tag, c in conditions.items() if tag in present}
@@ -237,20 +241,15 @@ class CollapseSimulation:
         self.problem = ViscoplasticProblem(
             mesh, tags, s.rheology, self._conditions(tags, self.t), density=s.rho, gravity=self.gravity,
             dt=self._step_dt,
-            settings=AlgorithmSettings(r=s.r, tol=s.tol, max_iterations=s.max_iterations,
-                                       min_iterations=s.min_iterations,
-                                       pressure_relaxation=s.pressure_relaxation,
-                                       normal_stress_relaxation=self._normal_stress_relaxation,
-                                       accelerator=s.accelerator, anderson_depth=s.anderson_depth,
-                                       warm_start=s.warm_start,
-                                       velocity_scale=math.sqrt(s.g * s.h0),
-                                       strain_rate_scale=math.sqrt(s.g / s.h0),
-                                       stress_scale=s.rho * s.g * s.h0))
+            settings=dataclasses.replace(s.algorithm, normal_stress_relaxation=self._normal_stress_relaxation,
+                                         velocity_scale=math.sqrt(s.g * s.h0),
+                                         strain_rate_scale=math.sqrt(s.g / s.h0),
+                                         stress_scale=s.rho * s.g * s.h0))
         P1v = fem.VectorFunctionSpace(mesh, ("Lagrange", 1))
         self.material_coordinates = fem.Function(P1v, name="material_coordinates")
-        self._node_to_V = meshtools.vertex_dofs(mesh, self.problem.V)
-        self._node_to_P = meshtools.vertex_dofs(mesh, self.problem.P)
-        self._node_to_X = meshtools.vertex_dofs(mesh, P1v)
+        self._node_to_V = geometry.vertex_dofs(mesh, self.problem.V)
+        self._node_to_P = geometry.vertex_dofs(mesh, self.problem.P)
+        self._node_to_X = geometry.vertex_dofs(mesh, P1v)
         self._gate_facets_now = np.zeros(0, np.int32)
         self._operator_stale = False
         rho = fem.Constant(mesh, PETSc.ScalarType(s.rho))
@@ -260,7 +259,7 @@ class CollapseSimulation:
             -rho * ufl.dot(fem.Constant(mesh, PETSc.ScalarType(tuple(self.gravity))), ufl.SpatialCoordinate(mesh))
             * ufl.dx)
         self._boundary_motion = motion.BoundaryMotion(
-            meshtools.boundary_loop(mesh), mesh.geometry.x[:, :2], self.problem.V.tabulate_dof_coordinates()[:, :2],
+            geometry.boundary_loop(mesh), mesh.geometry.x[:, :2], self.problem.V.tabulate_dof_coordinates()[:, :2],
             tolerance=self.boundary_tolerance)
         if previous is None:
             self.material_coordinates.interpolate(lambda x: x[:2])
@@ -271,13 +270,13 @@ class CollapseSimulation:
 
     def _transfer_state(self, previous):
         old_problem, old_X, old_mesh = previous
-        locator = remesh.PointLocator(old_mesh)
+        locator = transfer.PointLocator(old_mesh)
         p = self.problem
-        remesh.transfer(old_problem.u, p.u, locator)
+        transfer.transfer(old_problem.u, p.u, locator)
         p.set_previous_velocity(p.u)
-        remesh.transfer(old_problem.sigma_dev, p.sigma_dev, locator)
-        remesh.transfer(old_problem.gamma, p.gamma, locator)
-        remesh.transfer(old_X, self.material_coordinates, locator)
+        transfer.transfer(old_problem.sigma_dev, p.sigma_dev, locator)
+        transfer.transfer(old_problem.gamma, p.gamma, locator)
+        transfer.transfer(old_X, self.material_coordinates, locator)
         old_parts = old_problem.coulomb_state()
         for tag, new in p.coulomb_state().items():
             if tag not in old_parts:
@@ -320,11 +319,11 @@ class CollapseSimulation:
         loop = self._boundary_motion.loop
         loop = loop[~np.isin(loop, np.asarray(drop, dtype=loop.dtype))]
         points = (mesh.geometry.x[loop, :2] if moved is None else moved[loop]).copy()
-        locator = remesh.PointLocator(mesh)
+        locator = transfer.PointLocator(mesh)
         speed_of = lambda pts: np.linalg.norm(locator.evaluate(self.problem.u, pts), axis=1)  # noqa: E731
         pressure_of = lambda pts: locator.evaluate(self.problem.p, pts)[:, 0]  # noqa: E731
         lo, hi = points.min(axis=0), points.max(axis=0)
-        size = remesh.SizeField.from_fields(pressure_of, speed_of, s.h_min, s.h_max, s.pressure_scale,
+        size = generation.SizeField.from_fields(pressure_of, speed_of, s.h_min, s.h_max, s.pressure_scale,
                                             s.size_speed, (lo, hi), s.h_min / 2)
         kinds = self._segment_kinds(points)
         points, kinds = self._close_notches(points, kinds)
@@ -332,12 +331,12 @@ class CollapseSimulation:
         # with the size field; the free surface keeps its vertices, thinned
         points, kinds = self._simplify_boundary(points, kinds, size)
         try:
-            source = remesh.polygon_source(points, kinds, size, label=f"scenario '{s.name}', step {self.k}, "
+            source = generation.polygon_source(points, kinds, size, label=f"scenario '{s.name}', step {self.k}, "
                                                                        f"t = {self.t:.4f} s, remesh")
         except ValueError as err:
             self._fail(f"remeshing is impossible: {err}")
         previous = (self.problem, self.material_coordinates, mesh)
-        self._setup(*remesh.mesh_from_source(source), previous, source=source)
+        self._setup(*generation.mesh_from_source(source), previous, source=source)
         self.remesh_count += 1
 
     @property
@@ -386,7 +385,7 @@ class CollapseSimulation:
                 j += 1
             run = np.vstack([points[i:j + 1], points[(j + 1) % n]])
             if kinds[i] == FREE_SURFACE:
-                run = remesh.coarsen_polyline(run, size)
+                run = generation.coarsen_polyline(run, size)
             else:
                 run = run[[0, -1]]
             out_points.extend(run[:-1])
@@ -405,15 +404,15 @@ class CollapseSimulation:
     def _gate_facets(self, t):
         s = self.scenario
         eps = self.boundary_tolerance
-        facets = meshtools.exterior_facets(self.mesh)
-        ends = self.mesh.geometry.x[meshtools.facet_nodes(self.mesh, facets), :2]
+        facets = geometry.exterior_facets(self.mesh)
+        ends = self.mesh.geometry.x[geometry.facet_nodes(self.mesh, facets), :2]
         on_plane = np.all(np.abs(ends[:, :, 0] - s.r0) <= eps, axis=1)
         covered = ends[:, :, 1].min(axis=1) >= self._gate_height(t) - eps
         return facets[on_plane & covered].astype(np.int32)
 
     # ------------------------------------------------------------ diagnostics
     def area(self):
-        return float(np.abs(meshtools.signed_areas(self.mesh)).sum())
+        return float(np.abs(geometry.signed_areas(self.mesh)).sum())
 
     def potential_energy(self):
         """E_p = -int_Omega rho f.x dx (J per metre of channel width), f the gravity in slope coordinates."""
@@ -455,7 +454,7 @@ class CollapseSimulation:
         x = self.mesh.geometry.x[:, :2]
         x_grid = np.linspace(0.0, self.scenario.bed_length, 801)
         return Snapshot(
-            time=self.t, vertices=x.copy(), triangles=meshtools.cell_nodes(self.mesh).copy(),
+            time=self.t, vertices=x.copy(), triangles=geometry.cell_nodes(self.mesh).copy(),
             node_fields=dict(velocity_x=u[:, 0].copy(), velocity_y=u[:, 1].copy(),
                              speed=np.linalg.norm(u, axis=1), pressure=p.p.x.array[self._node_to_P].copy(),
                              material_x=X[:, 0].copy(), material_y=X[:, 1].copy()),
@@ -483,7 +482,7 @@ class CollapseSimulation:
     def _set_normal_stress_relaxation(self, omega):
         """omega_n of the current problem and of those remeshing builds (see :data:`RETRY_NORMAL_STRESS_RELAXATION`)."""
         self._normal_stress_relaxation = omega
-        self.problem.settings.normal_stress_relaxation = omega
+        self.problem.settings = dataclasses.replace(self.problem.settings, normal_stress_relaxation=omega)
 
     def _next_step_multiple(self, n):
         """m of the next step m dt: 1 for a fixed dt; else the largest power of two with m dt <= dt_max,
@@ -575,7 +574,7 @@ class CollapseSimulation:
         x = self.mesh.geometry.x[:, :2]
         u = self.vertex_velocity()
         on_gate = np.zeros(len(x), dtype=bool)
-        on_gate[meshtools.facet_nodes(self.mesh, self._gate_facets_now).ravel()] = True
+        on_gate[geometry.facet_nodes(self.mesh, self._gate_facets_now).ravel()] = True
         x_new = x + dt * u + self._boundary_motion.correction(
             x, u, self.problem.u.x.array.reshape(-1, 2), dt, fixed_x=on_gate)
         # material cannot cross the bed or the upper wall
@@ -640,8 +639,8 @@ class CollapseSimulation:
         x_new = self._moved_positions(dt)
         loop = self._boundary_motion.loop
         kinds = self._segment_kinds(self.mesh.geometry.x[loop, :2])
-        return (x_new, meshtools.shape_quality(self.mesh, x_new),
-                meshtools.crossing_segments(x_new[loop], among=kinds == FREE_SURFACE))
+        return (x_new, geometry.shape_quality(self.mesh, x_new),
+                geometry.crossing_segments(x_new[loop], among=kinds == FREE_SURFACE))
 
     def _cut_fold(self, x_new, quality, crossings):
         """Cut the boundary fold that an inverting triangle, or two crossing segments, span (see the module
@@ -659,7 +658,7 @@ class CollapseSimulation:
         loop = self._boundary_motion.loop
         n = len(loop)
         position = {int(node): i for i, node in enumerate(loop)}
-        bad = meshtools.cell_nodes(self.mesh)[quality <= 0.0]
+        bad = geometry.cell_nodes(self.mesh)[quality <= 0.0]
         corners = [position.get(int(v)) for v in bad[0]] if len(bad) else [None]
         if None in corners:
             if not len(crossings):
@@ -676,17 +675,17 @@ class CollapseSimulation:
                 gap = (b - a) % n
                 if a != b and 1 < gap <= n // 2:
                     candidates.add(frozenset((a + j) % n for j in range(1, gap)))
-        area = meshtools.polygon_area(x[loop])
+        area = geometry.polygon_area(x[loop])
         best = None
         for chain in candidates:
             if not all(free_vertex[i] for i in chain):
                 continue
             kept = np.setdiff1d(np.arange(n), sorted(chain))
             keep = loop[kept]
-            if (len(meshtools.crossing_segments(x[keep]))
-                    or len(meshtools.crossing_segments(x_new[keep], among=free[kept]))):
+            if (len(geometry.crossing_segments(x[keep]))
+                    or len(geometry.crossing_segments(x_new[keep], among=free[kept]))):
                 continue
-            change = meshtools.polygon_area(x[keep]) - area
+            change = geometry.polygon_area(x[keep]) - area
             if best is None or abs(change) < abs(best[0]):
                 best = (change, chain)
         if best is None:
@@ -701,7 +700,7 @@ class CollapseSimulation:
         """True if every flattened or inverted triangle has two vertices on the bed or the upper wall after the move."""
         eps = self.boundary_tolerance
         on_contact = (x_new[:, 1] <= eps) | (x_new[:, 0] <= eps)
-        bad = meshtools.cell_nodes(self.mesh)[quality <= 0.0]
+        bad = geometry.cell_nodes(self.mesh)[quality <= 0.0]
         return bool(np.all(on_contact[bad].sum(axis=1) >= 2))
 
     def _is_last_step(self):
@@ -778,12 +777,12 @@ class CollapseSimulation:
             changed = sorted(k for k in set(data["scenario"]) | set(scenario.as_dict())
                              if data["scenario"].get(k) != scenario.as_dict().get(k))
             raise CheckpointError(path, changed, "the checkpoint is of a scenario with other settings")
-        source = remesh.MeshSource(**data["mesh_source"])
+        source = generation.MeshSource(**data["mesh_source"])
         run = cls.__new__(cls)
         run._start(scenario, progress, path, checkpoint_interval)
         # the problem as it was built (time, dt, node positions), then its state on the current positions
         run.t, run._step_dt = data["setup_time"], data["attributes"]["_step_dt"]
-        run._setup(*remesh.mesh_from_source(source), source=source)
+        run._setup(*generation.mesh_from_source(source), source=source)
         run.mesh.geometry.x[:] = data["positions"]
         run.problem.restore(data["problem_state"])
         run.problem.linear_algebra = dict(data["problem_costs"])

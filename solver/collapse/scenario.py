@@ -8,19 +8,30 @@ an unknown key or a value that breaks a rule raises
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass, fields
 from typing import Optional
 
-from .acceleration import ACCELERATORS, WARM_STARTS
-from .errors import ParameterError, require, require_non_negative, require_positive
-from .rheology import TABLE1, Rheology, RheologyParameters
+from solver.alg.settings import AlgorithmSettings
+from solver.errors import ParameterError, require, require_non_negative, require_positive
+from solver.physics.parameters import TABLE1
+from solver.physics.boundary import CoulombFriction, NoSlip
+from solver.physics.rheology import Rheology, RheologyParameters
 
 
 #: Solver variants added after the first study (speed against error): the nonlinear iteration and the
 #: time-step control; their defaults are the paper's method (ALG2 from the previous step, a fixed dt).
 VARIANT_KEYS = ("accelerator", "anderson_depth", "warm_start", "dt_control", "courant", "dt_max")
 DT_CONTROLS = ("fixed", "courant")
+
+#: Scenario keys that are fields of :class:`~solver.alg.settings.AlgorithmSettings` (same names, same rules).
+ALGORITHM_KEYS = ("r", "tol", "max_iterations", "min_iterations", "pressure_relaxation", "accelerator",
+                  "anderson_depth", "warm_start")
+
+#: The augmented Lagrangian settings of a collapse run (not in the paper; see :class:`Scenario`).
+COLLAPSE_ALGORITHM = AlgorithmSettings(r=100.0, tol=1e-3, max_iterations=1000, min_iterations=60,
+                                       pressure_relaxation=0.3)
 
 
 @dataclass(frozen=True)
@@ -99,23 +110,20 @@ class Scenario(RheologyParameters):
     # stop rules (m/s)
     front_stop_speed: float = 0.01
     rest_speed: float = 0.005
-    # augmented Lagrangian (see the docstring)
-    r: float = 100.0
-    tol: float = 1e-3
-    max_iterations: int = 1000
-    min_iterations: int = 60
-    pressure_relaxation: float = 0.3
-    accelerator: str = "none"       # "none" (the paper's ALG2) or "anderson"
-    anderson_depth: int = 5
-    warm_start: str = "previous"    # "previous" (reference) or "extrapolated" from the last two steps
+    # augmented Lagrangian (see the docstring): the config's keys r, tol, max_iterations,
+    # min_iterations, pressure_relaxation, accelerator, anderson_depth, warm_start
+    algorithm: AlgorithmSettings = COLLAPSE_ALGORITHM
 
     def __post_init__(self):
         super().__post_init__()
         for key in ("r0", "h0", "bed_length", "rho", "g", "h_min", "h_max", "dt", "t_max",
-                    "gate_speed", "size_speed", "front_stop_speed", "rest_speed", "tol", "eta_f"):
+                    "gate_speed", "size_speed", "front_stop_speed", "rest_speed"):
             require_positive(key, getattr(self, key))
-        for key in ("mu_b", "mu_w"):
-            require_non_negative(key, getattr(self, key))
+        require(isinstance(self.algorithm, AlgorithmSettings), "algorithm", self.algorithm,
+                "must be a solver.AlgorithmSettings")
+        # mu_b, mu_w and eta_f obey the rules of the condition they set (one owner: CoulombFriction)
+        self.wall_condition()
+        self.bed_condition()
         require(isinstance(self.theta, (int, float)) and -90 < self.theta < 90, "theta", self.theta,
                 "slope angle must be in (-90, 90) degrees")
         require(self.bed in ("coulomb", "adherence"), "bed", self.bed, "must be 'coulomb' or 'adherence'")
@@ -128,26 +136,33 @@ class Scenario(RheologyParameters):
         require(isinstance(self.remesh_every, int) and self.remesh_every >= 0, "remesh_every",
                 self.remesh_every, "must be an integer >= 0")
         require(0 < self.remesh_quality < 1, "remesh_quality", self.remesh_quality, "must be in (0, 1)")
-        require(isinstance(self.max_iterations, int) and self.max_iterations > 0, "max_iterations",
-                self.max_iterations, "must be an integer > 0")
-        require(isinstance(self.min_iterations, int) and 1 <= self.min_iterations <= self.max_iterations,
-                "min_iterations", self.min_iterations, "must be an integer in [1, max_iterations]")
-        require(self.accelerator in ACCELERATORS, "accelerator", self.accelerator, f"must be one of {ACCELERATORS}")
-        require(isinstance(self.anderson_depth, int) and self.anderson_depth >= 1,
-                "anderson_depth", self.anderson_depth, "must be an integer >= 1")
-        require(self.warm_start in WARM_STARTS, "warm_start", self.warm_start, f"must be one of {WARM_STARTS}")
         require(self.dt_control in DT_CONTROLS, "dt_control", self.dt_control, f"must be one of {DT_CONTROLS}")
         require_positive("courant", self.courant)
         require_positive("dt_max", self.dt_max)
         require(self.dt_max >= self.dt, "dt_max", self.dt_max, f"must be >= dt = {self.dt} s")
         if self.size_pressure is not None:
             require_positive("size_pressure", self.size_pressure)
-        require_positive("r", self.r)
         times = tuple(float(t) for t in self.snapshot_times)
         for t in times:
             require(0 < t <= self.t_max, "snapshot_times", list(self.snapshot_times),
                     f"every time must be in (0, t_max = {self.t_max} s]")
         object.__setattr__(self, "snapshot_times", tuple(sorted(times)))
+
+    def __getattr__(self, name):
+        # the ALG keys read as scenario keys, as in the config (one value: self.algorithm's)
+        if name in ALGORITHM_KEYS and "algorithm" in self.__dict__:
+            return getattr(self.__dict__["algorithm"], name)
+        raise AttributeError(f"'Scenario' object has no attribute {name!r}")
+
+    def bed_condition(self):
+        """The bed's boundary condition: Coulomb friction mu_b (eq. 20) or adherence."""
+        if self.bed == "adherence":
+            return NoSlip()
+        return _friction("mu_b", self.mu_b, self.eta_f)
+
+    def wall_condition(self):
+        """The upper wall's boundary condition: Coulomb friction mu_w (eq. 20)."""
+        return _friction("mu_w", self.mu_w, self.eta_f)
 
     @property
     def rheology(self) -> Rheology:
@@ -163,9 +178,21 @@ class Scenario(RheologyParameters):
         return self.size_pressure or self.rho * self.g * math.cos(math.radians(self.theta)) * self.h0 / 2
 
     @classmethod
+    def keys(cls):
+        """Every scenario key of a config entry (the ALG keys flat, as in the config)."""
+        return [f.name for f in fields(cls) if f.name != "algorithm"] + list(ALGORITHM_KEYS)
+
+    @classmethod
+    def defaults(cls):
+        """``{key: default}`` of every scenario key (lists for tuples), as the schema documents them."""
+        values = {f.name: f.default for f in fields(cls) if f.name != "algorithm"}
+        values.update({key: getattr(COLLAPSE_ALGORITHM, key) for key in ALGORITHM_KEYS})
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in values.items()}
+
+    @classmethod
     def from_dict(cls, entries, name=None):
-        """Build from a mapping; unknown keys are rejected with the list of known ones."""
-        known = {f.name for f in fields(cls)}
+        """Build from a flat mapping of scenario keys; unknown keys are rejected with the list of known ones."""
+        known = set(cls.keys())
         for key in entries:
             if key not in known:
                 raise ParameterError(key, entries[key], "unknown scenario key; known keys: "
@@ -183,13 +210,39 @@ class Scenario(RheologyParameters):
         the variants out at their defaults keeps both unchanged for runs of
         the reference algorithm made before the variants existed.
         """
-        out = dataclasses.asdict(self)
+        out = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "algorithm"}
+        out.update({key: getattr(self.algorithm, key) for key in ALGORITHM_KEYS})
         out["snapshot_times"] = list(self.snapshot_times)
-        defaults = {f.name: f.default for f in fields(self)}
+        defaults = self.defaults()
         for key in VARIANT_KEYS:
             if out[key] == defaults[key]:
                 del out[key]
         return out
 
     def replace(self, **changes):
+        """A copy with ``changes`` (scenario keys, the ALG keys among them)."""
         return dataclasses.replace(self, **changes)
+
+
+_dataclass_init = Scenario.__init__
+
+
+@functools.wraps(_dataclass_init)
+def _init(self, *args, **entries):
+    """The dataclass' ``__init__``, which also takes the ALG keys flat (``Scenario(min_iterations=20)``):
+    they replace those of ``algorithm`` (default :data:`COLLAPSE_ALGORITHM`), whose rules check them."""
+    changes = {key: entries.pop(key) for key in ALGORITHM_KEYS if key in entries}
+    if changes:
+        entries["algorithm"] = dataclasses.replace(entries.get("algorithm", COLLAPSE_ALGORITHM), **changes)
+    _dataclass_init(self, *args, **entries)
+
+
+Scenario.__init__ = _init
+
+
+def _friction(key, mu, eta_f):
+    """``CoulombFriction(mu, eta_f)``; its errors name the scenario key (``mu_b`` or ``mu_w``)."""
+    try:
+        return CoulombFriction(mu=mu, eta_f=eta_f)
+    except ParameterError as err:
+        raise ParameterError(key if err.key == "mu" else err.key, err.value, err.rule) from None

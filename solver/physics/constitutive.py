@@ -136,7 +136,7 @@ def strain_rate_multiplier(trial_stress, eta, kappa, r):
     return (factor / (2.0 * eta + r))[..., None] * T
 
 
-def slip_multiplier(trial_shear, normal_stress, mu_c, eta_f, r_f):
+def slip_multiplier(trial_shear, normal_stress, mu, eta_f, r_f):
     """Local step (34): the slip-rate multiplier ``delta`` on a Coulomb boundary.
 
     With ``S = sigma_T - r_f u_T`` (tangential components, Pa),
@@ -148,13 +148,13 @@ def slip_multiplier(trial_shear, normal_stress, mu_c, eta_f, r_f):
         trial_shear: ``S``, shape (n,) (the tangential direction is one
             vector per node in 2-D, so the tangential fields are scalars).
         normal_stress: ``sigma_n`` in Pa, negative in compression.
-        mu_c: Coulomb coefficient mu_C (dimensionless).
+        mu: Coulomb coefficient mu_C (dimensionless; ``CoulombFriction.mu``).
         eta_f: friction regularisation viscosity in Pa s/m.
         r_f: friction augmentation parameter in Pa s/m.
     """
     S = np.asarray(trial_shear, dtype=float)
     magnitude = np.abs(S)
-    threshold = mu_c * positive_part(-np.asarray(normal_stress, dtype=float))
+    threshold = mu * positive_part(-np.asarray(normal_stress, dtype=float))
     factor = np.divide(positive_part(magnitude - threshold), magnitude,
                        out=np.zeros_like(magnitude), where=magnitude > 0.0)
     return -factor * S / (eta_f + r_f)

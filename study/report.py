@@ -10,12 +10,12 @@ from __future__ import annotations
 import datetime
 import os
 
-from .archive import code_version, scenario_of
-from .claims import CLAIMS, MASS_CLAIM, evaluate
-from .paper import FIGURES
-from .plots import scenario_label
-from .study import family, matching
-from .atomic import write_text
+from solver.io.archive import code_version, scenario_of
+from study.claims import CLAIMS, MASS_CLAIM, evaluate
+from study.figures import FIGURES
+from study.plots import scenario_label
+from study.selection import family, matching
+from solver.atomic import write_text
 
 #: (title, physics of the reference run, keys that vary within the family)
 FAMILIES = [

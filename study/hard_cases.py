@@ -23,10 +23,10 @@ from typing import Dict, List
 
 import numpy as np
 
-from .archive import scenario_of
-from .errors import ParameterError
-from .report import cell
-from .study import _scenario
+from solver.io.archive import scenario_of
+from solver.errors import ParameterError
+from study.report import cell
+from solver.collapse.config import scenario_from_entries
 
 #: The largest relative area deviation of a run allowed (the paper's "< 0.8 %").
 MASS_TOLERANCE = 0.008
@@ -67,7 +67,7 @@ def hard_case_runs(section, source="config: hard_cases"):
         levels[case] = []
         for index, values in enumerate(settings):
             name = f"hard_{case}" + ("_refined" if index else "")
-            runs[name] = _scenario(source, name, values)
+            runs[name] = scenario_from_entries(source, name, values)
             levels[case].append(name)
     return runs, levels
 
@@ -148,7 +148,7 @@ def figure(rows, datasets, path, dpi=150):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .plots import save
+    from study.plots import save
 
     cases = list(dict.fromkeys(row["case"] for row in rows))
     columns = 3

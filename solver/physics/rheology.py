@@ -1,16 +1,12 @@
-"""Rheological parameters (Table 1 of Ionescu et al. 2015) and the two viscosity laws."""
+"""The rheology of Ionescu et al. (2015): its parameters and the two viscosity laws (eqs. 7-18)."""
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, fields
 
-import numpy as np
 
-from . import constitutive as law
-from .errors import require, require_field_types, require_non_negative, require_positive
-
-#: Table 1 and Section 2.2 of the paper.
-TABLE1 = dict(mu_s=0.48, mu_2=0.73, I0=0.279, k=0.035, rho=1550.0, g=9.81,
-              mu_b=0.48, mu_w=0.18, eta_min=0.1, eta_f=0.1)
+from solver.physics import constitutive as law
+from solver.errors import require, require_field_types, require_non_negative, require_positive
+from solver.physics.parameters import TABLE1
 
 LAWS = ("constant", "mu_i")
 
@@ -104,15 +100,3 @@ class Rheology(RheologyParameters):
 
     def as_dict(self):
         return asdict(self)
-
-
-def gravity_vector(theta_deg=0.0, g=TABLE1["g"]):
-    """Gravity in slope-aligned coordinates (x down the bed, y normal to it), m/s^2.
-
-    ``f = g (sin theta, -cos theta)`` for a bed inclined at ``theta`` degrees.
-    """
-    require(isinstance(theta_deg, (int, float)) and -90.0 < theta_deg < 90.0,
-            "theta", theta_deg, "slope angle must be in (-90, 90) degrees")
-    require_non_negative("g", g)
-    t = np.deg2rad(theta_deg)
-    return np.array([g * np.sin(t), -g * np.cos(t)])

@@ -10,8 +10,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Dict, Optional, Tuple
 
-from . import plots
-from .study import matching
+from study import plots
+from study.selection import matching
 
 ETA1 = dict(law="constant", eta=1.0)
 THETA0_TIMES = (0.06, 0.18, 0.3, 0.5, None)
@@ -100,7 +100,7 @@ def draw(figure: PaperFigure, datasets: Dict[str, object], path: str, dpi=150):
     """Draw ``figure`` from ``{role: xarray dataset}`` into ``path``."""
     title = f"Figure {figure.number}. {figure.caption}"
     if figure.kind == "setup":
-        from .archive import scenario_of
+        from solver.io.archive import scenario_of
         plots.setup_figure([scenario_of(datasets[r]) for r in figure.roles], title, path, dpi)
     elif figure.kind == "fields":
         plots.fields_figure(datasets["run"], figure.fields, figure.times, title, path, dpi)

@@ -4,6 +4,8 @@ from __future__ import annotations
 import numpy as np
 from dolfinx.mesh import exterior_facet_indices
 
+from solver.errors import ParameterError
+
 
 def vertex_to_node(mesh):
     """Map topology vertex -> geometry node (affine cells list their nodes in vertex order)."""
@@ -144,3 +146,28 @@ def crossing_segments(points, among=None):
     meet = (side(p, r, q) * side(p, r, q + s) <= 0) & (side(q, s, p) * side(q, s, p + r) <= 0)
     pairs = np.sort(np.column_stack([i[meet], j[meet]]), axis=1)
     return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))] if len(pairs) else np.zeros((0, 2), dtype=int)
+
+
+def axis_aligned_normal(mesh, facets, tag):
+    """Outward normal of a straight, axis-aligned boundary part: (axis, sign).
+
+    ``axis`` is 0 for a normal along x, 1 along y; ``sign`` is +1 or -1.
+    Raises :class:`ParameterError` if the part is not straight and aligned
+    with x or y, since its no-penetration condition is imposed on one
+    velocity component.
+    """
+    x = mesh.geometry.x[:, :2]
+    coords = x[facet_nodes(mesh, facets)]
+    edge = coords[:, 1, :] - coords[:, 0, :]
+    normal = np.stack([edge[:, 1], -edge[:, 0]], axis=1) / np.linalg.norm(edge, axis=1)[:, None]
+    # an exterior facet has one cell: orient the normal away from its midpoint
+    cell_mid = x[cell_nodes(mesh)[facet_cells(mesh, facets)]].mean(axis=1)
+    normal *= np.sign(np.einsum("ij,ij->i", normal, coords.mean(axis=1) - cell_mid))[:, None]
+    for axis in (0, 1):
+        if np.all(np.abs(normal[:, axis]) > 1.0 - 1e-10):
+            signs = np.sign(normal[:, axis])
+            if np.all(signs == signs[0]):
+                return axis, int(signs[0])
+    raise ParameterError(f"boundary_conditions[{tag}]", "no-penetration",
+                         "the boundary part must be straight and aligned with x or y "
+                         "(one outward normal +-e_x or +-e_y) to impose u.n = 0")

@@ -13,10 +13,10 @@ from typing import Callable, Dict, Tuple
 
 import numpy as np
 
-from . import constitutive
-from .archive import scenario_of, snapshot_meshes
-from .plots import vertical_profile
-from .rheology import TABLE1
+from solver.physics import constitutive
+from solver.io.archive import scenario_of, snapshot_meshes
+from study.plots import vertical_profile
+from solver.physics.parameters import TABLE1
 
 ETA1 = dict(law="constant", eta=1.0)
 #: A cell is in the flowing region when its strain rate exceeds this (1/s).

@@ -11,10 +11,10 @@ from __future__ import annotations
 import numpy as np
 import ufl
 
-from . import meshes
-from .boundary import NoSlip, Traction
-from .rheology import TABLE1, gravity_vector
-from .viscoplastic import ViscoplasticProblem
+from solver.mesh import simple as meshes
+from solver.physics.boundary import NoSlip, Traction
+from solver.physics.parameters import TABLE1, gravity_vector
+from solver.alg.problem import ViscoplasticProblem
 
 
 def uniform_layer_problem(rheology, theta_deg, H, nx, ny, settings=None, length=0.02,

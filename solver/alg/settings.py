@@ -1,0 +1,126 @@
+"""Settings and results of the augmented Lagrangian iteration (Appendix 7): the one owner of its rules."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Dict, Optional
+
+import numpy as np
+
+from solver.alg.acceleration import ACCELERATORS, WARM_STARTS
+from solver.errors import require, require_field_types, require_positive
+
+
+@dataclass(frozen=True)
+class AlgorithmSettings:
+    """Parameters of the augmented Lagrangian iteration.
+
+    Attributes:
+        r: augmentation parameter in Pa s.  ``None``: the rheology's
+            reference viscosity (constant ``eta``, or ``max(eta_min, 1 Pa s)``
+            for mu(I)).  With a pressure-dependent yield limit the iteration
+            is a fixed point, not a convex minimisation: the step-1 pressure
+            carries an error of order ``r ||D(u) - gamma||`` into kappa(p), and
+            it diverges for ``r`` much larger than the viscosity (measured:
+            Drucker–Prager layer, eta = 1 Pa s, converges for r = 1, 10
+            (traction sides), diverges for r = 100).
+        r_f: default friction augmentation parameter in Pa s/m for Coulomb
+            parts that do not set their own.  ``None``: ``r / h_b`` with
+            ``h_b`` the mean boundary facet length of the part, so that the
+            boundary term of step 1 weighs like the volume term.
+        tol: relative tolerance of every convergence criterion.
+        max_iterations: iteration limit of one solve.
+        min_iterations: iterations always performed.
+        velocity_scale, strain_rate_scale, stress_scale: absolute floors
+            (m/s, 1/s, Pa) of the relative criteria, so that a material at
+            rest converges: ``None`` derives them from gravity and the
+            domain size ``L = sqrt(area)``: ``U = sqrt(g L)``,
+            ``D = U / L``, ``S = rho g L``.
+        accelerator: ``"none"`` (the paper's ALG2, the reference) or
+            ``"anderson"``: Anderson mixing of the multipliers
+            (:mod:`solver.acceleration`), same fixed point.
+        anderson_depth: number of previous iterates of the Anderson mixing.
+        warm_start: initial multipliers of a solve: ``"previous"`` (those of
+            the last solve, the reference) or ``"extrapolated"``
+            (``2 z^{k-1} - z^{k-2}`` from the last two solves on this mesh,
+            which removes the first-order lag of the multipliers behind a
+            smoothly evolving flow when the iterations per step are few).
+        raise_on_failure: raise :class:`ConvergenceError` when ``max_iterations``
+            is reached; otherwise return a result flagged ``converged=False``.
+        pressure_relaxation: omega in (0, 1]: step 2 evaluates kappa and
+            eta at ``p_bar <- p_bar + omega (p^{k,n} - p_bar)`` instead of
+            ``p^{k,n}``.  1 is the paper's scheme; a converged iteration has
+            ``p_bar = p^k`` for any omega, so the fixed point is the same,
+            but omega < 1 damps the feedback of the pressure on the yield limit.
+        normal_stress_relaxation: the same for the normal stress of the
+            Coulomb threshold (34): ``sigma_n <- sigma_n + omega_n (R_n -
+            sigma_n)`` with ``R_n`` the reaction of the iterate; 1 (the
+            paper's scheme) uses the reaction itself.  Below 1 it damps the
+            stick-slip cycle of a front node under a high mu_C, where the
+            threshold mu_C |sigma_n| amplifies each swing of the reaction.
+    """
+
+    r: Optional[float] = None
+    r_f: Optional[float] = None
+    tol: float = 1e-6
+    max_iterations: int = 5000
+    min_iterations: int = 1
+    velocity_scale: Optional[float] = None
+    strain_rate_scale: Optional[float] = None
+    stress_scale: Optional[float] = None
+    raise_on_failure: bool = True
+    pressure_relaxation: float = 1.0
+    normal_stress_relaxation: float = 1.0
+    accelerator: str = "none"
+    anderson_depth: int = 5
+    warm_start: str = "previous"
+
+    def __post_init__(self):
+        require_field_types(self)
+        for key in ("r", "r_f", "velocity_scale", "strain_rate_scale", "stress_scale"):
+            value = getattr(self, key)
+            if value is not None:
+                require_positive(key, value)
+        require_positive("tol", self.tol)
+        require(isinstance(self.max_iterations, int) and self.max_iterations >= 1,
+                "max_iterations", self.max_iterations, "must be an integer >= 1")
+        require(isinstance(self.pressure_relaxation, (int, float)) and 0 < self.pressure_relaxation <= 1,
+                "pressure_relaxation", self.pressure_relaxation, "must be in (0, 1]")
+        require(isinstance(self.normal_stress_relaxation, (int, float)) and 0 < self.normal_stress_relaxation <= 1,
+                "normal_stress_relaxation", self.normal_stress_relaxation, "must be in (0, 1]")
+        require(isinstance(self.min_iterations, int) and 1 <= self.min_iterations <= self.max_iterations,
+                "min_iterations", self.min_iterations, "must be an integer in [1, max_iterations]")
+        require(self.accelerator in ACCELERATORS, "accelerator", self.accelerator, f"must be one of {ACCELERATORS}")
+        require(isinstance(self.anderson_depth, int) and self.anderson_depth >= 1,
+                "anderson_depth", self.anderson_depth, "must be an integer >= 1")
+        require(self.warm_start in WARM_STARTS, "warm_start", self.warm_start, f"must be one of {WARM_STARTS}")
+
+
+#: Names of the convergence criteria, in the order of the residual history.
+CRITERIA = ("strain_rate", "stress", "velocity", "slip", "pressure")
+
+
+@dataclass
+class SolveResult:
+    """Outcome of one ALG solve.
+
+    ``residuals[name]`` is the history (one value per iteration) of each
+    criterion of :data:`CRITERIA`: ``strain_rate`` = ||D(u) - gamma|| /
+    (||D(u)|| + D_s), the primal residual (the change of sigma' is
+    ``r (D(u) - gamma)``, the same quantity in stress units);
+    ``stress`` = r ||gamma^n - gamma^{n-1}|| / (||sigma'|| + S_s), the
+    dual residual of the splitting (L2 norms over the domain); ``velocity`` =
+    max|u^n - u^{n-1}| / (max|u| + U_s), ``slip`` = ||sigma_T^n -
+    sigma_T^{n-1}|| / (||sigma_T|| + S_s) over the Coulomb parts;
+    ``pressure`` = ||p^{k,n} - p_bar|| / (||p_bar|| + S_s), zero unless the
+    pressure is relaxed (``pressure_relaxation < 1``).
+    """
+
+    converged: bool
+    iterations: int
+    residuals: Dict[str, np.ndarray]
+    wall_time: float
+    restarts: int = 0   # restarts of the Anderson mixing
+
+    @property
+    def final_residuals(self):
+        return {k: float(v[-1]) if len(v) else 0.0 for k, v in self.residuals.items()}

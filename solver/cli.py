@@ -1,0 +1,118 @@
+"""Command line (``python -m solver``): run one collapse scenario from a config file.
+
+    python -m solver run CONFIG.yaml [--scenario NAME] [--set key=value ...] [--out DIR] [--checkpoint FILE]
+    python -m solver list CONFIG.yaml
+
+A config file is either one flat scenario mapping, or
+``{defaults: {...}, scenarios: {name: {...}, ...}}`` where each scenario sets
+only what differs from the defaults (which themselves override the paper's
+values of :class:`solver.scenario.Scenario`).  Progress (time, front,
+iterations, ETA) is printed while the run goes; ``--out`` writes the time
+series (CSV) and the metrics (JSON) atomically.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+
+import yaml
+
+from solver.errors import ParameterError
+from solver.collapse.scenario import Scenario
+from solver.collapse.config import add_checkpoint_arguments, check_checkpoint_arguments, load_scenarios, select_scenario
+
+
+def parse_assignment(text):
+    key, sep, value = text.partition("=")
+    if not sep:
+        raise ParameterError("--set", text, "must be key=value")
+    return key, yaml.safe_load(value)
+
+
+class Progress:
+    """Prints one line per ``every`` seconds of wall time: time, front, iterations, mass drift, ETA."""
+
+    def __init__(self, scenario, every=2.0, stream=sys.stderr):
+        self.scenario, self.every, self.stream = scenario, every, stream
+        self.t0 = time.perf_counter()
+        self.last = -1e9
+        self.area0 = None
+
+    def __call__(self, v):
+        self.area0 = self.area0 or v["area"]
+        now = time.perf_counter()
+        if now - self.last < self.every:
+            return
+        self.last = now
+        elapsed = now - self.t0
+        eta = elapsed * (self.scenario.t_max - v["time"]) / max(v["time"], 1e-12)
+        print(f"[{self.scenario.name}] t = {v['time']:.3f} s  x_f = {v['front_position']:.4f} m  "
+              f"it = {v['iterations']:d}  max|u| = {v['max_speed']:.3f} m/s  "
+              f"mass drift = {100 * (v['area'] / self.area0 - 1):+.3f} %  "
+              f"elapsed {elapsed:.0f} s, ETA <= {eta:.0f} s (stops earlier at rest)",
+              file=self.stream, flush=True)
+
+
+def write_outputs(result, out):
+    """timeseries.csv, metrics.json and the archive collapse.nc in ``out``, each written atomically."""
+    import pandas as pd
+
+    from solver.io.archive import write_result
+    from solver.atomic import atomic_output, write_text
+    with atomic_output(os.path.join(out, "timeseries.csv")) as partial:
+        pd.DataFrame(result.time_series).to_csv(partial, index=False)
+    write_text(os.path.join(out, "metrics.json"), json.dumps(
+        {"scenario": result.scenario.as_dict(), "stop_reason": result.stop_reason, **result.metrics}, indent=2))
+    write_result(result, os.path.join(out, "collapse.nc"))
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(prog="python -m solver", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="run one scenario")
+    run.add_argument("config")
+    run.add_argument("--scenario", help="name of the scenario (needed if the file has several)")
+    run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                     help="override a scenario key, e.g. --set dt=5e-4")
+    run.add_argument("--out", help="folder for timeseries.csv, metrics.json and collapse.nc (NetCDF)")
+    run.add_argument("--progress-every", type=float, default=2.0, help="seconds between progress lines")
+    add_checkpoint_arguments(run)
+    listing = sub.add_parser("list", help="list the scenarios of a config file")
+    listing.add_argument("config")
+    args = parser.parse_args(argv)
+    try:
+        scenarios = load_scenarios(args.config)
+        if args.command == "list":
+            for name in scenarios:
+                print(name)
+            return 0
+        scenario = select_scenario(scenarios, args.scenario, args.config)
+        overrides = dict(parse_assignment(a) for a in args.set)
+        if overrides:
+            scenario = Scenario.from_dict({**scenario.as_dict(), **overrides})
+        check_checkpoint_arguments(args)
+    except (ParameterError, OSError, yaml.YAMLError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    from solver.collapse.simulation import SimulationError, remove_checkpoint, resumable_simulation
+    simulation = resumable_simulation(scenario, args.checkpoint, args.checkpoint_every,
+                                      Progress(scenario, args.progress_every),
+                                      log=lambda message: print(message, file=sys.stderr))
+    try:
+        result = simulation.run()
+    except SimulationError as err:
+        print(f"error: {err}", file=sys.stderr)
+        remove_checkpoint(args.checkpoint)
+        return 1
+    remove_checkpoint(args.checkpoint)
+    m = result.metrics
+    print(f"[{scenario.name}] {result.stop_reason}: r_f = {m['runout']:.4f} m, h_f = {m['final_height']:.4f} m, "
+          f"t_f = {m['front_stop_time']:.3f} s, mass drift = {100 * m['mass_drift']:+.3f} %, "
+          f"{m['steps']} steps, {m['total_iterations']} ALG iterations, {m['wall_time']:.1f} s")
+    if args.out:
+        write_outputs(result, args.out)
+    return 0
+

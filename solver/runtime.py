@@ -1,0 +1,63 @@
+"""Process set-up of the solver, in one explicit call: ``solver.runtime.configure()``.
+
+Three facts of this software stack that no import should settle behind a
+user's back, so every script and the Snakefile call :func:`configure` first,
+before numpy, dolfinx or netCDF4 are imported:
+
+- Thread counts.  Solver jobs run single-threaded (``OMP_NUM_THREADS``,
+  ``OPENBLAS_NUM_THREADS``, ``MKL_NUM_THREADS`` = 1 unless set): the
+  pipeline runs one job per core, and a threaded BLAS would oversubscribe
+  them.  The variables only act if set before the BLAS is loaded.
+- The netCDF4 / DOLFINx load order.  DOLFINx sets ``RTLD_GLOBAL`` when it is
+  imported (and leaves it set) and loads the system HDF5 globally; the
+  netCDF4 wheel's own HDF5, loaded after it, binds to the system library and
+  writing a compressed file segfaults.  Loaded first, netCDF4 keeps its own.
+- Logging.  Importing DOLFINx adds a handler to the root logger (Snakemake
+  then prints every message twice), and the form compilers log at INFO.
+  :func:`configure` keeps the root logger's handlers and level as they were
+  and sets the FFCx/UFL loggers to WARNING.
+
+It is idempotent; :func:`netcdf_after_dolfinx` tells whether the order was
+already broken when it was called (then :mod:`solver.io.archive` refuses to
+write rather than crash).
+"""
+from __future__ import annotations
+
+import logging
+import os
+import sys
+
+#: Environment variables of the thread pools of OpenMP and the BLAS libraries.
+THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+#: Loggers of the form compilers, quieted to WARNING.
+COMPILER_LOGGERS = ("FFC", "FFCx", "UFL", "UFL_LEGACY")
+
+_configured = False
+_netcdf_after_dolfinx = False
+
+
+def configure(threads=1):
+    """Set the thread variables (unless set), load netCDF4 before DOLFINx, quiet the form compilers."""
+    global _configured, _netcdf_after_dolfinx
+    if _configured:
+        return
+    for name in THREAD_VARIABLES:
+        os.environ.setdefault(name, str(int(threads)))
+    _netcdf_after_dolfinx = "dolfinx" in sys.modules and "netCDF4" not in sys.modules
+    try:
+        import netCDF4  # noqa: F401
+    except ImportError:  # the archive is optional for the solver itself
+        pass
+    handlers, level = list(logging.root.handlers), logging.root.level
+    import dolfinx  # noqa: F401
+    import dolfinx.fem.petsc  # noqa: F401
+    logging.root.handlers[:] = handlers
+    logging.root.setLevel(level)
+    for name in COMPILER_LOGGERS:
+        logging.getLogger(name).setLevel(logging.WARNING)
+    _configured = True
+
+
+def netcdf_after_dolfinx():
+    """True if netCDF4 is (or would be) loaded after DOLFINx, so that writing NetCDF would crash."""
+    return _netcdf_after_dolfinx or ("netCDF4" not in sys.modules and "dolfinx" in sys.modules)
