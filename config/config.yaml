@@ -85,7 +85,7 @@ benchmark:
   nx: 17          # about 10^4 degrees of freedom
   ny: 34
 
-# Speed against error (solver/speed.py; `snakemake -j2 speed_vs_error`): each sweep changes
+# Speed against error (study/speed_vs_error.py; `snakemake -j2 speed_vs_error`): each sweep changes
 # one setting of the base run, levels coarse to fine; errors are against the finest level of
 # the `reference` sweep (its own error: Richardson extrapolation over its last three levels).
 speed_vs_error:
@@ -124,7 +124,7 @@ speed_vs_error:
     # the size field's coarsening where the mass is deep and still (h_max 2 cm), against none
     uniform_mesh:
       - {h_max: 0.0066}
-    # steps of 1, 2 or 4 ms from the Courant number U dt / h_min (solver/collapse.py)
+    # steps of 1, 2 or 4 ms from the Courant number U dt / h_min (solver/collapse/simulation.py)
     courant_dt:
       - {dt_control: courant, courant: 0.5}
       - {dt_control: courant, courant: 0.25}
@@ -135,7 +135,7 @@ speed_vs_error:
       - {h_min: 0.0033, h_max: 0.01, min_iterations: 20, warm_start: extrapolated}
       - {h_min: 0.0033, h_max: 0.01, min_iterations: 20, warm_start: extrapolated, dt_control: courant}
 
-# Numerical stability on hard cases (solver/hard_cases.py; `snakemake -j2 hard_cases`): every case
+# Numerical stability on hard cases (study/hard_cases.py; `snakemake -j2 hard_cases`): every case
 # on the base mesh (1.32-4 cm) and on the refined one (6.6 mm-2 cm), 1 ms steps, 60 ALG iterations;
 # a case that sets its own mesh runs once. Checks: ended at rest or t_max, no NaN/inf, mass within
 # 0.8 %, kinetic energy below the potential energy released; the change under refinement is reported.

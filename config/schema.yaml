@@ -3,9 +3,9 @@ title: Configuration of the granular-collapse study
 description: >
   Scenarios of Ionescu, Mangeney, Bouchut & Roche (2015). Each scenario sets only
   what differs from `defaults`, which override the paper's values given here as
-  `default` (the same values as solver/scenario.py; a test keeps them equal).
+  `default` (the same values as solver.collapse.scenario.Scenario.defaults(); a test keeps them equal).
   SI units; angles in degrees. Rules that relate two keys (h_max >= h_min,
-  mu_2 >= mu_s, snapshot times <= t_max, ...) are checked by solver.scenario
+  mu_2 >= mu_s, snapshot times <= t_max, ...) are checked by solver.collapse.scenario
   when the Snakefile loads the config, before any job runs.
 type: object
 additionalProperties: false
@@ -46,7 +46,7 @@ properties:
     minimum: 0
     default: 300
   speed_vs_error:
-    description: "the speed-against-error sweep (solver/speed.py): cases x sweeps of levels (coarse to fine) over a base"
+    description: "the speed-against-error sweep (study/speed_vs_error.py): cases x sweeps of levels (coarse to fine) over a base"
     type: object
     additionalProperties: false
     required: [cases, sweeps, reference]
@@ -68,7 +68,7 @@ properties:
           minItems: 1
           items: {$ref: "#/$defs/scenario"}
   hard_cases:
-    description: "numerical stability on hard cases (solver/hard_cases.py): each case on the base mesh and on the refined one"
+    description: "numerical stability on hard cases (study/hard_cases.py): each case on the base mesh and on the refined one"
     type: object
     additionalProperties: false
     required: [cases, refined]
