@@ -57,8 +57,8 @@ def main(argv=None):
     args = parser.parse_args(argv)
 
     problem = layer(1.0, args.nx, args.ny)
-    factorisation = median_time(problem._assemble_operator, 3)
-    back_substitution = median_time(lambda: problem.ksp.solve(problem.b, problem.x), 20)
+    factorisation = median_time(problem.operator.assemble_and_factorise, 3)
+    back_substitution = median_time(problem.operator.back_substitute, 20)
     problem.settings = dataclasses.replace(problem.settings, max_iterations=1, min_iterations=1)
     iteration = median_time(problem.solve, 20)
     rows = []

@@ -15,7 +15,7 @@ from solver.errors import ParameterError
 from solver.verification.layers import uniform_layer_problem
 from solver.collapse.scenario import Scenario
 from study import speed_vs_error as speed
-from solver.alg.problem import strain_rate_components
+from solver.alg.forms import strain_rate_components
 
 
 @pytest.mark.verification
@@ -28,10 +28,10 @@ def test_matrix_right_hand_side_and_strain_rate_equal_the_forms():
     p = sim.problem
     p.update_geometry()
     p.sigma_dev.x.array[:] += np.random.default_rng(0).normal(0, 50, p.sigma_dev.x.array.shape)
-    p._assemble_fixed_rhs()
+    p.forms.assemble_fixed_rhs()
     p._solve_stokes_step()
     reference = p.assembled_rhs()
-    assert np.abs(p.b_raw.array - reference).max() <= 1e-12 * np.abs(reference).max()
+    assert np.abs(p.operator.b_raw.array - reference).max() <= 1e-12 * np.abs(reference).max()
     D = fem.Function(p.Q)
     D.interpolate(fem.Expression(strain_rate_components(p.u), p.Q.element.interpolation_points()))
     assert np.abs(D.x.array - p._D_nodes.x.array).max() <= 1e-12 * np.abs(D.x.array).max()

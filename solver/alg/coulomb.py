@@ -1,0 +1,171 @@
+r"""One Coulomb friction boundary part: its terms of step 1 and its local step (34).
+
+On a part ``Gamma_b`` with no penetration and Coulomb friction (20),
+regularised by (25), the ALG splits the tangential velocity ``u_T`` from the
+slip rate ``delta`` with the multiplier ``sigma_T`` (the tangential stress)
+and the augmentation ``r_f``, in 2-D one scalar per P2 node of the part:
+
+* step 1 (31) adds ``int r_f u_T v_T ds`` to the operator and
+  ``int (r_f delta + sigma_T) v_T ds`` to the right-hand side;
+* step 2 (34): ``delta = -[1 - mu_C [-sigma_n]_+ / |S|]_+ S / (eta_f + r_f)``
+  with ``S = sigma_T - r_f u_T`` (:func:`solver.physics.constitutive.slip_multiplier`);
+* step 3: ``sigma_T <- sigma_T - r_f (u_T - delta)``.
+
+The normal stress ``sigma_n`` of the threshold is the reaction of the
+no-penetration constraint: the residual ``R = A_0 x - b`` of the
+unconstrained step-1 equations at the normal velocity dofs of the part,
+divided by the lumped boundary mass of each node.
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+import ufl
+from dolfinx import fem
+from petsc4py import PETSc
+
+from solver.alg.forms import TransferMatrix
+from solver.physics import constitutive as law
+
+
+class CoulombState(NamedTuple):
+    """State of one Coulomb part at its P2 nodes (see :meth:`ViscoplasticProblem.coulomb_state`)."""
+
+    normal_axis: int
+    xy: np.ndarray
+    sigma_n: np.ndarray
+    sigma_T: np.ndarray
+    delta: np.ndarray
+    u_T: np.ndarray
+
+
+class CoulombBoundary:
+    """A ``CoulombFriction`` part (serial numbering): its nodes, step-1 terms, multipliers and local step.
+
+    Args:
+        tag: the facet tag of the part.
+        condition: its :class:`~solver.physics.boundary.CoulombFriction`
+            (``condition.mu`` is mu_C of (20), ``condition.eta_f`` the eta_f of (25)).
+        facets: its facets.
+        normal: ``(axis, sign)`` of its outward normal (axis aligned).
+        W, V, V2W: the mixed space, its collapsed P2 velocity space and the
+            map of V dofs to W dofs.
+        ds: the exterior facet measure with the facet tags.
+        default_r_f: ``AlgorithmSettings.r_f``; ``None`` for ``r / h_b``.
+        r: the augmentation parameter of the volume term (Pa s).
+
+    Attributes:
+        r_f: the friction augmentation parameter (Pa s/m): the condition's,
+            else ``default_r_f``, else ``r / h_b`` with ``h_b`` the mean facet
+            length of the part, so that the boundary term weighs like the volume term.
+        nodes: P2 node indices of the part in V.
+        normal_dofs, tangent_dofs: W dofs of the normal and tangential velocity.
+        tangent_v_dofs: V dofs of the tangential velocity.
+        lumped_mass: ``int_part phi_i ds`` (m) per node.
+        rhs_function: ``r_f delta + sigma_T`` as a V function (the rhs term of (31)).
+        sigma_T, delta, sigma_n: multipliers and normal stress per node (Pa, m/s, Pa).
+        slip_matrix: the (W x V) matrix of ``int w_t v_t ds`` over the part.
+    """
+
+    def __init__(self, tag, condition, facets, normal, W, V, V2W, ds, *, default_r_f, r):
+        self._mesh, self._ds = V.mesh, ds
+        self.tag, self.condition = tag, condition
+        self.normal_axis, self.normal_sign = normal
+        tangent = 1 - self.normal_axis
+        self.nodes = np.asarray(fem.locate_dofs_topological(V, self._mesh.topology.dim - 1, facets))
+        self.normal_dofs = V2W[2 * self.nodes + self.normal_axis]
+        self.tangent_dofs = V2W[2 * self.nodes + tangent]
+        self.tangent_v_dofs = 2 * self.nodes + tangent
+        one = fem.Constant(self._mesh, PETSc.ScalarType(1.0))
+        mean_facet_length = fem.assemble_scalar(fem.form(one * ds(tag))) / len(facets)
+        self.r_f = condition.r_f or default_r_f or r / mean_facet_length
+        self.rhs_function = fem.Function(V)
+        self.sigma_T, self.delta, self.sigma_n = (np.zeros(len(self.nodes)) for _ in range(3))
+        self.lumped_mass = self.slip_matrix = None   # on the geometry: update_geometry
+        v, _ = ufl.TestFunctions(W)
+        self._slip = TransferMatrix(ufl.TrialFunction(V)[tangent] * v[tangent] * ds(tag))
+        self._boundary_mass_form = fem.form(ufl.TestFunction(V)[tangent] * ds(tag))
+
+    # ------------------------------------------------------------ step 1
+    def step1_terms(self, u, v):
+        """The part's terms of (31): ``int r_f u_T v_T ds`` (operator) and ``int (r_f delta + sigma_T) v_T ds`` (rhs)."""
+        t, ds = 1 - self.normal_axis, self._ds
+        r_f = fem.Constant(self._mesh, PETSc.ScalarType(self.r_f))
+        return r_f * u[t] * v[t] * ds(self.tag), self.rhs_function[t] * v[t] * ds(self.tag)
+
+    def update_geometry(self):
+        """Re-assemble the lumped boundary mass and the slip matrix on the current node positions."""
+        m = fem.assemble_vector(self._boundary_mass_form).array
+        self.lumped_mass = m[self.tangent_v_dofs].copy()
+        self.slip_matrix = self._slip.assemble()
+
+    def add_slip_rhs(self, b):
+        """``b += int (r_f delta + sigma_T) v_T ds`` (the rhs term of (31), as a matrix product)."""
+        b += self.slip_matrix @ self.rhs_function.x.array
+
+    # ------------------------------------------------------- steps 2-3
+    def local_step(self, reaction, x, normal_stress_relaxation, relax):
+        """(34) and the sigma_T update from the step-1 solution ``x`` and its reaction ``R = A_0 x - b``.
+
+        ``relax``: relax sigma_n from its last value by ``normal_stress_relaxation``
+        (1 takes the reaction itself).  Returns the part's sums of the slip
+        criterion: ``(int change(sigma_T)^2, int sigma_T^2, length)`` (lumped).
+        """
+        omega = normal_stress_relaxation
+        # sigma_n: the reaction of u.n = 0 per unit length of boundary (outward sign)
+        normal_stress = self.normal_sign * reaction[self.normal_dofs] / self.lumped_mass
+        self.sigma_n = normal_stress if omega == 1.0 or not relax else \
+            self.sigma_n + omega * (normal_stress - self.sigma_n)
+        u_T = x[self.tangent_dofs]
+        # (34): the proximal map of the regularised friction (25) at S = sigma_T - r_f u_T
+        delta = law.slip_multiplier(self.sigma_T - self.r_f * u_T, self.sigma_n,
+                                    self.condition.mu, self.condition.eta_f, self.r_f)
+        # step 3: sigma_T <- sigma_T - r_f (u_T - delta)
+        change = -self.r_f * (u_T - delta)
+        self.set_multipliers(self.sigma_T + change, delta)
+        return self.lumped_mass @ change ** 2, self.lumped_mass @ self.sigma_T ** 2, self.lumped_mass.sum()
+
+    def set_multipliers(self, sigma_T, delta):
+        """Set sigma_T (Pa) and delta (m/s) at the nodes, and the rhs function ``r_f delta + sigma_T``."""
+        self.sigma_T, self.delta = sigma_T, delta
+        self.rhs_function.x.array[self.tangent_v_dofs] = self.r_f * self.delta + self.sigma_T
+
+    # ------------------------------------------- the multiplier vector
+    def multiplier_pieces(self):
+        """The part's slices of the multiplier vector: ``sigma_T, r_f delta``."""
+        return [self.sigma_T, self.r_f * self.delta]
+
+    def multiplier_weights(self):
+        """Weights of the two slices: ``sqrt`` of the lumped mass (an L2 norm in Pa m)."""
+        w = np.sqrt(self.lumped_mass)
+        return [w, w]
+
+    def read_multipliers(self, z, offset):
+        """Set the multipliers from the slices of ``z`` at ``offset``; return the offset after them."""
+        m = len(self.sigma_T)
+        self.set_multipliers(z[offset:offset + m].copy(), z[offset + m:offset + 2 * m] / self.r_f)
+        return offset + 2 * m
+
+    # ------------------------------------------------------------ state
+    def saved(self):
+        """Copies of ``(sigma_T, delta, sigma_n)``, for :meth:`restore`."""
+        return self.sigma_T.copy(), self.delta.copy(), self.sigma_n.copy()
+
+    def restore(self, saved):
+        sigma_T, delta, sigma_n = saved
+        self.set_state(sigma_T, delta)
+        self.sigma_n = sigma_n.copy()
+
+    def set_state(self, sigma_T, delta):
+        """Set sigma_T and delta from any array-likes of one value per node."""
+        n = len(self.nodes)
+        self.set_multipliers(np.array(sigma_T, dtype=float).reshape(n), np.array(delta, dtype=float).reshape(n))
+
+    def nodal_state(self, xy, x):
+        """:class:`CoulombState` from the V dof coordinates ``xy`` and the solution vector ``x``."""
+        return CoulombState(self.normal_axis, xy[self.nodes], self.sigma_n.copy(), self.sigma_T.copy(),
+                            self.delta.copy(), x[self.tangent_dofs].copy())
+
+    def destroy(self):
+        self._slip.destroy()

@@ -1,0 +1,246 @@
+r"""The UFL forms of the ALG: helpers, the forms of step 1, and the step-1 fields at the DG1 nodes.
+
+:class:`Step1Forms` compiles the forms of (31)-(32) once per problem; the
+iteration re-assembles only the part of the right-hand side fixed during a
+solve and applies the multiplier terms as matrices (:class:`TransferMatrix`).
+
+The stress deviator ``sigma'`` and the strain-rate multiplier ``gamma`` are
+discontinuous P1 fields stored as 3-vectors ``(xx, yy, xy)``; the local
+step (33) works node by node on them, so it needs ``D(u)`` and ``p`` of the
+step-1 solution at the same DG1 nodes.  :class:`DG1Projection` evaluates both
+exactly with fixed sparse matrices instead of an interpolation per iteration.
+"""
+from __future__ import annotations
+
+import numpy as np
+import ufl
+from dolfinx import fem
+from dolfinx.fem import petsc as fem_petsc
+from petsc4py import PETSc
+from scipy import sparse
+
+from solver.mesh import geometry
+from solver.physics import constitutive as law
+
+
+def tensor_from_components(c):
+    """UFL 2x2 symmetric tensor from a 3-vector ``(xx, yy, xy)``."""
+    return ufl.as_matrix([[c[0], c[2]], [c[2], c[1]]])
+
+
+def strain_rate(u):
+    """``D(u) = (grad u + grad u^T)/2`` (Section 2.1)."""
+    return ufl.sym(ufl.grad(u))
+
+
+def deviatoric_strain_rate(u):
+    """In-plane deviator ``D(u) - tr(D(u))/2 I``.
+
+    The discrete velocity is divergence free only weakly, so ``D(u)`` has
+    a small trace; ``sigma'`` and ``gamma`` are kept deviatoric (the
+    trace of ``sigma'`` would otherwise mix with the pressure, which sets
+    the yield limit kappa(p)).
+    """
+    D = strain_rate(u)
+    return D - 0.5 * ufl.tr(D) * ufl.Identity(2)
+
+
+def strain_rate_components(u):
+    """The deviator of ``D(u)`` as the 3-vector ``(xx, yy, xy)`` of the DG1 fields."""
+    D = deviatoric_strain_rate(u)
+    return ufl.as_vector([D[0, 0], D[1, 1], D[0, 1]])
+
+
+class Step1Forms:
+    r"""The forms of step 1 (31)-(32), compiled once, and the vector of the right-hand side fixed during a solve.
+
+    .. math::
+
+        a((u, p), (v, q)) = \int \rho/\Delta t\, u\cdot v + r D'(u):D(v) - p\,\mathrm{div}\,v
+            - q\,\mathrm{div}\,u \,dx + \sum_{\Gamma_b} \int r_f u_T v_T \,ds
+
+        L_{fixed}(v) = \int \rho/\Delta t\, u^{k-1}\cdot v + \rho f\cdot v \,dx + \int t\cdot v\,ds_N
+
+        L(v) = L_{fixed}(v) - \int (\sigma' - r\gamma):D(v)\,dx
+            + \sum_{\Gamma_b} \int (r_f\delta + \sigma_T) v_T\,ds
+
+    (``D'`` the deviator, ``1/Delta t = 0`` for the steady problem).
+
+    Args:
+        W: the mixed P2-P1 space.
+        density, gravity, body_force: rho (kg/m^3), f (m/s^2, 2 numbers), an
+            optional extra body force (N/m^3, UFL expression or ``None``).
+        dt: the time step (s) or ``None``; changed by :meth:`set_time_step`.
+        r: the augmentation parameter (Pa s).
+        u_old, sigma_dev, gamma: the functions ``u^{k-1}``, sigma', gamma.
+        tractions: ``{tag: t}``, t two numbers (Pa) or a UFL vector expression.
+        coulomb_parts: the :class:`~solver.alg.coulomb.CoulombBoundary` parts (their terms, in order).
+        ds: the exterior facet measure with the facet tags.
+
+    Attributes:
+        bilinear, rhs, fixed_rhs: the compiled ``a``, ``L`` and ``L_fixed``.
+        b_fixed: the assembled ``L_fixed`` (:meth:`assemble_fixed_rhs`).
+    """
+
+    def __init__(self, W, *, density, gravity, body_force, dt, r, u_old, sigma_dev, gamma, tractions,
+                 coulomb_parts, ds):
+        mesh = W.mesh
+        self._inv_dt = fem.Constant(mesh, PETSc.ScalarType(0.0 if dt is None else 1.0 / dt))
+        r = fem.Constant(mesh, PETSc.ScalarType(r))
+        (u, p), (v, q) = ufl.TrialFunctions(W), ufl.TestFunctions(W)
+        rho = fem.Constant(mesh, PETSc.ScalarType(density))
+        f = fem.Constant(mesh, PETSc.ScalarType(tuple(gravity)))
+        Dv = strain_rate(v)
+        a = (rho * self._inv_dt * ufl.inner(u, v) + r * ufl.inner(deviatoric_strain_rate(u), Dv)
+             - p * ufl.div(v) - q * ufl.div(u)) * ufl.dx
+        force = rho * f if body_force is None else rho * f + body_force
+        L_fixed = (rho * self._inv_dt * ufl.inner(u_old, v) + ufl.inner(force, v)) * ufl.dx
+        for tag, value in tractions.items():
+            if not isinstance(value, ufl.core.expr.Expr):
+                value = fem.Constant(mesh, PETSc.ScalarType(tuple(np.asarray(value, float))))
+            L_fixed += ufl.inner(value, v) * ds(tag)
+        # the whole right-hand side as written in (31); the iteration applies
+        # its multiplier terms as matrices (DG1Projection.stress_matrix and
+        # CoulombBoundary.slip_matrix), and tests check both give the same vector
+        L = L_fixed - ufl.inner(tensor_from_components(sigma_dev) - r * tensor_from_components(gamma), Dv) * ufl.dx
+        for part in coulomb_parts:
+            a_part, L_part = part.step1_terms(u, v)
+            a += a_part
+            L += L_part
+        self.bilinear, self.rhs, self.fixed_rhs = fem.form(a), fem.form(L), fem.form(L_fixed)
+        self.b_fixed = fem_petsc.create_vector(self.fixed_rhs)
+
+    def set_time_step(self, dt):
+        self._inv_dt.value = 0.0 if dt is None else 1.0 / dt
+
+    def assemble_fixed_rhs(self):
+        """``b_fixed``: the terms that stay fixed during one solve (``u^{k-1}``, weight, tractions)."""
+        with self.b_fixed.localForm() as loc:
+            loc.set(0.0)
+        fem_petsc.assemble_vector(self.b_fixed, self.fixed_rhs)
+
+    def assembled_rhs(self):
+        """The right-hand side ``L`` assembled from its UFL form, as an array (reference for the matrix version)."""
+        b = fem_petsc.create_vector(self.rhs)
+        fem_petsc.assemble_vector(b, self.rhs)
+        out = b.array.copy()
+        b.destroy()
+        return out
+
+    def destroy(self):
+        if self.b_fixed is not None:
+            self.b_fixed.destroy()
+            self.b_fixed = None
+
+
+class TransferMatrix:
+    """A bilinear form compiled once, assembled into one reused PETSc matrix, read as a scipy CSR matrix.
+
+    The multiplier terms of (31) are applied as sparse matrix products in
+    the iteration; their matrices depend on the node positions only, so they
+    are re-assembled at each geometry update (:meth:`assemble`), never
+    recompiled.
+    """
+
+    def __init__(self, bilinear_form):
+        self.form = fem.form(bilinear_form)
+        self._petsc = None
+        self.matrix = None
+
+    def assemble(self):
+        """Assemble on the current geometry; return (and keep as ``matrix``) the scipy CSR matrix."""
+        if self._petsc is None:
+            self._petsc = fem_petsc.create_matrix(self.form)
+        A = self._petsc
+        A.zeroEntries()
+        fem_petsc.assemble_matrix(A, self.form)
+        A.assemble()
+        indptr, indices, data = A.getValuesCSR()
+        self.matrix = sparse.csr_matrix((data, indices, indptr), shape=A.getSize())
+        return self.matrix
+
+    def destroy(self):
+        if self._petsc is not None:
+            self._petsc.destroy()
+            self._petsc = None
+
+
+class DG1Projection:
+    r"""The step-1 fields at the DG1 nodes of ``sigma'`` and ``gamma``, and the lumped DG1 quadrature.
+
+    ``D(u)`` of a P2 velocity is linear on each (affine) triangle, so its
+    DG1 interpolation is its L2 projection ``M^{-1} B u``; the DG1 mass
+    matrix is block diagonal, ``M_c^{-1} = (3 / A_c) (4 I - J)`` per cell.
+    ``B`` (the deviator of ``D(u)`` tested with DG1) is the transpose of
+    the stress matrix ``S`` (``-int T(tau):D(v)``, the multiplier term
+    ``-(sigma' - r gamma):D(v)`` of (31) as a matrix) recombined node by
+    node: rows ``(xx, yy, xy)`` of ``B`` are ``(-S_xx + S_yy, -S_yy + S_xx, -S_xy) / 2``
+    of ``S^T`` (the ``xy`` column of ``S`` carries the factor 2 of ``T:D``).
+    So
+
+    .. math::
+
+        D(u)_{\text{nodes}} = A_c^{-1} \, U \, S^T x,
+
+    with the unit-area projection ``U = 3 (4 I - J) R`` (``R`` the node-wise
+    recombination) fixed by the topology and the inverse cell areas
+    ``A_c^{-1}`` by the geometry.  The P1 pressure at the DG1 nodes is an
+    injection (each DG1 node is a vertex of its cell).
+
+    Args:
+        W: the mixed P2-P1 space of step 1.
+        P: the collapsed P1 pressure space.
+        Q: the DG1 tensor space ``(xx, yy, xy)``.
+        Qs: the DG1 scalar space (same dof numbering as ``Q``, one dof per node).
+
+    Call :meth:`update_geometry` before use and after every mesh motion.
+    """
+
+    def __init__(self, W, P, Q, Qs):
+        self._mesh = W.mesh
+        v, _ = ufl.TestFunctions(W)
+        self._stress = TransferMatrix(
+            -ufl.inner(tensor_from_components(ufl.TrialFunction(Q)), strain_rate(v)) * ufl.dx)
+        self._mass_form = fem.form(ufl.TestFunction(Qs) * ufl.dx)
+        cells = Qs.dofmap.list.array.reshape(-1, 3)
+        p_cells = P.dofmap.list.array.reshape(-1, 3)
+        self.pressure_to_dg = np.empty(cells.size, dtype=np.int64)
+        self.pressure_to_dg[cells.ravel()] = p_cells.ravel()
+        # (A_c M_c^{-1}) per cell, times the node-wise recombination: fixed by the topology
+        n = Qs.dofmap.index_map.size_local
+        local = np.broadcast_to(3.0 * (4.0 * np.eye(3) - 1.0), (len(cells), 3, 3))
+        rows = np.repeat(cells[:, :, None], 3, axis=2).ravel()
+        cols = np.repeat(cells[:, None, :], 3, axis=1).ravel()
+        inverse_mass = sum(sparse.csr_matrix((local.ravel(), (3 * rows + k, 3 * cols + k)), shape=(3 * n, 3 * n))
+                           for k in range(3))
+        recombine = sparse.kron(sparse.identity(n),
+                                np.array([[-0.5, 0.5, 0.0], [0.5, -0.5, 0.0], [0.0, 0.0, -0.5]]))
+        self._unit_projection = (inverse_mass @ recombine).tocsr()
+        self._cell_of_node = np.empty(n, dtype=np.int64)
+        self._cell_of_node[cells.ravel()] = np.repeat(np.arange(len(cells)), 3)
+        self.weights = self.stress_matrix = self._stress_matrix_T = self._inverse_area = None
+
+    def update_geometry(self):
+        """Re-assemble what depends on the node positions: ``weights``, ``S``, ``S^T`` and the inverse areas."""
+        #: lumped DG1 mass: area/3 per triangle node, the quadrature of the nodal L2 norms
+        self.weights = fem.assemble_vector(self._mass_form).array.copy()
+        #: S: tau -> -int T(tau):D(v) dx, W rows, Q columns
+        self.stress_matrix = self._stress.assemble()
+        self._stress_matrix_T = self.stress_matrix.T.tocsr()
+        area = np.abs(geometry.signed_areas(self._mesh))
+        self._inverse_area = np.repeat(1.0 / area[self._cell_of_node], 3)
+
+    def strain_rate(self, x):
+        """The deviator of ``D(u)`` at the DG1 nodes from the mixed solution vector ``x`` (exact)."""
+        return self._inverse_area * (self._unit_projection @ (self._stress_matrix_T @ x))
+
+    def pressure(self, p):
+        """The P1 pressure dof values ``p`` at the DG1 nodes."""
+        return p[self.pressure_to_dg]
+
+    def l2_norm(self, A):
+        """L2 norm over the domain of ``||A||`` for DG1 nodal tensors ``A`` (n, 3) (lumped quadrature)."""
+        return float(np.sqrt(self.weights @ law.tensor_norm(A) ** 2))
+
+    def destroy(self):
+        self._stress.destroy()

@@ -1,0 +1,75 @@
+r"""The multipliers of the ALG as one vector: the variable of Anderson mixing and of the warm start.
+
+The iteration of Appendix 7.2 is a fixed-point map of
+
+.. math::
+
+    z = (\sigma',\ r\gamma,\ [\sigma_T,\ r_f\delta]_{\Gamma_b},\ \bar p)
+
+(the multipliers of (33)-(34), in stress units, per Coulomb part, and the
+relaxed pressure of the yield limit).  :class:`MultiplierVector` packs and
+unpacks it; Anderson mixing (:mod:`solver.alg.acceleration`) works on the
+weighted vector, whose Euclidean norm is an L2 norm in Pa m, and the
+``"extrapolated"`` warm start on the unweighted vectors of the last two solves.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+class MultiplierVector:
+    """Packing of ``(sigma', r gamma, [sigma_T, r_f delta] per Coulomb part, p_bar)`` and the last two solves' vectors.
+
+    Args:
+        sigma_dev, gamma: the DG1 functions of sigma' and gamma (read and written in place).
+        r: the augmentation parameter (Pa s).
+        coulomb: the :class:`~solver.alg.coulomb.CoulombBoundary` parts, in order.
+
+    ``p_bar`` (the relaxed pressure at the DG1 nodes) is the caller's array,
+    passed to :meth:`vector` and written in place by :meth:`set`.
+    """
+
+    def __init__(self, sigma_dev, gamma, r, coulomb):
+        self._sigma_dev, self._gamma, self._r, self._coulomb = sigma_dev, gamma, r, coulomb
+        self._weights = None
+        #: unweighted vectors after the last two solves, newest first (warm start)
+        self.solved = []
+
+    def update_weights(self, dg_weights):
+        """Weights from the lumped DG1 masses and the parts' lumped boundary masses (once per geometry)."""
+        w = np.sqrt(dg_weights)
+        tensor = (w[:, None] * np.array([1.0, 1.0, np.sqrt(2.0)])[None]).ravel()
+        parts = [x for part in self._coulomb for x in part.multiplier_weights()]
+        self._weights = np.concatenate([tensor, tensor] + parts + [w])
+
+    def vector(self, p_bar, weighted=True):
+        """The current ``z`` (weighted or not)."""
+        pieces = [self._sigma_dev.x.array, self._r * self._gamma.x.array]
+        for part in self._coulomb:
+            pieces += part.multiplier_pieces()
+        pieces.append(p_bar)
+        z = np.concatenate(pieces)
+        return z * self._weights if weighted else z
+
+    def set(self, z, p_bar, weighted=True):
+        """Set the multipliers and ``p_bar`` (in place) from ``z``."""
+        if weighted:
+            z = z / self._weights
+        n = len(self._sigma_dev.x.array)
+        self._sigma_dev.x.array[:] = z[:n]
+        self._gamma.x.array[:] = z[n:2 * n] / self._r
+        offset = 2 * n
+        for part in self._coulomb:
+            offset = part.read_multipliers(z, offset)
+        p_bar[:] = z[offset:]
+
+    def remember_solved(self, p_bar):
+        """Keep the unweighted ``z`` of a finished solve (and the one before)."""
+        self.solved = [self.vector(p_bar, weighted=False)] + self.solved[:1]
+
+    def extrapolated(self):
+        """``2 z^{k-1} - z^{k-2}`` from the last two solves, or ``None`` before there are two."""
+        if len(self.solved) < 2:
+            return None
+        last, before = self.solved
+        return 2.0 * last - before

@@ -1,0 +1,124 @@
+r"""The linear algebra of step 1 (31)-(32): the operator, its factorisation and the back-substitutions.
+
+Without the material derivative (the mesh moves with the material) the
+step-1 operator
+
+.. math::
+
+    A = \begin{pmatrix} \rho/\Delta t\, M + r K_D + R_f & -B^T \\ -B & 0 \end{pmatrix}
+
+(inertia, the augmented viscous term ``r D(u):D(v)``, the friction
+augmentation ``r_f u_T v_T`` of the Coulomb parts, the pressure coupling)
+depends only on the mesh geometry, ``dt``, ``r``, ``r_f`` and the Dirichlet
+constraints.  It is assembled and factorised (MUMPS LU) once per change of
+these, and every ALG iteration is one back-substitution with a new
+right-hand side.
+
+Two matrices are kept: ``A`` with the Dirichlet rows and columns replaced
+by the identity (the one factorised) and, when there are Coulomb parts,
+``A0`` without them, whose residual ``A0 x - b`` at the constrained normal
+dofs is the reaction that gives the normal stress of (34).
+"""
+from __future__ import annotations
+
+import time
+
+from dolfinx.fem import petsc as fem_petsc
+from petsc4py import PETSc
+
+
+class Step1Operator:
+    """``A``, ``A0``, the MUMPS LU of ``A``, the step-1 vectors and the counts of the linear algebra.
+
+    Args:
+        bilinear_form: the compiled bilinear form of (31)-(32).
+        linear_form: a compiled linear form on the same space (for the vector layout).
+        constraints: :class:`~solver.alg.constraints.DirichletConstraints`,
+            read at each use (its parts may move).
+        with_reaction: keep ``A0`` for :meth:`reaction` (there are Coulomb parts).
+
+    Vectors: ``b_raw`` the unconstrained right-hand side (filled by the
+    caller before :meth:`solve`), ``b`` the constrained one, ``x`` the
+    solution, ``lifting`` ``-A g`` of the Dirichlet data ``g``.
+
+    Attributes:
+        linear_algebra: counts and total wall times (s) of the factorisations
+            and back-substitutions, for the cost floor (assignable).
+        factorisation_time: wall time (s) of the last assembly and factorisation.
+    """
+
+    def __init__(self, bilinear_form, linear_form, constraints, with_reaction):
+        self.form, self._constraints = bilinear_form, constraints
+        self.A = fem_petsc.create_matrix(bilinear_form)
+        self.A0 = fem_petsc.create_matrix(bilinear_form) if with_reaction else None
+        self.b = fem_petsc.create_vector(linear_form)
+        self.b_raw, self._reaction, self.x = self.b.duplicate(), self.b.duplicate(), self.b.duplicate()
+        self.lifting = self.b.duplicate()
+        self.ksp = PETSc.KSP().create(bilinear_form.mesh.comm)
+        self.ksp.setType("preonly")
+        self.ksp.getPC().setType("lu")
+        self.ksp.getPC().setFactorSolverType("mumps")
+        self.ksp.setErrorIfNotConverged(True)
+        self.linear_algebra = dict(factorisations=0, factorisation_seconds=0.0,
+                                   back_substitutions=0, back_substitution_seconds=0.0)
+        self.factorisation_time = None
+
+    def assemble_and_factorise(self):
+        """Assemble ``A`` (and ``A0``), factorise ``A``, and re-assemble the lifting (timed, counted)."""
+        t0 = time.perf_counter()
+        bcs = self._constraints.bcs
+        self.A.zeroEntries()
+        fem_petsc.assemble_matrix(self.A, self.form, bcs=bcs)
+        self.A.assemble()
+        if self.A0 is not None:
+            self.A0.zeroEntries()
+            fem_petsc.assemble_matrix(self.A0, self.form)
+            self.A0.assemble()
+        self.ksp.setOperators(self.A)
+        pc = self.ksp.getPC()
+        if not self._constraints.pressure_is_determined:
+            # pressure known up to a constant: let MUMPS detect the null pivot,
+            # then the caller fixes the constant by a zero mean
+            pc.setFactorSetUpSolverType()
+            pc.getFactorMatrix().setMumpsIcntl(24, 1)
+            pc.getFactorMatrix().setMumpsIcntl(25, 0)
+        self.ksp.setUp()
+        self.factorisation_time = time.perf_counter() - t0
+        self.linear_algebra["factorisations"] += 1
+        self.linear_algebra["factorisation_seconds"] += self.factorisation_time
+        self.assemble_lifting()
+
+    def assemble_lifting(self):
+        """``-A g`` of the Dirichlet data ``g`` (independent of the right-hand side, so once per operator)."""
+        with self.lifting.localForm() as loc:
+            loc.set(0.0)
+        fem_petsc.apply_lifting(self.lifting, [self.form], bcs=[self._constraints.bcs])
+        self.lifting.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+
+    def solve(self):
+        """``x`` from ``b_raw``: ``b = b_raw + lifting`` with the Dirichlet values set, then back-substitution."""
+        self.b.array[:] = self.b_raw.array + self.lifting.array
+        fem_petsc.set_bc(self.b, self._constraints.bcs)
+        return self.back_substitute()
+
+    def back_substitute(self):
+        """``x = A^{-1} b`` with the factorisation (timed, counted)."""
+        t0 = time.perf_counter()
+        self.ksp.solve(self.b, self.x)
+        self.linear_algebra["back_substitutions"] += 1
+        self.linear_algebra["back_substitution_seconds"] += time.perf_counter() - t0
+        return self.x
+
+    def reaction(self):
+        """The residual ``A0 x - b_raw`` of the unconstrained equations (nonzero at the constrained dofs)."""
+        self.A0.mult(self.x, self._reaction)
+        self._reaction.axpy(-1.0, self.b_raw)
+        return self._reaction.array
+
+    def destroy(self):
+        """Free the matrices, the vectors and the factorisation (the operator is unusable after)."""
+        for name in ("ksp", "A", "A0", "b", "b_raw", "_reaction", "x", "lifting"):
+            obj = getattr(self, name, None)
+            if obj is not None:
+                obj.destroy()
+            setattr(self, name, None)
