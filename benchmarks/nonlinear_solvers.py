@@ -65,7 +65,7 @@ def main(argv=None):
             simulation.step()
         p = simulation.problem
         p.update_geometry()
-        simulation._operator_stale = True
+        simulation.invalidate_operator()
         state = saved_state(p)
         settings = p.settings
         for tol in args.tol:

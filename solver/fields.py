@@ -86,6 +86,8 @@ RUN_EVENTS: Dict[str, Field] = {
                                  "crossing itself, however short the move)"),
     "fold_cut_area": Field("m2", "area added by the fold cuts (negative: material cut off), per unit width"),
     "touchdowns": Field("1", "remeshes of a moved domain whose free surface landed on the bed or the wall"),
+    "closed_notches": Field("1", "free-surface vertices on the bed or the wall left out of a remeshed boundary "
+                                 "(air notches under an overhang filled)"),
     "restarts": Field("1", "continuations from a checkpoint"),
 }
 

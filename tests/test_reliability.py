@@ -9,7 +9,9 @@ import time
 import numpy as np
 import pytest
 
+from solver.collapse import recovery
 from solver.collapse import simulation as collapse
+from solver.collapse.domain import MaterialDomain
 from solver.mesh import geometry
 from solver.mesh import generation, transfer
 from solver.mesh.tags import FREE_SURFACE
@@ -163,7 +165,7 @@ def run_with_failure(monkeypatch, before):
     monkeypatch.setattr(ViscoplasticProblem, "solve", lambda problem: solve(problem, sim))
     result = sim.run()
     # the relaxed normal stress is for the failed step only: the run goes on with the paper's scheme
-    assert sim.problem.settings.normal_stress_relaxation == 1.0 and sim._normal_stress_relaxation == 1.0
+    assert sim.problem.settings.normal_stress_relaxation == 1.0 and sim.recovery.normal_stress_relaxation == 1.0
     return result, discarded
 
 
@@ -206,8 +208,8 @@ def test_triangles_inverting_within_a_step_are_recovered_by_splitting_the_move(m
     assert result.metrics["split_moves"] >= 1
     assert abs(result.metrics["max_mass_deviation"]) < 2e-3
     assert np.all(np.isfinite(result.time_series["max_speed"]))
-    monkeypatch.setattr(collapse, "MAX_MOVE_SPLITS", 0)
-    monkeypatch.setattr(collapse, "MAX_FOLD_CUTS", 0)
+    monkeypatch.setattr(recovery, "MAX_MOVE_SPLITS", 0)
+    monkeypatch.setattr(recovery, "MAX_FOLD_CUTS", 0)
     with pytest.raises(SimulationError, match=r"step 44, t = 0\.1760 s: \d+ triangles invert within one move .* "
                                               r"after splitting the move 0 times and cutting 0 boundary folds"):
         CollapseSimulation(hard).run()
@@ -226,7 +228,7 @@ def test_a_boundary_fold_below_the_mesh_size_is_cut_and_the_run_goes_on():
     assert -1e-5 < result.metrics["fold_cut_area"] < 0
     assert abs(result.metrics["max_mass_deviation"]) < 2e-3
     assert result.time_series["time"][-1] == pytest.approx(0.22, abs=1e-12)
-    assert len(geometry.crossing_segments(sim.mesh.geometry.x[sim._boundary_motion.loop, :2])) == 0
+    assert len(geometry.crossing_segments(sim.mesh.geometry.x[sim.domain.boundary_loop, :2])) == 0
 
 
 @pytest.mark.verification
@@ -236,19 +238,19 @@ def test_a_free_surface_sliding_over_itself_is_cut_although_no_triangle_inverts(
     hard = Scenario(law="mu_i", bed="adherence", h_min=0.0132, h_max=0.04, dt=0.001, t_max=0.375,
                     bed_length=2.0, snapshot_times=[])
     calls = []
-    real = CollapseSimulation._cut_fold
+    real = MaterialDomain.fold_cut
 
-    def record(self, x_new, quality, crossings):
-        calls.append((self.k, float(quality.min()), len(crossings)))
-        return real(self, x_new, quality, crossings)
-    monkeypatch.setattr(CollapseSimulation, "_cut_fold", record)
+    def record(self, move, t):
+        calls.append((t, float(move.quality.min()), len(move.crossings)))
+        return real(self, move, t)
+    monkeypatch.setattr(MaterialDomain, "fold_cut", record)
     sim = CollapseSimulation(hard)
     result = sim.run()
     assert any(quality > 0 and crossed > 0 for _, quality, crossed in calls), calls
     assert result.metrics["fold_cuts"] == len(calls) >= 2
     assert abs(result.metrics["fold_cut_area"]) < 1e-6          # m^2, of 0.028 m^2
     assert result.time_series["time"][-1] == pytest.approx(0.375, abs=1e-12)
-    loop = sim._boundary_motion.loop
+    loop = sim.domain.boundary_loop
     assert len(geometry.crossing_segments(sim.mesh.geometry.x[loop, :2])) == 0
 
 
