@@ -34,17 +34,6 @@ VARIANTS = [("plain ALG2", dict(accelerator="none")),
             ("Anderson m=10", dict(accelerator="anderson", anderson_depth=10))]
 
 
-def saved_state(p):
-    """The iteration state of a problem: its multipliers (solver's own packing) and velocity."""
-    return p._multiplier_vector(weighted=False), p.u.x.array.copy()
-
-
-def restore(p, state):
-    multipliers, u = state
-    p._set_multiplier_vector(multipliers, weighted=False)
-    p.u.x.array[:] = u
-
-
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--law", default="constant", choices=["constant", "mu_i"])
@@ -61,17 +50,17 @@ def main(argv=None):
     rows = []
     for t in sorted(args.times):
         # (a problem just rebuilt by remeshing has not been solved yet: step on to one that has)
-        while simulation.t < t - 0.5 * scenario.dt or simulation.problem._p_relaxed is None:
+        while simulation.t < t - 0.5 * scenario.dt or not simulation.problem.has_iterated:
             simulation.step()
         p = simulation.problem
         p.update_geometry()
         simulation.invalidate_operator()
-        state = saved_state(p)
+        state = p.state()
         settings = p.settings
         for tol in args.tol:
             plain_u = None
             for label, changes in VARIANTS:
-                restore(p, state)
+                p.restore(state)
                 p.settings = dataclasses.replace(settings, **changes, tol=tol, min_iterations=1,
                                                  max_iterations=args.max_iterations, raise_on_failure=False)
                 t0 = time.perf_counter()
@@ -84,7 +73,7 @@ def main(argv=None):
                                  wall_time_s=wall, ms_per_iteration=1e3 * wall / result.iterations,
                                  difference_from_plain=float(np.abs(u - plain_u).max() / np.abs(plain_u).max())))
                 print(rows[-1], flush=True)
-        restore(p, state)
+        p.restore(state)
         p.settings = settings
     import pandas as pd
 

@@ -13,7 +13,7 @@ from solver.collapse import recovery
 from solver.collapse import simulation as collapse
 from solver.collapse.domain import MaterialDomain
 from solver.mesh import geometry
-from solver.mesh import generation, transfer
+from solver.mesh import generation
 from solver.mesh.tags import FREE_SURFACE
 from solver.io.archive import open_result, write_result
 from solver.collapse.simulation import CheckpointError, CollapseSimulation, SimulationError

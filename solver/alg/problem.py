@@ -349,12 +349,6 @@ class ViscoplasticProblem:
         return np.sqrt(change2) / (np.sqrt(norm2) + self.stress_scale * np.sqrt(length))
 
     # ---------------------------------------- kept for benchmarks/nonlinear_solvers.py
-    def _multiplier_vector(self, weighted=True):
-        return self.multipliers.vector(self._p_relaxed, weighted)
-
-    def _set_multiplier_vector(self, z, weighted=True):
-        self.multipliers.set(z, self._p_relaxed, weighted)
-
     # ------------------------------------------------------------------ state
     @property
     def has_iterated(self):

@@ -14,7 +14,7 @@ from dataclasses import dataclass, fields
 from typing import Optional
 
 from solver.alg.settings import AlgorithmSettings
-from solver.errors import ParameterError, require, require_non_negative, require_positive
+from solver.errors import ParameterError, require, require_positive
 from solver.physics.parameters import TABLE1
 from solver.physics.boundary import CoulombFriction, NoSlip
 from solver.physics.rheology import Rheology, RheologyParameters
