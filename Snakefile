@@ -22,7 +22,7 @@ include: "workflow/rules/postprocess.smk"
 include: "workflow/rules/figures.smk"
 include: "workflow/rules/verification.smk"
 include: "workflow/rules/benchmarks.smk"
-include: "workflow/rules/speed.smk"
+include: "workflow/rules/speed_vs_error.smk"
 include: "workflow/rules/hard_cases.smk"
 
 

@@ -1,7 +1,7 @@
 """The paper's claims, each with the runs it needs, how we measure it, and the tolerance of the verdict.
 
 Each :class:`Claim` quotes Ionescu et al. (2015), names its runs by physics
-(:func:`solver.study.matching`), computes our value from the archived NetCDF
+(:func:`study.selection.matching`), computes our value from the archived NetCDF
 files, and passes when that value is within the stated tolerance.  The
 tolerances are ours (the paper gives approximate numbers: "about", "almost
 the same"); they are written next to each verdict in the report.
@@ -13,10 +13,11 @@ from typing import Callable, Dict, Tuple
 
 import numpy as np
 
-from solver.physics import constitutive
 from solver.io.archive import scenario_of, snapshot_meshes
-from study.plots import vertical_profile
+from solver.physics import constitutive
 from solver.physics.parameters import TABLE1
+from study.markdown import percent
+from study.sampling import nearest_state, vertical_profile
 
 ETA1 = dict(law="constant", eta=1.0)
 #: A cell is in the flowing region when its strain rate exceeds this (1/s).
@@ -44,8 +45,7 @@ def metric(ds, name):
 def state(ds, t):
     """The stored state nearest ``t`` (the final one if the run ended before)."""
     snaps = snapshot_meshes(ds)
-    times = np.array([s["time"] for s in snaps])
-    return snaps[int(np.argmin(np.abs(times - t)))] if t < times[-1] else snaps[-1]
+    return snaps[nearest_state([s["time"] for s in snaps], t)]
 
 
 def series_at(ds, name, t):
@@ -85,20 +85,16 @@ def flowing_thickness(ds, times):
     return best
 
 
-def _pct(x):
-    return f"{100 * x:+.1f} %"
-
-
 def runout_ratio(d):
     value = relative(metric(d["other"], "runout"), metric(d["reference"], "runout"))
     return value, (f"r_f = {metric(d['other'], 'runout'):.4f} m against {metric(d['reference'], 'runout'):.4f} m: "
-                   f"{_pct(value)}")
+                   f"{percent(value)}")
 
 
 def deposit_difference(d):
     dr = relative(metric(d["other"], "runout"), metric(d["reference"], "runout"))
     dh = relative(metric(d["other"], "final_height"), metric(d["reference"], "final_height"))
-    return max(abs(dr), abs(dh)), f"r_f {_pct(dr)}, h_f {_pct(dh)}"
+    return max(abs(dr), abs(dh)), f"r_f {percent(dr)}, h_f {percent(dh)}"
 
 
 def front_lead(d, t):
@@ -121,7 +117,7 @@ def _speed_076(d):
 def _height_loss(d):
     s = scenario_of(d["run"])
     v = relative(metric(d["run"], "final_height"), s.h0)
-    return v, f"h_f = {metric(d['run'], 'final_height'):.4f} m: {_pct(v)} against h0 = {s.h0} m"
+    return v, f"h_f = {metric(d['run'], 'final_height'):.4f} m: {percent(v)} against h0 = {s.h0} m"
 
 
 def _viscosity_range(d):
@@ -137,7 +133,7 @@ def _flowing_fraction_within(d, name, lo, hi, t):
         return 0.0, f"no flowing cells at t = {snap['time']:.2f} s"
     inside = np.mean((values >= lo) & (values <= hi))
     finite = np.isfinite(values)
-    return inside, (f"{100 * inside:.0f} % of the flowing cells (||D|| > {FLOWING_STRAIN_RATE:g} 1/s) at "
+    return inside, (f"{percent(inside, 0, signed=False)} of the flowing cells (||D|| > {FLOWING_STRAIN_RATE:g} 1/s) at "
                     f"t = {snap['time']:.2f} s have {lo:g} <= {name} <= {hi:g}; 5-95 %: "
                     f"{np.percentile(values[finite], 5):.3g} to {np.percentile(values[finite], 95):.3g}")
 
@@ -203,7 +199,7 @@ def _gate_influence(d):
 def _adherence_height(d):
     v = relative(metric(d["other"], "final_height"), metric(d["reference"], "final_height"))
     return v, f"h_f = {metric(d['other'], 'final_height'):.4f} m against {metric(d['reference'], 'final_height'):.4f}" \
-              f" m: {_pct(v)}"
+              f" m: {percent(v)}"
 
 
 def _between(d):
@@ -239,7 +235,7 @@ def _deep_start(d):
 def _mass(d):
     worst = max(metric(ds, "max_mass_deviation") for ds in d.values())
     name = max(d, key=lambda k: metric(d[k], "max_mass_deviation"))
-    return worst, f"largest |A(t)/A(0) - 1| over {len(d)} runs: {100 * worst:.3f} % ({name})"
+    return worst, f"largest |A(t)/A(0) - 1| over {len(d)} runs: {percent(worst, 3, signed=False)} ({name})"
 
 
 def _estimate(_):
@@ -251,7 +247,7 @@ def _estimate(_):
 
 def _ratio_claim(key, section, statement, other, lo, hi, reference=None):
     return Claim(key, section, statement, {"reference": reference or {}, "other": other}, runout_ratio,
-                 lambda v: lo <= v <= hi, f"r_f ratio - 1 in [{_pct(lo)}, {_pct(hi)}]")
+                 lambda v: lo <= v <= hi, f"r_f ratio - 1 in [{percent(lo)}, {percent(hi)}]")
 
 
 CLAIMS = [

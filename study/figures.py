@@ -1,6 +1,6 @@
 """The figures of Ionescu et al. (2015), as a registry: which runs each needs and how it is drawn.
 
-A figure names its runs by physics (:func:`solver.study.matching`): "the
+A figure names its runs by physics (:func:`study.selection.matching`): "the
 paper's set-up with law = constant, eta = 1 and no gate", whatever the
 scenario is called in the config and whatever its mesh or time step.  A
 figure whose runs are not in the config is not drawn, and the report says so.
@@ -24,7 +24,7 @@ class PaperFigure:
     topic: str
     kind: str                               # setup | fields | compare | profiles | layers
     caption: str
-    roles: Dict[str, dict]                  # role -> physics values (solver.study.matching)
+    roles: Dict[str, dict]                  # role -> physics values (study.selection.matching)
     times: Tuple[Optional[float], ...] = ()
     fields: Tuple[str, ...] = ()
     xs: Tuple[float, ...] = ()

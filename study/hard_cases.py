@@ -23,10 +23,14 @@ from typing import Dict, List
 
 import numpy as np
 
-from solver.io.archive import scenario_of
-from solver.errors import ParameterError
-from study.report import cell
 from solver.collapse.config import scenario_from_entries
+from solver.errors import ParameterError
+from solver.fields import RUN_EVENTS
+from solver.io.archive import scenario_of
+from study.markdown import cell, header, percent, row as table_row
+from study.remedies import AMOUNTS, REMEDIES, label, remedy_counts, remedy_texts
+from study.sampling import final_surface
+from study.summaries import figure_link
 
 #: The largest relative area deviation of a run allowed (the paper's "< 0.8 %").
 MASS_TOLERANCE = 0.008
@@ -87,7 +91,7 @@ def non_finite(ds):
 
     The inertial number I = 2 ||D|| k / sqrt(p), eq. (10), is infinite by
     definition where p <= 0 and the material deforms (the free surface):
-    :func:`solver.constitutive.inertial_number` returns +inf there, so only
+    :func:`solver.physics.constitutive.inertial_number` returns +inf there, so only
     a NaN counts for it.  Every field the solver computes with (velocity,
     pressure, viscosity, yield limit, stresses) must be finite.
     """
@@ -115,9 +119,9 @@ def run_row(case, level, ds):
                max_mass_deviation=float(ds["max_mass_deviation"]), mass_drift=float(ds["mass_drift"]),
                energy_excess=excess, max_speed_end=float(ds["max_speed"].values[-1]),
                steps=int(ds["steps"]), wall_time=float(ds["wall_time"]), non_finite=" ".join(bad))
-    for name in ("relaxed_retries", "time_step_cuts", "split_moves", "fold_cuts", "touchdowns"):
-        row[name] = int(ds[name]) if name in ds else 0
-    row["fold_cut_area"] = float(ds["fold_cut_area"]) / float(ds["initial_area"]) if "fold_cut_area" in ds else 0.0
+    row.update(remedy_counts(ds))
+    for amount in AMOUNTS.values():    # areas, as a fraction of the initial area
+        row[amount] = float(ds[amount]) / float(ds["initial_area"]) if amount in ds else 0.0
     row["completed"] = not failed
     row["finite"] = not bad
     row["mass"] = abs(row["max_mass_deviation"]) < MASS_TOLERANCE
@@ -143,12 +147,7 @@ def summary_table(datasets, levels) -> List[Dict]:
 
 def figure(rows, datasets, path, dpi=150):
     """Final deposits h(x) of every case (base dashed, refined solid), with its checks in the panel title."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from study.plots import save
+    from study.plots import plt, save      # matplotlib with the Agg backend
 
     cases = list(dict.fromkeys(row["case"] for row in rows))
     columns = 3
@@ -159,7 +158,7 @@ def figure(rows, datasets, path, dpi=150):
         x_max = 0.0
         for row in case_rows:
             ds = datasets[row["run"]]
-            x, h = ds["x"].values, ds["surface_height"].values[-1]
+            x, h = final_surface(ds)
             style = dict(color="C3" if not row["passed"] else "C0", lw=1.4, ls="-" if row["level"] else "--")
             ax.plot(x, h, label=f"h_min {1e3 * row['h_min']:g} mm" + ("" if row["completed"] else " (failed)"),
                     **style)
@@ -185,8 +184,11 @@ def figure(rows, datasets, path, dpi=150):
     save(fig, path, dpi)
 
 
-def _pct(value, digits=2):
-    return "n/a" if value is None or not np.isfinite(value) else f"{100 * value:+.{digits}f} %"
+#: Long names and units of the table's remedy columns (the NetCDF table), from solver.fields.RUN_EVENTS.
+COLUMN_ATTRS = {**{name: dict(long_name=RUN_EVENTS[name].long_name, units=RUN_EVENTS[name].units)
+                   for name in REMEDIES},
+                **{amount: dict(long_name=RUN_EVENTS[amount].long_name + ", relative to the initial area", units="1")
+                   for amount in AMOUNTS.values()}}
 
 
 def report_section(rows, figure_path=None):
@@ -194,33 +196,39 @@ def report_section(rows, figure_path=None):
     passed = sum(row["passed"] for row in rows)
     flagged = [row for row in rows if np.isfinite(row["runout_change"])
                and abs(row["runout_change"]) > REFINEMENT_TOLERANCE]
+    remedies = "; ".join(f"{label(name)}: {RUN_EVENTS[name].long_name}" + (
+        ", with the area it changed in brackets (in % of the initial area)" if name in AMOUNTS else "") for name in REMEDIES)
     lines = ["## Hard cases (numerical stability)", "",
              "Every run must satisfy: " + "; ".join(CHECKS.values()) + ". The change under refinement is r_f (and "
              f"h_f) of the base mesh against the refined mesh, flagged above {100 * REFINEMENT_TOLERANCE:g} %. "
              "Energy excess: max(0, max_t (E_k - released E_p)) / max released E_p. "
-             "Remedies (solver/collapse.py): after a failed solve, a retry on a fresh mesh with the Coulomb normal "
-             "stress relaxed, then time-step cuts; after inverted triangles or a self-crossing free surface, split "
-             "mesh moves, then fold cuts where the free surface folds onto itself below the mesh size (area change "
-             "in % of the initial area).", "",
+             f"Remedies applied (solver/collapse/simulation.py), counted per run: {remedies}.", "",
              f"**{passed} of {len(rows)} runs pass every check; {len(flagged)} cases change by more than "
              f"{100 * REFINEMENT_TOLERANCE:g} % in r_f under refinement.**", ""]
     if figure_path:
         lines += [f"![hard cases]({figure_path})", ""]
-    lines += ["| case | run | mesh h_min (mm) | dt (ms) | stop | r_f (m) | r_f change | h_f (m) | h_f change "
-              "| max mass dev. | energy excess | relaxed retries / dt cuts / splits / folds (area) | wall (s) "
-              "| checks |",
-              "|" + "---|" * 14]
+    lines += header("case", "run", "mesh h_min (mm)", "dt (ms)", "stop", "r_f (m)", "r_f change", "h_f (m)",
+                    "h_f change", "max mass dev.", "energy excess", " / ".join(
+                        label(name) + (" (area)" if name in AMOUNTS else "") for name in REMEDIES),
+                    "wall (s)", "checks")
     for r in rows:
         failed_checks = [name for name in CHECKS if not r[name]]
         verdict = "PASS" if not failed_checks else "FAIL: " + ", ".join(failed_checks)
         if r["non_finite"]:
             verdict += f" ({cell(r['non_finite'])})"
-        lines.append(
-            f"| {r['case']} | `{r['run']}` | {1e3 * r['h_min']:g} | {1e3 * r['dt']:g} | "
-            f"{cell(r['stop_reason'].split(' (')[0])} | {r['runout']:.4f} | {_pct(r['runout_change'], 1)} | "
-            f"{r['final_height']:.4f} | {_pct(r['final_height_change'], 1)} | {_pct(r['max_mass_deviation'], 3)} | "
-            f"{_pct(max(r['energy_excess'], 0.0), 2)} | {r['relaxed_retries']} / {r['time_step_cuts']} / "
-            f"{r['split_moves']} / {r['fold_cuts']}"
-            f"{' (' + _pct(r['fold_cut_area'], 3) + ')' if r['fold_cuts'] else ''} | "
-            f"{r['wall_time']:.0f} | {verdict} |")
+        lines.append(table_row(
+            r["case"], f"`{r['run']}`", f"{1e3 * r['h_min']:g}", f"{1e3 * r['dt']:g}",
+            cell(r["stop_reason"].split(" (")[0]), f"{r['runout']:.4f}", percent(r["runout_change"], 1),
+            f"{r['final_height']:.4f}", percent(r["final_height_change"], 1), percent(r["max_mass_deviation"], 3),
+            percent(max(r["energy_excess"], 0.0), 2),
+            " / ".join(remedy_texts(r, r, lambda fraction: percent(fraction, 3))), f"{r['wall_time']:.0f}", verdict))
     return "\n".join(lines) + "\n"
+
+
+def summarise(args, section, levels, datasets):
+    """The summary of the hard cases (:func:`study.summaries.summary_main`): the table, the figure at
+    ``args.figure``, the report section, the table's title and its column attributes."""
+    rows = summary_table(datasets, levels)
+    figure(rows, datasets, args.figure, args.dpi)
+    return (rows, report_section(rows, figure_link(args)), "Hard cases of the collapse solver (study/hard_cases.py)",
+            COLUMN_ATTRS)

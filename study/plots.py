@@ -1,4 +1,4 @@
-"""Figures from archived results (NetCDF, :mod:`solver.archive`); matplotlib with the Agg backend.
+"""Figures from archived results (NetCDF, :mod:`solver.io.archive`); matplotlib with the Agg backend.
 
 Labels and units come from :mod:`solver.fields`, so a figure says what the
 file says.  Lengths are in metres from the upper wall (x along the bed, y
@@ -17,11 +17,13 @@ import numpy as np  # noqa: E402
 from matplotlib.collections import LineCollection  # noqa: E402
 from matplotlib.colors import LogNorm, Normalize, TwoSlopeNorm  # noqa: E402
 from matplotlib.patches import Polygon  # noqa: E402
-from matplotlib.tri import LinearTriInterpolator, Triangulation  # noqa: E402
+from matplotlib.tri import Triangulation  # noqa: E402
 
-from solver.io.archive import scenario_of, snapshot_meshes  # noqa: E402
-from solver.fields import BED_X, CELL_FIELDS, NODE_FIELDS, SURFACE_HEIGHT  # noqa: E402
 from solver.atomic import atomic_output  # noqa: E402
+from solver.fields import BED_X, CELL_FIELDS, NODE_FIELDS, SURFACE_HEIGHT  # noqa: E402
+from solver.io.archive import scenario_of, snapshot_meshes  # noqa: E402
+from study.sampling import final_surface, nearest_state, vertical_profile  # noqa: E402
+from study.selection import scenario_label  # noqa: E402
 
 #: How each field is coloured: colour map and scale ("linear", "log", "diverging").
 STYLE = {
@@ -35,15 +37,6 @@ SYMBOL = {"speed": "|u|", "velocity_x": "u_x", "velocity_y": "u_y", "pressure": 
           "strain_rate_norm": "||D||", "inertial_number": "I", "friction_coefficient": "mu(I)",
           "yield_function": "F = ||sigma'|| - kappa", "stress_norm": "||sigma'||", "yield_limit": "kappa",
           "material_x": "initial x", "material_y": "initial y"}
-
-
-def scenario_label(scenario):
-    """Short description of a run: rheology, gate, bed condition, frictions."""
-    law = "mu(I)" if scenario.law == "mu_i" else f"eta = {scenario.eta:g} Pa s"
-    parts = [law, "gate" if scenario.gate else "no gate"]
-    parts.append("adherence" if scenario.bed == "adherence" else f"mu_b = {scenario.mu_b:g}")
-    parts.append(f"mu_w = {scenario.mu_w:g}")
-    return ", ".join(parts)
 
 
 def save(fig, path, dpi):
@@ -69,12 +62,9 @@ def at_times(ds, times):
     end = stored[-1]
     out, used = [], set()
     for t in times:
-        if t is None or t >= end - 1e-9:
-            k = len(snaps) - 1
-            label = f"t = {end:.2f} s (end of run)" if t is None or abs(t - end) > 1e-3 else f"t = {end:.2f} s"
-        else:
-            k = int(np.argmin(np.abs(stored - t)))
-            label = f"t = {stored[k]:.2f} s"
+        k = nearest_state(stored, t)
+        past_end = t is None or (t >= end - 1e-9 and abs(t - end) > 1e-3)
+        label = f"t = {stored[k]:.2f} s" + (" (end of run)" if past_end else "")
         if k not in used:      # a run at rest before a requested time shows its final state once
             used.add(k)
             out.append((snaps[k], label))
@@ -202,15 +192,6 @@ def comparison_figure(reference, other, times, title, path, zoom=True, dpi=150):
     save(fig, path, dpi)
 
 
-def vertical_profile(snap, name, x, samples=60):
-    """A P1 node field along the vertical line at ``x`` through the mass: (y, values), NaN outside."""
-    tri = _triangulation(snap)
-    top = snap["y"].max()
-    y = np.linspace(0.0, top, samples)
-    values = LinearTriInterpolator(tri, snap["node"][name])(np.full_like(y, x), y)
-    return y, np.ma.filled(values, np.nan)
-
-
 def profiles_figure(ds, name, xs, times, title, path, dpi=150):
     """Rows: times.  The field in colour, and its vertical profiles at ``xs`` drawn as offsets from x."""
     scenario = scenario_of(ds)
@@ -312,8 +293,7 @@ def deposits_figure(datasets, path, dpi=150):
         x_end = 0.0
         for ds in sorted(by_slope[theta], key=lambda d: d.attrs["scenario_name"]):
             s = scenario_of(ds)
-            h = ds["surface_height"].values[-1]
-            x = ds["x"].values
+            x, h = final_surface(ds)
             t_end = float(ds["snapshot_time"].values[-1])
             state = "at rest" if ds.attrs.get("stop_reason", "").startswith("at rest") else "still flowing"
             ax.plot(x, h, lw=1.4, label=f"{s.name} ({scenario_label(s)}): r_f = {float(ds['runout']):.3f} m, "

@@ -10,12 +10,12 @@ from __future__ import annotations
 import datetime
 import os
 
+from solver.atomic import write_text
 from solver.io.archive import code_version, scenario_of
 from study.claims import CLAIMS, MASS_CLAIM, evaluate
 from study.figures import FIGURES
-from study.plots import scenario_label
-from study.selection import family, matching
-from solver.atomic import write_text
+from study.markdown import cell, header, percent, row
+from study.selection import family, matching, scenario_label
 
 #: (title, physics of the reference run, keys that vary within the family)
 FAMILIES = [
@@ -30,25 +30,20 @@ FAMILIES = [
 ]
 
 
-def cell(text):
-    """Markdown table cell: pipes in the text (|u|, ||D||) escaped."""
-    return str(text).replace("|", "\\|")
-
-
 def _metrics_table(datasets, names, reference=None):
-    head = "| scenario | settings | r_f (m) | h_f (m) | t_f (s) | end (s) | mass drift | steps | ALG its | wall (s) |"
-    rows = [head, "|" + "---|" * 10]
+    lines = header("scenario", "settings", "r_f (m)", "h_f (m)", "t_f (s)", "end (s)", "mass drift", "steps",
+                   "ALG its", "wall (s)")
     ref = datasets[reference] if reference else None
     for name in names:
         ds = datasets[name]
         s = scenario_of(ds)
         r = float(ds["runout"])
-        vs = f" ({100 * (r / float(ref['runout']) - 1):+.1f} %)" if ref is not None and name != reference else ""
-        rows.append(f"| {name} | {scenario_label(s)}, theta {s.theta:g}, h_min {s.h_min:g}, dt {s.dt:g} | "
-                    f"{r:.4f}{vs} | {float(ds['final_height']):.4f} | {float(ds['front_stop_time']):.3f} | "
-                    f"{float(ds['end_time']):.3f} | {100 * float(ds['mass_drift']):+.3f} % | {int(ds['steps'])} | "
-                    f"{int(ds['total_iterations'])} | {float(ds['wall_time']):.0f} |")
-    return rows
+        vs = f" ({percent(r / float(ref['runout']) - 1)})" if ref is not None and name != reference else ""
+        lines.append(row(name, f"{scenario_label(s)}, theta {s.theta:g}, h_min {s.h_min:g}, dt {s.dt:g}",
+                         f"{r:.4f}{vs}", f"{float(ds['final_height']):.4f}", f"{float(ds['front_stop_time']):.3f}",
+                         f"{float(ds['end_time']):.3f}", percent(float(ds["mass_drift"]), 3), int(ds["steps"]),
+                         int(ds["total_iterations"]), f"{float(ds['wall_time']):.0f}"))
+    return lines
 
 
 def claim_rows(datasets):
@@ -75,7 +70,7 @@ def build_report(datasets, figure_dir, report_path, config_name="config", extra_
     """Write the report (Markdown) with the figures of ``figure_dir`` embedded.
 
     ``extra_sections``: Markdown texts appended before the figures (e.g. the
-    speed-against-error section of :func:`solver.speed.report_section`).
+    speed-against-error section of :func:`study.speed_vs_error.report_section`).
     """
     rows = claim_rows(datasets)
     counts = {v: sum(1 for _, verdict, _ in rows if verdict == v) for v in ("pass", "fail", "not run")}
@@ -83,7 +78,7 @@ def build_report(datasets, figure_dir, report_path, config_name="config", extra_
     lines = [
         "# Reproduction report: Ionescu, Mangeney, Bouchut & Roche (2015)",
         "",
-        f"Generated {when} by `solver.report` from {len(datasets)} archived runs of `{config_name}` "
+        f"Generated {when} by `study.report` from {len(datasets)} archived runs of `{config_name}` "
         f"(code {code_version()}). Every number below is computed from `results/<scenario>/collapse.nc`; "
         "the tolerances are ours, since the paper's numbers are approximate (\"about\", \"almost the same\").",
         "",
@@ -92,13 +87,11 @@ def build_report(datasets, figure_dir, report_path, config_name="config", extra_
         "",
         "## Claims",
         "",
-        "| # | section | the paper says | this run gives | pass if | verdict |",
-        "|---|---|---|---|---|---|",
+        *header("#", "section", "the paper says", "this run gives", "pass if", "verdict"),
     ]
     for i, (claim, verdict, text) in enumerate(rows, 1):
         mark = {"pass": "PASS", "fail": "**FAIL**", "not run": "not run"}[verdict]
-        lines.append(f"| {i} | {claim.section} | {cell(claim.statement)} | {cell(text)} | {cell(claim.tolerance)} | "
-                     f"{mark} |")
+        lines.append(row(i, claim.section, cell(claim.statement), cell(text), cell(claim.tolerance), mark))
     lines += ["", "## Metrics of every run", ""]
     lines += _metrics_table(datasets, sorted(datasets))
     scenarios = {name: scenario_of(ds) for name, ds in datasets.items()}
@@ -115,18 +108,15 @@ def build_report(datasets, figure_dir, report_path, config_name="config", extra_
         lines += [f"### {title}", ""] + _metrics_table(datasets, ordered, reference=first) + [""]
     for section in extra_sections:
         lines += [section, ""]
+    here = os.path.dirname(os.path.abspath(report_path))
     lines += ["## Figures", ""]
     for figure in FIGURES:
         png = os.path.join(figure_dir, f"{figure.name}.png")
-        if os.path.exists(png):
-            rel = os.path.relpath(png, os.path.dirname(os.path.abspath(report_path)))
-            lines += [f"### Figure {figure.number}: {figure.caption}", "", f"![Figure {figure.number}]({rel})", ""]
-        else:
-            lines += [f"### Figure {figure.number}: {figure.caption}", "",
-                      "Not drawn: a run it needs is not in the config.", ""]
+        lines += [f"### Figure {figure.number}: {figure.caption}", "",
+                  f"![Figure {figure.number}]({os.path.relpath(png, here)})" if os.path.exists(png) else
+                  "Not drawn: a run it needs is not in the config.", ""]
     deposits = os.path.join(figure_dir, "deposits.png")
     if os.path.exists(deposits):
-        rel = os.path.relpath(deposits, os.path.dirname(os.path.abspath(report_path)))
-        lines += ["### Deposits of every run", "", f"![deposits]({rel})", ""]
+        lines += ["### Deposits of every run", "", f"![deposits]({os.path.relpath(deposits, here)})", ""]
     write_text(report_path, "\n".join(lines) + "\n")
     return counts

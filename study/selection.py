@@ -1,4 +1,5 @@
-"""Runs selected by their physics, not by their names: the figures, claims and tables follow the config."""
+"""Runs selected by their physics, not by their names: the figures, claims and tables follow the config;
+the words that describe a run's physics."""
 from __future__ import annotations
 
 from solver.collapse.scenario import Scenario
@@ -39,3 +40,12 @@ def family(scenarios, vary, **wanted):
             "law" in vary and k in RHEOLOGY_KEYS["constant"] + RHEOLOGY_KEYS["mu_i"])}
     reference = fixed(Scenario(**wanted))
     return [scenario for scenario in scenarios.values() if fixed(scenario) == reference]
+
+
+def scenario_label(scenario):
+    """Short description of a run: rheology, gate, bed condition, frictions."""
+    law = "mu(I)" if scenario.law == "mu_i" else f"eta = {scenario.eta:g} Pa s"
+    parts = [law, "gate" if scenario.gate else "no gate"]
+    parts.append("adherence" if scenario.bed == "adherence" else f"mu_b = {scenario.mu_b:g}")
+    parts.append(f"mu_w = {scenario.mu_w:g}")
+    return ", ".join(parts)

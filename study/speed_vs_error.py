@@ -20,10 +20,12 @@ from typing import Dict, List
 
 import numpy as np
 
-from solver.io.archive import scenario_of
-from study.report import cell
-from solver.errors import ParameterError
 from solver.collapse.config import scenario_from_entries
+from solver.errors import ParameterError
+from solver.io.archive import scenario_of
+from study.markdown import cell, header, percent, row as table_row
+from study.sampling import final_surface
+from study.summaries import figure_link
 
 #: The error measures of one run against its case's reference: name -> (column, long name, units)
 ERRORS = {
@@ -38,7 +40,7 @@ def _label(value, unit_scale, unit):
     return f"{value * unit_scale:g}".replace(".", "p") + unit
 
 
-#: Settings named in a run's name when they differ from the :class:`~solver.scenario.Scenario` defaults
+#: Settings named in a run's name when they differ from the :class:`~solver.collapse.scenario.Scenario` defaults
 #: (mesh size, time step and minimum iterations are always named).
 NAMED_SETTINGS = {"tol": "tol", "max_iterations": "max", "r": "r", "pressure_relaxation": "omega",
                   "accelerator": "", "anderson_depth": "depth", "warm_start": "", "remesh_every": "remesh",
@@ -81,7 +83,7 @@ def sweep_runs(section, source="config: speed_vs_error"):
                 if name in runs and runs[name] != scenario:
                     raise ParameterError(f"{source}: sweeps: {sweep}[{index}]", level,
                                          f"gives run '{name}' with settings different from another run of that "
-                                         "name: a setting that is swept must be in solver.speed.NAMED_SETTINGS")
+                                         "name: a setting that is swept must be in study.speed_vs_error.NAMED_SETTINGS")
                 runs[name] = scenario
                 membership.setdefault(name, []).append((case, sweep, index))
     return runs, membership
@@ -113,17 +115,13 @@ def richardson(values, ratio):
     return order, extrapolated, abs(extrapolated - f3)
 
 
-def _final_profile(ds):
-    return ds["x"].values, ds["surface_height"].values[-1]
-
-
-def speed_table(datasets, section, membership) -> List[Dict]:
+def error_table(datasets, section, membership) -> List[Dict]:
     """One row per (run, sweep membership) with its cost and its errors against the case's reference."""
     references = reference_runs(section, membership)
     rows = []
     for case, levels in references.items():
         ref = datasets[levels[-1]]
-        x, h_ref = _final_profile(ref)
+        x, h_ref = final_surface(ref)
         area = float(np.trapz(h_ref, x))
         for name, ds in datasets.items():
             for role_case, sweep, index in membership[name]:
@@ -145,7 +143,7 @@ def speed_table(datasets, section, membership) -> List[Dict]:
                     reference_value = float(ref[metric])
                     row[column] = (float("nan") if row["failed"] else
                                    abs(row[metric] - reference_value) / abs(reference_value))
-                x_run, h_run = _final_profile(ds)
+                x_run, h_run = final_surface(ds)
                 h_run = np.interp(x, x_run, h_run)
                 row["profile_error"] = (float("nan") if row["failed"] else
                                         float(np.trapz(np.abs(h_run - h_ref), x)) / area)
@@ -188,12 +186,7 @@ def cheapest_within(rows, tolerance=0.01, error="runout_error"):
 
 def figure(rows, estimates, path, dpi=150):
     """Error against wall time, log-log: one curve per sweep, one row of panels per case, Pareto front in black."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from study.plots import save
+    from study.plots import plt, save      # matplotlib with the Agg backend
 
     cases = sorted({row["case"] for row in rows})
     measures = [("runout_error", "runout error |r_f - r_ref| / r_ref"),
@@ -239,8 +232,9 @@ def figure(rows, estimates, path, dpi=150):
     save(fig, path, dpi)
 
 
-def _pct(value):
-    return "n/a" if value is None or not np.isfinite(value) else f"{100 * value:.2f} %"
+def _error(value):
+    """An error (a magnitude) in per cent, two decimals."""
+    return percent(value, 2, signed=False)
 
 
 def report_section(rows, estimates, figure_path=None):
@@ -257,16 +251,16 @@ def report_section(rows, estimates, figure_path=None):
         lines.append(f"### {case}")
         lines.append("")
         if case in estimates:
-            parts = [f"{metric} {_pct(err)} (observed order {order:.2f})" if np.isfinite(order) else
-                     f"{metric} {_pct(err)} (no monotone convergence: last difference)"
+            parts = [f"{metric} {_error(err)} (observed order {order:.2f})" if np.isfinite(order) else
+                     f"{metric} {_error(err)} (no monotone convergence: last difference)"
                      for metric, (order, _, err) in estimates[case].items()]
             lines.append(f"Reference `{ref['run']}`: r_f = {ref['runout']:.4f} m, wall {ref['wall_time']:.0f} s; "
                          "its estimated error: " + ", ".join(parts) + ".")
         best = cheapest_within(case_rows)
         lines.append("")
         lines.append("Least costly run with the runout within 1 % of the reference (other than the reference): " + (
-            f"`{best['run']}` ({best['wall_time']:.3g} s, runout error {_pct(best['runout_error'])}, "
-            f"deposit error {_pct(best['profile_error'])})." if best else "none."))
+            f"`{best['run']}` ({best['wall_time']:.3g} s, runout error {_error(best['runout_error'])}, "
+            f"deposit error {_error(best['profile_error'])})." if best else "none."))
         paper = [r for r in case_rows if math.isclose(r["h_min"], 0.0033) and math.isclose(r["h_max"], 0.01)
                  and math.isclose(r["dt"], 1e-3) and r["accelerator"] == "none" and r["min_iterations"] == 60]
         if paper:
@@ -274,17 +268,27 @@ def report_section(rows, estimates, figure_path=None):
             lines.append(f"The paper's settings (h 3.3 mm-1 cm, dt 1 ms; 60 ALG iterations per step): "
                          f"{p['wall_time']:.0f} s, {p['steps']} steps, {p['iterations_per_step']:.0f} iterations "
                          f"per step, wall / (steps x (factorisation + solve)) = {p['cost_floor_ratio']:.1f}.")
-        lines += ["", "| sweep | run | wall (s) | steps | its/step | floor ratio | r_f (m) | r_f error | h_f error "
-                      "| t_f error | deposit error | stop |", "|" + "---|" * 12]
+        lines += [""] + header("sweep", "run", "wall (s)", "steps", "its/step", "floor ratio", "r_f (m)", "r_f error",
+                               "h_f error", "t_f error", "deposit error", "stop")
         for r in sorted(case_rows, key=lambda r: (r["sweep"], r["level"])):
+            cost = [r["sweep"], f"`{r['run']}`", f"{r['wall_time']:.0f}" if r["failed"] else f"{r['wall_time']:.3g}",
+                    r["steps"], f"{r['iterations_per_step']:.1f}", f"{r['cost_floor_ratio']:.1f}"]
             if r["failed"]:
-                lines.append(f"| {r['sweep']} | `{r['run']}` | {r['wall_time']:.0f} | {r['steps']} | "
-                             f"{r['iterations_per_step']:.1f} | {r['cost_floor_ratio']:.1f} | - | - | - | - | - | "
-                             f"{cell(r['stop_reason'])} |")
+                lines.append(table_row(*cost, *["-"] * 5, cell(r["stop_reason"])))
                 continue
-            lines.append(f"| {r['sweep']} | `{r['run']}` | {r['wall_time']:.3g} | {r['steps']} | "
-                         f"{r['iterations_per_step']:.1f} | {r['cost_floor_ratio']:.1f} | {r['runout']:.4f} | "
-                         f"{_pct(r['runout_error'])} | {_pct(r['final_height_error'])} | {_pct(r['stop_time_error'])} | "
-                         f"{_pct(r['profile_error'])} | {r['stop_reason'].split(' (')[0]} |")
+            lines.append(table_row(*cost, f"{r['runout']:.4f}", _error(r["runout_error"]),
+                                   _error(r["final_height_error"]), _error(r["stop_time_error"]),
+                                   _error(r["profile_error"]), cell(r["stop_reason"].split(" (")[0])))
         lines.append("")
     return "\n".join(lines) + "\n"
+
+
+def summarise(args, section, membership, datasets):
+    """The summary of the sweep (:func:`study.summaries.summary_main`): the table, the figure at ``args.figure``,
+    the report section, the table's title and its column attributes."""
+    rows = error_table(datasets, section, membership)
+    estimates = reference_estimates(datasets, section, membership)
+    figure(rows, estimates, args.figure, args.dpi)
+    attrs = {column: dict(long_name=long_name, units=units) for column, long_name, units in ERRORS.values()}
+    return (rows, report_section(rows, estimates, figure_link(args)),
+            "Speed against error of the collapse solver (study/speed_vs_error.py)", attrs)

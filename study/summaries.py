@@ -1,8 +1,10 @@
-"""What the summary scripts of a config section share (speed against error, hard cases).
+"""What the summary scripts share: tables written as CSV and NetCDF; the sections of the config (speed against
+error, hard cases); the metrics table of every scenario.
 
-Each reads the section (from a config file or as JSON from Snakemake), the
-archived runs it names, and writes a table (CSV and NetCDF), a figure and a
-Markdown section of the reproduction report, each atomically.
+A section's script reads the section (from a config file or as JSON from
+Snakemake), the archived runs it names, and writes a table (CSV and
+NetCDF), a figure and a Markdown section of the reproduction report, each
+atomically.
 """
 from __future__ import annotations
 
@@ -11,9 +13,31 @@ import os
 
 import yaml
 
-from solver.io.archive import open_results, rows_dataset, write_atomic
 from solver.atomic import atomic_output, write_text
 from solver.errors import ParameterError
+from solver.fields import METRICS
+from solver.io.archive import metrics_dataset, metrics_row, open_results, rows_dataset, write_atomic
+
+
+def write_table(rows, csv, nc, dataset, float_format=None):
+    """``rows`` (a list of dicts) as CSV at ``csv`` and ``dataset`` (their CF dataset) as NetCDF at ``nc``,
+    each atomically; returns the table (a pandas DataFrame)."""
+    import pandas as pd
+
+    table = pd.DataFrame(rows)
+    with atomic_output(csv) as partial:
+        table.to_csv(partial, index=False, float_format=float_format)
+    write_atomic(dataset, nc)
+    return table
+
+
+def metrics_table(paths, csv, nc):
+    """The metrics of every result file (recomputed from its time series and checked against the stored
+    values) as CSV and NetCDF; returns the table as text, with units.  Raises ``ArchiveError``."""
+    rows = [metrics_row(path) for path in paths]
+    table = write_table(rows, csv, nc, metrics_dataset(rows), float_format="%.6g")
+    units = {name: f"{name} [{field.units}]" for name, field in METRICS.items()}
+    return table.rename(columns=units).to_string(index=False)
 
 
 def add_summary_arguments(parser, section):
@@ -55,11 +79,7 @@ def summary_inputs(args, section_name, reader):
 
 def write_summary(args, rows, title, text, column_attrs=None):
     """The table as CSV and NetCDF, and the report section ``text``."""
-    import pandas as pd
-
-    with atomic_output(args.csv) as partial:
-        pd.DataFrame(rows).to_csv(partial, index=False)
-    write_atomic(rows_dataset(rows, title, column_attrs), args.nc)
+    write_table(rows, args.csv, args.nc, rows_dataset(rows, title, column_attrs))
     write_text(args.section, text)
 
 

@@ -1,7 +1,7 @@
 # Figures and the report, drawn from the archived NetCDF results only
-# (restyling never reruns a simulation). The figures and their runs: solver/paper.py.
+# (restyling never reruns a simulation). The figures and their runs: study/figures.py.
 rule paper_figure:
-    """One figure of the paper (solver/paper.py) with our results."""
+    """One figure of the paper (study/figures.py) with our results."""
     input:
         unpack(figure_runs),
     output:

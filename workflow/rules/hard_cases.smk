@@ -1,4 +1,4 @@
-# Numerical stability on hard cases (solver/hard_cases.py): each case of config["hard_cases"]
+# Numerical stability on hard cases (study/hard_cases.py): each case of config["hard_cases"]
 # on the base mesh and on the refined one, then the checks, the figure and the report section.
 
 

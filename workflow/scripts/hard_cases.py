@@ -4,7 +4,7 @@
         --nc results/hard_cases/table.nc --figure paper_figures/hard_cases.png \
         --section results/hard_cases/section.md results/hard_cases/*/collapse.nc
 
-The cases are read from the config's ``hard_cases`` section (solver/hard_cases.py);
+The cases are read from the config's ``hard_cases`` section (study/hard_cases.py);
 every run of it must be given.  Failed runs (archived with stop_reason
 "failed: ...") are results: they appear in the table as failing a check.
 """
@@ -15,18 +15,12 @@ from solver import runtime  # first: thread variables, netCDF4 before dolfinx, l
 runtime.configure()
 
 from study import hard_cases  # noqa: E402
-from study.summaries import figure_link, summary_main  # noqa: E402
-
-
-def summarise(args, section, levels, datasets):
-    rows = hard_cases.summary_table(datasets, levels)
-    hard_cases.figure(rows, datasets, args.figure, args.dpi)
-    return (rows, hard_cases.report_section(rows, figure_link(args)),
-            "Hard cases of the collapse solver (solver/hard_cases.py)", None)
+from study.summaries import summary_main  # noqa: E402
 
 
 def main(argv=None):
-    return summary_main(argv, __doc__.splitlines()[0], "hard_cases", hard_cases.hard_case_runs, summarise)
+    return summary_main(argv, __doc__.splitlines()[0], "hard_cases", hard_cases.hard_case_runs,
+                        hard_cases.summarise)
 
 
 if __name__ == "__main__":

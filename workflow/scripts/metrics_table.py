@@ -3,7 +3,8 @@
     python workflow/scripts/metrics_table.py --csv results/metrics.csv --nc results/metrics.nc results/*/collapse.nc
 
 r_f, h_f, t_f and the mass balance are recomputed from each file's time
-series (solver.diagnostics) and checked against the values the run stored.
+series (solver.collapse.diagnostics) and checked against the values the run
+stored (study/summaries.py).
 """
 import argparse
 import sys
@@ -12,11 +13,8 @@ from solver import runtime  # first: thread variables, netCDF4 before dolfinx, l
 
 runtime.configure()
 
-import pandas as pd  # noqa: E402
-
-from solver.io.archive import ArchiveError, metrics_dataset, metrics_row, write_atomic  # noqa: E402
-from solver.fields import METRICS  # noqa: E402
-from solver.atomic import atomic_output  # noqa: E402
+from solver.io.archive import ArchiveError  # noqa: E402
+from study.summaries import metrics_table  # noqa: E402
 
 
 def main(argv=None):
@@ -26,16 +24,11 @@ def main(argv=None):
     parser.add_argument("--nc", required=True)
     args = parser.parse_args(argv)
     try:
-        rows = [metrics_row(path) for path in args.results]
+        text = metrics_table(args.results, args.csv, args.nc)
     except ArchiveError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
-    table = pd.DataFrame(rows)
-    units = {name: f"{name} [{field.units}]" for name, field in METRICS.items()}
-    with atomic_output(args.csv) as partial:
-        table.to_csv(partial, index=False, float_format="%.6g")
-    write_atomic(metrics_dataset(rows), args.nc)
-    print(table.rename(columns=units).to_string(index=False))
+    print(text)
     return 0
 
 

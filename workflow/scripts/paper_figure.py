@@ -4,7 +4,7 @@
         --run reference=results/mu_i_theta0/collapse.nc --run other=results/eta1_theta0/collapse.nc \
         --out paper_figures/fig06_mu_i_vs_eta1_theta0.png
 
-The figures and the runs each needs are listed in solver/paper.py.
+The figures and the runs each needs are listed in study/figures.py.
 """
 import argparse
 import sys

@@ -5,7 +5,7 @@
         --section results/speed_vs_error/section.md results/speed_vs_error/*/collapse.nc
 
 The sweep (cases, base settings, levels) is read from the config's
-``speed_vs_error`` section (solver/speed.py); every run of it must be given.
+``speed_vs_error`` section (study/speed_vs_error.py); every run of it must be given.
 """
 import sys
 
@@ -13,21 +13,13 @@ from solver import runtime  # first: thread variables, netCDF4 before dolfinx, l
 
 runtime.configure()
 
-from study import speed_vs_error as speed  # noqa: E402
-from study.summaries import figure_link, summary_main  # noqa: E402
-
-
-def summarise(args, section, membership, datasets):
-    rows = speed.speed_table(datasets, section, membership)
-    estimates = speed.reference_estimates(datasets, section, membership)
-    speed.figure(rows, estimates, args.figure, args.dpi)
-    attrs = {column: dict(long_name=long_name, units=units) for column, long_name, units in speed.ERRORS.values()}
-    return (rows, speed.report_section(rows, estimates, figure_link(args)),
-            "Speed against error of the collapse solver (solver/speed.py)", attrs)
+from study import speed_vs_error  # noqa: E402
+from study.summaries import summary_main  # noqa: E402
 
 
 def main(argv=None):
-    return summary_main(argv, __doc__.splitlines()[0], "speed_vs_error", speed.sweep_runs, summarise)
+    return summary_main(argv, __doc__.splitlines()[0], "speed_vs_error", speed_vs_error.sweep_runs,
+                        speed_vs_error.summarise)
 
 
 if __name__ == "__main__":

@@ -1,4 +1,4 @@
-# Speed against error (solver/speed.py): one run per distinct setting of the sweeps of
+# Speed against error (study/speed_vs_error.py): one run per distinct setting of the sweeps of
 # config["speed_vs_error"], then the error table, the figure and the report section.
 
 
