@@ -140,3 +140,4 @@ $defs:
       accelerator: {type: string, enum: [none, anderson], default: none, description: "nonlinear solver: the paper's ALG2 (none) or ALG2 with Anderson mixing of the multipliers"}
       anderson_depth: {type: integer, minimum: 1, default: 5, description: "previous iterates kept by the Anderson mixing"}
       warm_start: {type: string, enum: [previous, extrapolated], default: previous, description: "initial multipliers of a step: the previous step's, or extrapolated from the last two steps"}
+      factorisation: {type: string, enum: [ldlt, lu], default: ldlt, description: "factorisation of the step-1 operator: MUMPS LDL^T of the symmetric matrix, or LU (the same solution to round-off)"}

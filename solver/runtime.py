@@ -32,6 +32,9 @@ THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"
 #: Loggers of the form compilers, quieted to WARNING.
 COMPILER_LOGGERS = ("FFC", "FFCx", "UFL", "UFL_LEGACY")
 
+#: File-name prefixes of BLAS / LAPACK implementations (reference, OpenBLAS, BLIS, ATLAS, MKL).
+BLAS_LIBRARY_PREFIXES = ("libblas", "liblapack", "libopenblas", "libblis", "libatlas", "libmkl")
+
 _configured = False
 _netcdf_after_dolfinx = False
 
@@ -56,6 +59,22 @@ def configure(threads=1):
     for name in COMPILER_LOGGERS:
         logging.getLogger(name).setLevel(logging.WARNING)
     _configured = True
+
+
+def blas_libraries():
+    """The BLAS and LAPACK shared libraries this process has loaded (real paths, from ``/proc/self/maps``).
+
+    Debian selects the library behind ``libblas.so.3`` / ``liblapack.so.3``
+    with its alternatives system; numpy, PETSc and MUMPS all load it from
+    there.  Call after importing numpy and petsc4py (``configure`` does).
+    """
+    try:
+        with open("/proc/self/maps") as fh:
+            paths = {line.split()[-1] for line in fh if len(line.split()) >= 6}
+    except OSError:  # not Linux
+        return []
+    return sorted(os.path.realpath(path) for path in paths
+                  if os.path.basename(path).lower().startswith(BLAS_LIBRARY_PREFIXES))
 
 
 def netcdf_after_dolfinx():

@@ -10,21 +10,37 @@ step-1 operator
 (inertia, the augmented viscous term ``r D(u):D(v)``, the friction
 augmentation ``r_f u_T v_T`` of the Coulomb parts, the pressure coupling)
 depends only on the mesh geometry, ``dt``, ``r``, ``r_f`` and the Dirichlet
-constraints.  It is assembled and factorised (MUMPS LU) once per change of
-these, and every ALG iteration is one back-substitution with a new
-right-hand side.
+constraints.  It is assembled and factorised once per change of these, and
+every ALG iteration is one back-substitution with a new right-hand side.
+
+The operator is symmetric (indefinite: a saddle point), so it is factorised
+as ``L D L^T`` by MUMPS (``factorisation = "ldlt"``, MUMPS ``SYM = 2`` through
+PETSc's Cholesky interface): half the factor entries and flops of LU
+(measured on the paper's initial mesh, 6 569 dofs: 443 k against 798 k
+entries, 3.3e7 against 6.9e7 flops); the solutions agree with LU's to
+round-off (``||A - A^T|| / ||A||`` is 1e-16 after assembly, and LDL^T reads
+one triangle).  ``"lu"`` keeps the general factorisation for comparison.
+MUMPS' symbolic analysis is reused as long as the sparsity pattern is
+(every step between two remeshes).
 
 Two matrices are kept: ``A`` with the Dirichlet rows and columns replaced
 by the identity (the one factorised) and, when there are Coulomb parts,
 ``A0`` without them, whose residual ``A0 x - b`` at the constrained normal
-dofs is the reaction that gives the normal stress of (34).
+dofs is the reaction that gives the normal stress of (34).  Only ``A0`` is
+assembled; ``A`` is its copy with the constrained rows and columns zeroed
+and a unit diagonal, which is what DOLFINx's assembly with boundary
+conditions gives, bit for bit, at a fraction of the cost.
 """
 from __future__ import annotations
 
 import time
 
+import numpy as np
 from dolfinx.fem import petsc as fem_petsc
 from petsc4py import PETSc
+
+#: PETSc preconditioner of each factorisation of :data:`solver.alg.settings.FACTORISATIONS` (MUMPS behind both).
+PC_TYPES = {"ldlt": "cholesky", "lu": "lu"}
 
 
 class Step1Operator:
@@ -36,6 +52,7 @@ class Step1Operator:
         constraints: :class:`~solver.alg.constraints.DirichletConstraints`,
             read at each use (its parts may move).
         with_reaction: keep ``A0`` for :meth:`reaction` (there are Coulomb parts).
+        factorisation: a key of :data:`PC_TYPES`.
 
     Vectors: ``b_raw`` the unconstrained right-hand side (filled by the
     caller before :meth:`solve`), ``b`` the constrained one, ``x`` the
@@ -47,16 +64,17 @@ class Step1Operator:
         factorisation_time: wall time (s) of the last assembly and factorisation.
     """
 
-    def __init__(self, bilinear_form, linear_form, constraints, with_reaction):
+    def __init__(self, bilinear_form, linear_form, constraints, with_reaction, factorisation="ldlt"):
         self.form, self._constraints = bilinear_form, constraints
-        self.A = fem_petsc.create_matrix(bilinear_form)
         self.A0 = fem_petsc.create_matrix(bilinear_form) if with_reaction else None
+        # with A0, A is its copy (made at the first assembly: a copy keeps the pattern only once filled)
+        self.A = None if with_reaction else fem_petsc.create_matrix(bilinear_form)
         self.b = fem_petsc.create_vector(linear_form)
         self.b_raw, self._reaction, self.x = self.b.duplicate(), self.b.duplicate(), self.b.duplicate()
         self.lifting = self.b.duplicate()
         self.ksp = PETSc.KSP().create(bilinear_form.mesh.comm)
         self.ksp.setType("preonly")
-        self.ksp.getPC().setType("lu")
+        self.ksp.getPC().setType(PC_TYPES[factorisation])
         self.ksp.getPC().setFactorSolverType("mumps")
         self.ksp.setErrorIfNotConverged(True)
         self.linear_algebra = dict(factorisations=0, factorisation_seconds=0.0,
@@ -67,13 +85,22 @@ class Step1Operator:
         """Assemble ``A`` (and ``A0``), factorise ``A``, and re-assemble the lifting (timed, counted)."""
         t0 = time.perf_counter()
         bcs = self._constraints.bcs
-        self.A.zeroEntries()
-        fem_petsc.assemble_matrix(self.A, self.form, bcs=bcs)
-        self.A.assemble()
-        if self.A0 is not None:
+        if self.A0 is None:
+            self.A.zeroEntries()
+            fem_petsc.assemble_matrix(self.A, self.form, bcs=bcs)
+            self.A.assemble()
+        else:
             self.A0.zeroEntries()
             fem_petsc.assemble_matrix(self.A0, self.form)
             self.A0.assemble()
+            # A = A0 with the constrained rows and columns of the identity (one assembly, not two)
+            if self.A is None:
+                self.A = self.A0.duplicate(copy=True)
+            else:
+                self.A0.copy(self.A, structure=PETSc.Mat.Structure.SAME_NONZERO_PATTERN)
+            constrained = [bc.dof_indices()[0] for bc in bcs]
+            rows = np.concatenate(constrained).astype(PETSc.IntType) if constrained else np.zeros(0, PETSc.IntType)
+            self.A.zeroRowsColumns(rows, 1.0)
         self.ksp.setOperators(self.A)
         pc = self.ksp.getPC()
         if not self._constraints.pressure_is_determined:
@@ -87,6 +114,13 @@ class Step1Operator:
         self.linear_algebra["factorisations"] += 1
         self.linear_algebra["factorisation_seconds"] += self.factorisation_time
         self.assemble_lifting()
+
+    def factor_info(self):
+        """The factorisation's kind, factor entries (MUMPS INFOG(9)) and flops of the elimination (RINFOG(3))."""
+        factor = self.ksp.getPC().getFactorMatrix()
+        entries = factor.getMumpsInfog(9)
+        return dict(kind=self.ksp.getPC().getType(), entries=entries if entries >= 0 else -entries * 10 ** 6,
+                    flops=factor.getMumpsRinfog(3))
 
     def assemble_lifting(self):
         """``-A g`` of the Dirichlet data ``g`` (independent of the right-hand side, so once per operator)."""

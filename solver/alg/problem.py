@@ -166,7 +166,7 @@ class ViscoplasticProblem:
         self.multipliers = MultiplierVector(self.sigma_dev, self.gamma, self.r, self.coulomb_parts)
         # A0 (the operator without constraints) serves only the Coulomb reactions
         self.operator = Step1Operator(self.forms.bilinear, self.forms.rhs, self.constraints,
-                                      with_reaction=bool(self.coulomb_parts))
+                                      with_reaction=bool(self.coulomb_parts), factorisation=s.factorisation)
         self.update_geometry()
 
     # ------------------------------------------------------------------ set-up

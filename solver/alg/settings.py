@@ -7,6 +7,9 @@ from typing import Dict, Optional
 import numpy as np
 
 from solver.alg.acceleration import ACCELERATORS, WARM_STARTS
+
+#: Factorisations of the step-1 operator (:mod:`solver.alg.operator`): LDL^T of the symmetric matrix, or LU.
+FACTORISATIONS = ("ldlt", "lu")
 from solver.errors import require, require_field_types, require_positive
 
 
@@ -44,6 +47,9 @@ class AlgorithmSettings:
             (``2 z^{k-1} - z^{k-2}`` from the last two solves on this mesh,
             which removes the first-order lag of the multipliers behind a
             smoothly evolving flow when the iterations per step are few).
+        factorisation: ``"ldlt"`` (MUMPS LDL^T of the symmetric step-1
+            operator: half the cost of LU) or ``"lu"``; the same solution to
+            round-off (:mod:`solver.alg.operator`).
         raise_on_failure: raise :class:`ConvergenceError` when ``max_iterations``
             is reached; otherwise return a result flagged ``converged=False``.
         pressure_relaxation: omega in (0, 1]: step 2 evaluates kappa and
@@ -73,6 +79,7 @@ class AlgorithmSettings:
     accelerator: str = "none"
     anderson_depth: int = 5
     warm_start: str = "previous"
+    factorisation: str = "ldlt"
 
     def __post_init__(self):
         require_field_types(self)
@@ -93,6 +100,8 @@ class AlgorithmSettings:
         require(isinstance(self.anderson_depth, int) and self.anderson_depth >= 1,
                 "anderson_depth", self.anderson_depth, "must be an integer >= 1")
         require(self.warm_start in WARM_STARTS, "warm_start", self.warm_start, f"must be one of {WARM_STARTS}")
+        require(self.factorisation in FACTORISATIONS, "factorisation", self.factorisation,
+                f"must be one of {FACTORISATIONS}")
 
 
 #: Names of the convergence criteria, in the order of the residual history.
