@@ -106,7 +106,8 @@ class CoulombBoundary:
 
     # ------------------------------------------------------- steps 2-3
     def local_step(self, reaction, x, normal_stress_relaxation, relax):
-        """(34) and the sigma_T update from the step-1 solution ``x`` and its reaction ``R = A_0 x - b``.
+        """(34) and the sigma_T update from the step-1 solution ``x`` and its reaction ``R = A_0 x - b``
+        at the part's normal dofs (``reaction``, in the order of ``normal_dofs``).
 
         ``relax``: relax sigma_n from its last value by ``normal_stress_relaxation``
         (1 takes the reaction itself).  Returns the part's sums of the slip
@@ -114,7 +115,7 @@ class CoulombBoundary:
         """
         omega = normal_stress_relaxation
         # sigma_n: the reaction of u.n = 0 per unit length of boundary (outward sign)
-        normal_stress = self.normal_sign * reaction[self.normal_dofs] / self.lumped_mass
+        normal_stress = self.normal_sign * reaction / self.lumped_mass
         self.sigma_n = normal_stress if omega == 1.0 or not relax else \
             self.sigma_n + omega * (normal_stress - self.sigma_n)
         u_T = x[self.tangent_dofs]

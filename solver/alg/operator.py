@@ -38,6 +38,7 @@ import time
 import numpy as np
 from dolfinx.fem import petsc as fem_petsc
 from petsc4py import PETSc
+from scipy import sparse
 
 #: PETSc preconditioner of each factorisation of :data:`solver.alg.settings.FACTORISATIONS` (MUMPS behind both).
 PC_TYPES = {"ldlt": "cholesky", "lu": "lu"}
@@ -51,7 +52,8 @@ class Step1Operator:
         linear_form: a compiled linear form on the same space (for the vector layout).
         constraints: :class:`~solver.alg.constraints.DirichletConstraints`,
             read at each use (its parts may move).
-        with_reaction: keep ``A0`` for :meth:`reaction` (there are Coulomb parts).
+        reaction_dofs: the dofs where :meth:`reaction` is wanted (the normal
+            velocity dofs of the Coulomb parts), or ``None``: no ``A0``.
         factorisation: a key of :data:`PC_TYPES`.
 
     Vectors: ``b_raw`` the unconstrained right-hand side (filled by the
@@ -64,13 +66,16 @@ class Step1Operator:
         factorisation_time: wall time (s) of the last assembly and factorisation.
     """
 
-    def __init__(self, bilinear_form, linear_form, constraints, with_reaction, factorisation="ldlt"):
+    def __init__(self, bilinear_form, linear_form, constraints, reaction_dofs=None, factorisation="ldlt"):
         self.form, self._constraints = bilinear_form, constraints
+        with_reaction = reaction_dofs is not None and len(reaction_dofs) > 0
         self.A0 = fem_petsc.create_matrix(bilinear_form) if with_reaction else None
         # with A0, A is its copy (made at the first assembly: a copy keeps the pattern only once filled)
         self.A = None if with_reaction else fem_petsc.create_matrix(bilinear_form)
+        self.reaction_dofs = np.asarray(reaction_dofs if with_reaction else [], dtype=np.int64)
+        self._reaction_rows = None   # the rows of A0 at reaction_dofs (scipy CSR), per assembly
         self.b = fem_petsc.create_vector(linear_form)
-        self.b_raw, self._reaction, self.x = self.b.duplicate(), self.b.duplicate(), self.b.duplicate()
+        self.b_raw, self.x = self.b.duplicate(), self.b.duplicate()
         self.lifting = self.b.duplicate()
         self.ksp = PETSc.KSP().create(bilinear_form.mesh.comm)
         self.ksp.setType("preonly")
@@ -98,6 +103,10 @@ class Step1Operator:
                 self.A = self.A0.duplicate(copy=True)
             else:
                 self.A0.copy(self.A, structure=PETSc.Mat.Structure.SAME_NONZERO_PATTERN)
+            # the reaction is needed at a few hundred boundary dofs: keep only those rows of A0
+            indptr, indices, data = self.A0.getValuesCSR()
+            self._reaction_rows = sparse.csr_matrix((data, indices, indptr), shape=self.A0.getSize())[
+                self.reaction_dofs]
             constrained = [bc.dof_indices()[0] for bc in bcs]
             rows = np.concatenate(constrained).astype(PETSc.IntType) if constrained else np.zeros(0, PETSc.IntType)
             self.A.zeroRowsColumns(rows, 1.0)
@@ -144,14 +153,13 @@ class Step1Operator:
         return self.x
 
     def reaction(self):
-        """The residual ``A0 x - b_raw`` of the unconstrained equations (nonzero at the constrained dofs)."""
-        self.A0.mult(self.x, self._reaction)
-        self._reaction.axpy(-1.0, self.b_raw)
-        return self._reaction.array
+        """The residual ``A0 x - b_raw`` of the unconstrained equations at ``reaction_dofs`` (in their order)."""
+        return self._reaction_rows @ self.x.array - self.b_raw.array[self.reaction_dofs]
 
     def destroy(self):
         """Free the matrices, the vectors and the factorisation (the operator is unusable after)."""
-        for name in ("ksp", "A", "A0", "b", "b_raw", "_reaction", "x", "lifting"):
+        self._reaction_rows = None
+        for name in ("ksp", "A", "A0", "b", "b_raw", "x", "lifting"):
             obj = getattr(self, name, None)
             if obj is not None:
                 obj.destroy()

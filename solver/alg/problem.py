@@ -164,9 +164,11 @@ class ViscoplasticProblem:
             tractions={tag: condition.value for tag, condition in self.boundary_conditions.items()
                        if isinstance(condition, bc_kinds.Traction)})
         self.multipliers = MultiplierVector(self.sigma_dev, self.gamma, self.r, self.coulomb_parts)
-        # A0 (the operator without constraints) serves only the Coulomb reactions
-        self.operator = Step1Operator(self.forms.bilinear, self.forms.rhs, self.constraints,
-                                      with_reaction=bool(self.coulomb_parts), factorisation=s.factorisation)
+        # A0 (the operator without constraints) serves only the reactions at the Coulomb parts' normal dofs
+        self.operator = Step1Operator(
+            self.forms.bilinear, self.forms.rhs, self.constraints,
+            reaction_dofs=np.concatenate([part.normal_dofs for part in self.coulomb_parts])
+            if self.coulomb_parts else None, factorisation=s.factorisation)
         self.update_geometry()
 
     # ------------------------------------------------------------------ set-up
@@ -340,9 +342,11 @@ class ViscoplasticProblem:
             return 0.0
         reaction, x = self.operator.reaction(), self.operator.x.array
         change2 = norm2 = length = 0.0
+        offset = 0
         for part in self.coulomb_parts:
             part_change2, part_norm2, part_length = part.local_step(
-                reaction, x, self.settings.normal_stress_relaxation, relax)
+                reaction[offset:offset + len(part.normal_dofs)], x, self.settings.normal_stress_relaxation, relax)
+            offset += len(part.normal_dofs)
             change2 += part_change2
             norm2 += part_norm2
             length += part_length
