@@ -424,11 +424,6 @@ class ViscoplasticProblem:
         self.operator.linear_algebra = counts
 
     @property
-    def factorisation_time(self):
-        """Wall time (s) of the last assembly and factorisation of the step-1 operator."""
-        return self.operator.factorisation_time
-
-    @property
     def pressure_is_determined(self):
         """False when every exterior facet is constrained (the pressure is then fixed by a zero mean)."""
         return self.constraints.pressure_is_determined

@@ -99,3 +99,20 @@ def test_gravity_in_slope_aligned_coordinates():
                                [9.81 * np.sin(np.deg2rad(16)), -9.81 * np.cos(np.deg2rad(16))], rtol=1e-15)
     with pytest.raises(ParameterError, match="theta"):
         gravity_vector(90.0)
+
+
+@pytest.mark.unit
+@pytest.mark.parametrize("p, D", [(0.0, 0.0), (0.0, 5.0), (-3.0, 0.0), (-3.0, 2.0), (1e-300, 0.0), (1e-300, 1e300)])
+def test_the_mu_i_law_at_zero_pressure_and_rest_is_finite(p, D):
+    from solver.physics import constitutive as law
+    from solver.physics.rheology import Rheology
+
+    rheology = Rheology(law="mu_i")
+    eta = rheology.viscosity(np.array([D]), np.array([p]))
+    assert np.isfinite(eta).all() and eta[0] >= rheology.eta_min
+    kappa = rheology.yield_limit(np.array([p]))
+    assert np.isfinite(kappa).all() and kappa[0] >= 0
+    I = law.inertial_number(np.array([D]), np.array([p]), rheology.k)
+    assert not np.isnan(I).any()
+    mu = law.friction_coefficient_mu_i(I, rheology.mu_s, rheology.mu_2, rheology.I0)
+    assert rheology.mu_s <= mu[0] <= rheology.mu_2

@@ -1,6 +1,6 @@
 """Verification of the ALG solver core against exact solutions (issue: solver core, section 3).
 
-The layers are :func:`solver.layers.uniform_layer_problem`: a strip whose
+The layers are :func:`solver.verification.layers.uniform_layer_problem`: a strip whose
 sides carry the exact traction of the uniform layer.
 """
 import numpy as np

@@ -8,7 +8,7 @@ import pytest
 
 pytestmark = pytest.mark.verification
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
 def test_readme_example_runs():

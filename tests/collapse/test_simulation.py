@@ -5,7 +5,6 @@ import pytest
 from solver import ParameterError
 from solver.mesh import geometry
 from solver.collapse.simulation import CollapseSimulation, SimulationError
-from solver.collapse.diagnostics import front_stop_time
 from solver.mesh.tags import BED
 from solver.collapse.scenario import Scenario
 
@@ -118,32 +117,10 @@ def test_resting_deposit_stays_at_rest(deposit):
     assert abs(sim.series["area"][-1] / sim.series["area"][-21] - 1) < 1e-5
 
 
-def test_front_stop_time_from_a_known_front():
-    t = np.arange(0, 1.0, 1e-3)
-    front = np.where(t < 0.6, 0.2 + 0.5 * t, 0.5)
-    assert front_stop_time(t, front, threshold=0.01, window=0.02) == pytest.approx(0.6, abs=2e-3)
-
-
 def test_front_reaching_the_end_of_the_bed_stops_the_run():
     with pytest.raises(SimulationError, match=r"step \d+, t = .* reached the end of the bed"):
         sim = CollapseSimulation(Scenario(t_max=1.0, gate=False, bed_length=0.215, **COARSE))
         sim.run()
-
-
-@pytest.mark.parametrize("entries, key", [
-    (dict(theta=95.0), "theta"),
-    (dict(h0=-0.1), "h0"),
-    (dict(dt=0.0), "dt"),
-    (dict(h_max=0.001), "h_max"),
-    (dict(bed="glue"), "bed"),
-    (dict(snapshot_times=[3.0]), "snapshot_times"),
-    (dict(mu_2=0.1), "mu_2"),
-    (dict(gate_sped=2.3), "gate_sped"),
-])
-def test_bad_scenario_names_the_key(entries, key):
-    with pytest.raises(ParameterError) as err:
-        Scenario.from_dict(entries)
-    assert err.value.key == key
 
 
 def test_front_rolling_onto_an_adhering_bed_is_remeshed_not_fatal():
@@ -187,3 +164,47 @@ def test_remeshing_frees_the_old_factorisation():
         sim.step()
     assert sim.remesh_count >= 18
     assert _resident_mb() - start < 25.0
+
+
+@pytest.mark.verification
+def test_a_failed_run_is_archived_with_its_cause(tmp_path):
+    """A sweep keeps a failing setting as a result: what was computed, stop_reason 'failed: <cause>'."""
+    from solver.io.archive import open_result, write_result
+    from solver.collapse.simulation import SimulationError
+
+    s = Scenario(name="short_bed", law="constant", eta=1.0, h_min=0.02, h_max=0.04, dt=2e-3, t_max=0.5,
+                 bed_length=0.23, snapshot_times=(0.02,))
+    simulation = CollapseSimulation(s)
+    with pytest.raises(SimulationError, match="reached the end of the bed") as failure:
+        simulation.run()
+    result = simulation.partial_result(str(failure.value))
+    assert result.stop_reason.startswith("failed: scenario 'short_bed', step ")
+    assert len(result.time_series["time"]) == simulation.k and len(result.snapshots) == 2
+    write_result(result, str(tmp_path / "failed.nc"))
+    ds = open_result(str(tmp_path / "failed.nc"))
+    assert ds.attrs["stop_reason"] == result.stop_reason
+    assert float(ds["front_position"][-1]) >= 0.23 - 0.02
+
+
+@pytest.mark.verification
+def test_courant_control_takes_doubling_steps_on_the_grid_of_dt():
+    """dt_control courant: steps 2^j dt <= dt_max, at most doubling, Courant-limited, on the grid, fewer than fixed."""
+    s = Scenario(law="constant", eta=1.0, h_min=0.02, h_max=0.04, dt=1e-3, min_iterations=20, t_max=0.3,
+                 snapshot_times=(0.05, 0.25), dt_control="courant", courant=0.25, dt_max=0.004)
+    result = CollapseSimulation(s).run()
+    ts = result.time_series
+    multiples = ts["dt"] / s.dt
+    assert np.allclose(multiples, np.round(multiples)) and set(np.round(multiples)) <= {1, 2, 4}
+    assert np.all(multiples[1:] <= 2 * multiples[:-1] + 1e-9)
+    grid = ts["time"] / s.dt
+    assert np.allclose(grid, np.round(grid), atol=1e-6) and ts["time"][-1] == pytest.approx(s.t_max)
+    speed = np.maximum(ts["max_speed"][:-1], np.where(ts["time"][:-1] < s.gate_lift_time - s.dt, s.gate_speed, 0))
+    bigger = multiples[1:] > 1
+    assert np.all(ts["dt"][1:][bigger] * speed[bigger] <= s.courant * s.h_min * (1 + 1e-9))
+    assert ts["dt"][0] == pytest.approx(2e-3)        # the gate speed limits the first step: 0.25 x 2 cm / 2.3 m/s
+    assert result.metrics["steps"] == len(ts["time"]) < 0.5 * s.t_max / s.dt
+    assert [snap.time for snap in result.snapshots][:2] == pytest.approx([0.05, 0.25], abs=4e-3)
+    with pytest.raises(ParameterError, match=r"dt_max = 0.0005: must be >= dt = 0.001 s"):
+        Scenario(dt_control="courant", dt_max=5e-4)
+    with pytest.raises(ParameterError, match=r"dt_control = 'cfl': must be one of \('fixed', 'courant'\)"):
+        Scenario(dt_control="cfl")

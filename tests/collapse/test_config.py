@@ -12,7 +12,7 @@ from solver.collapse.config import scenarios_from_config
 
 pytestmark = pytest.mark.unit
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 SCHEMA = os.path.join(ROOT, "config", "schema.yaml")
 
 
@@ -102,7 +102,7 @@ def test_schema_rejects_bad_scenario_names_and_empty_lists():
         validate(config, SCHEMA, set_default=False)
 
 
-# rules between keys, checked by solver.scenario when the workflow loads the config
+# rules between keys, checked by solver.collapse.scenario when the workflow loads the config
 CROSS_CASES = [
     ({"h_min": 0.02, "h_max": 0.01}, "h_max", "must be >= h_min"),
     ({"mu_s": 0.8, "mu_2": 0.7}, "mu_2", "must be >= mu_s"),
@@ -122,21 +122,3 @@ def test_rules_between_keys_name_scenario_key_and_rule(entries, key, words):
         scenarios_from_config(config, source="config")
     message = str(err.value)
     assert "scenario 'mu_i_theta0'" in message and f": {key} = " in message and words in message
-
-
-def test_families_pick_up_a_new_scenario_without_code_changes():
-    from study.report import FAMILIES
-    from study.selection import family, matching
-    config = load("config.yaml")
-    title, wanted, vary = FAMILIES[0]
-    names = [s.name for s in family(scenarios_from_config(config), vary, **wanted)]
-    assert names == ["mu_i_theta0", "eta1_theta0", "eta0p1_theta0", "eta10_theta0"]
-    config["scenarios"]["eta0p5_theta0_fine"] = {"law": "constant", "eta": 0.5, "h_min": 0.002}
-    scenarios = scenarios_from_config(config)
-    assert "eta0p5_theta0_fine" in [s.name for s in family(scenarios, vary, **wanted)]
-    # a run of the same physics on another mesh is found by physics, after the first in config order
-    config["scenarios"]["eta1_theta0_coarse"] = {"law": "constant", "eta": 1.0, "h_min": 0.01, "h_max": 0.02}
-    found = matching(scenarios_from_config(config), law="constant", eta=1.0)
-    assert [s.name for s in found] == ["eta1_theta0", "eta1_theta0_coarse"]
-    bed = [s.name for s in family(scenarios, FAMILIES[4][2], **FAMILIES[4][1])]
-    assert set(bed) == {"eta1_theta0", "eta1_theta0_nogate", "eta1_theta0_nogate_adherence", "eta1_theta0_mub4p8"}

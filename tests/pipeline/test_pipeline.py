@@ -17,7 +17,7 @@ from study.figures import FIGURES
 
 pytestmark = pytest.mark.pipeline
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 SNAKEMAKE = os.path.join(os.path.dirname(sys.executable), "snakemake")
 ENV = {**os.environ, "PYTHONPATH": ROOT}
 QUICK = ["--configfile", "config/quick.yaml"]

@@ -1,0 +1,122 @@
+"""Recovery remedies: a failed solve retried, a move split, a boundary fold cut; an unrecoverable step named."""
+import numpy as np
+import pytest
+
+from coarse_collapse import COARSE, assert_same_run
+from solver.collapse import recovery
+from solver.collapse.domain import MaterialDomain
+from solver.mesh import geometry
+from solver.collapse.simulation import CollapseSimulation, SimulationError
+from solver.errors import ConvergenceError
+from solver.collapse.scenario import Scenario
+from solver.alg.problem import ViscoplasticProblem
+
+
+def failing_solve(step, before, discarded):
+    """A ViscoplasticProblem.solve that fails at ``step`` whenever it is tried with the full dt (on the mesh
+    of the step and on the fresh one), before or after solving (iterations of those solves in ``discarded``)."""
+    real = ViscoplasticProblem.solve
+
+    def solve(problem, simulation):
+        if simulation.k == step and problem.dt == simulation.scenario.dt:
+            result = None if before else real(problem)
+            discarded.append(result.iterations if result else 0)
+            raise ConvergenceError("forced failure", result or type("R", (), {"iterations": 0})())
+        return real(problem)
+    return solve
+
+
+def run_with_failure(monkeypatch, before):
+    sim = CollapseSimulation(Scenario(**COARSE))
+    discarded = []
+    solve = failing_solve(5, before, discarded)
+    monkeypatch.setattr(ViscoplasticProblem, "solve", lambda problem: solve(problem, sim))
+    result = sim.run()
+    # the relaxed normal stress is for the failed step only: the run goes on with the paper's scheme
+    assert sim.problem.settings.normal_stress_relaxation == 1.0 and sim.recovery.normal_stress_relaxation == 1.0
+    return result, discarded
+
+
+@pytest.mark.verification
+def test_a_failed_solve_is_retried_on_a_fresh_mesh_then_as_two_half_steps_from_the_state_it_started_from(
+        monkeypatch):
+    untouched, none = run_with_failure(monkeypatch, before=True)
+    # the failing attempts have changed the state: it must be restored
+    modified, discarded = run_with_failure(monkeypatch, before=False)
+    assert none == [0, 0] and len(discarded) == 2 and min(discarded) >= COARSE["min_iterations"]
+    counted = dict(modified.metrics, total_iterations=modified.metrics["total_iterations"] - sum(discarded))
+    assert_same_run(untouched.time_series, untouched.metrics, modified.time_series, counted)
+    ts = untouched.time_series
+    dt = COARSE["dt"]
+    assert untouched.metrics["relaxed_retries"] == 1 and untouched.metrics["time_step_cuts"] == 1
+    assert untouched.metrics["steps"] == 60
+    assert np.allclose(ts["time"][3:6], [4 * dt, 4.5 * dt, 5 * dt], rtol=0, atol=1e-15)
+    assert np.allclose(ts["dt"][3:6], [dt, dt / 2, dt / 2])
+    assert len(ts["time"]) == 61 and ts["time"][-1] == pytest.approx(COARSE["t_max"], abs=1e-12)
+    assert abs(untouched.metrics["mass_drift"]) < 1e-3
+
+
+@pytest.mark.verification
+def test_an_unrecoverable_solve_stops_naming_scenario_step_time_and_remedy():
+    sim = CollapseSimulation(Scenario(**{**COARSE, "tol": 1e-14, "min_iterations": 2, "max_iterations": 2},
+                                      name="stuck"))
+    with pytest.raises(SimulationError) as err:
+        sim.run()
+    message = str(err.value)
+    assert "scenario 'stuck', step 1, t = 0.0000 s" in message
+    assert "did not converge" in message and "after a relaxed retry on a fresh mesh and cutting the time step 3 times to dt = 0.00025 s" in message
+    assert sim.relaxed_retries == 1 and sim.time_step_cuts == 3 and sim.partial_result("x") is None
+
+
+@pytest.mark.verification
+def test_triangles_inverting_within_a_step_are_recovered_by_splitting_the_move(monkeypatch):
+    # mu(I) with 4 ms steps on a 6.6 mm mesh: the front flattens a triangle within one step at t = 0.176 s
+    hard = Scenario(law="mu_i", h_min=0.0066, h_max=0.02, dt=0.004, t_max=0.18, snapshot_times=[])
+    result = CollapseSimulation(hard).run()
+    assert result.metrics["split_moves"] >= 1
+    assert abs(result.metrics["max_mass_deviation"]) < 2e-3
+    assert np.all(np.isfinite(result.time_series["max_speed"]))
+    monkeypatch.setattr(recovery, "MAX_MOVE_SPLITS", 0)
+    monkeypatch.setattr(recovery, "MAX_FOLD_CUTS", 0)
+    with pytest.raises(SimulationError, match=r"step 44, t = 0\.1760 s: \d+ triangles invert within one move .* "
+                                              r"after splitting the move 0 times and cutting 0 boundary folds"):
+        CollapseSimulation(hard).run()
+
+
+@pytest.mark.verification
+def test_a_boundary_fold_below_the_mesh_size_is_cut_and_the_run_goes_on():
+    # mu(I) on an adhering bed, 6.6 mm: the flow rolls over its stuck front tip; at t = 0.212 s a tongue
+    # about 3 mm long folds back onto itself and its root triangle inverts even in a move of dt/8
+    hard = Scenario(law="mu_i", bed="adherence", h_min=0.0066, h_max=0.02, dt=0.001, t_max=0.22,
+                    bed_length=2.0, snapshot_times=[])
+    sim = CollapseSimulation(hard)
+    result = sim.run()
+    assert result.metrics["fold_cuts"] == 1 and result.metrics["split_moves"] >= 3
+    # the tongue cut off: 3.2 mm^2 of the 0.028 m^2 column (0.011 %)
+    assert -1e-5 < result.metrics["fold_cut_area"] < 0
+    assert abs(result.metrics["max_mass_deviation"]) < 2e-3
+    assert result.time_series["time"][-1] == pytest.approx(0.22, abs=1e-12)
+    assert len(geometry.crossing_segments(sim.mesh.geometry.x[sim.domain.boundary_loop, :2])) == 0
+
+
+@pytest.mark.verification
+def test_a_free_surface_sliding_over_itself_is_cut_although_no_triangle_inverts(monkeypatch):
+    # the same case on the 1.32 cm mesh: at t = 0.370 s a folded film 2-3 mm thick near the stuck front
+    # slides over itself; every triangle keeps its orientation, only the boundary crosses itself
+    hard = Scenario(law="mu_i", bed="adherence", h_min=0.0132, h_max=0.04, dt=0.001, t_max=0.375,
+                    bed_length=2.0, snapshot_times=[])
+    calls = []
+    real = MaterialDomain.fold_cut
+
+    def record(self, move, t):
+        calls.append((t, float(move.quality.min()), len(move.crossings)))
+        return real(self, move, t)
+    monkeypatch.setattr(MaterialDomain, "fold_cut", record)
+    sim = CollapseSimulation(hard)
+    result = sim.run()
+    assert any(quality > 0 and crossed > 0 for _, quality, crossed in calls), calls
+    assert result.metrics["fold_cuts"] == len(calls) >= 2
+    assert abs(result.metrics["fold_cut_area"]) < 1e-6          # m^2, of 0.028 m^2
+    assert result.time_series["time"][-1] == pytest.approx(0.375, abs=1e-12)
+    loop = sim.domain.boundary_loop
+    assert len(geometry.crossing_segments(sim.mesh.geometry.x[loop, :2])) == 0
