@@ -43,11 +43,12 @@ def main(argv=None):
     parser.add_argument("--h-min", type=float, default=0.0033)
     parser.add_argument("--h-max", type=float, default=0.01)
     parser.add_argument("--law", default="mu_i", choices=["mu_i", "constant"])
+    parser.add_argument("--factorisation", default="ldlt", choices=["ldlt", "lu"])
     parser.add_argument("--repeats", type=int, default=9)
     parser.add_argument("--out", default="results/benchmarks/step_cost.json")
     args = parser.parse_args(argv)
     scenario = Scenario(name="step_cost", law=args.law, eta=1.0, h_min=args.h_min, h_max=args.h_max,
-                        snapshot_times=())
+                        snapshot_times=(), factorisation=args.factorisation)
     simulation = CollapseSimulation(scenario)
     simulation.step()          # one real step: a solved state, the gate set
     problem = simulation.problem
@@ -56,7 +57,7 @@ def main(argv=None):
     problem.settings = dataclasses.replace(problem.settings, min_iterations=1, max_iterations=1,
                                            raise_on_failure=False)
     results = dict(
-        dofs=problem.num_dofs, cells=problem.mesh.topology.index_map(2).size_local,
+        factorisation_setting=args.factorisation, dofs=problem.num_dofs, cells=problem.mesh.topology.index_map(2).size_local,
         operator=timed(operator.assemble_and_factorise, args.repeats),
         geometry=timed(problem.update_geometry, args.repeats),
         back_substitution=timed(operator.back_substitute, 4 * args.repeats),

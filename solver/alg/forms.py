@@ -157,6 +157,9 @@ class TransferMatrix:
         A.assemble()
         indptr, indices, data = A.getValuesCSR()
         self.matrix = sparse.csr_matrix((data, indices, indptr), shape=A.getSize())
+        # the pattern of a mixed-space form holds every dof of the cell: drop its exact zeros (the pressure
+        # columns of a velocity-only term), which the products of every iteration would otherwise visit
+        self.matrix.eliminate_zeros()
         return self.matrix
 
     def destroy(self):
@@ -240,7 +243,7 @@ class DG1Projection:
 
     def l2_norm(self, A):
         """L2 norm over the domain of ``||A||`` for DG1 nodal tensors ``A`` (n, 3) (lumped quadrature)."""
-        return float(np.sqrt(self.weights @ law.tensor_norm(A) ** 2))
+        return float(np.sqrt(self.weights @ law.tensor_norm_squared(A)))
 
     def destroy(self):
         self._stress.destroy()

@@ -28,8 +28,17 @@ def tensor_norm(A):
     ``A:A = A_xx^2 + A_yy^2 + 2 A_xy^2`` for the symmetric tensor stored as
     ``(A_xx, A_yy, A_xy)``.
     """
+    return np.sqrt(tensor_norm_squared(A))
+
+
+#: ``A:A / 2`` of ``(A_xx, A_yy, A_xy)`` as weights of the squared components (:func:`tensor_norm_squared`).
+_HALF_DOUBLE_CONTRACTION = np.array([0.5, 0.5, 1.0])
+
+
+def tensor_norm_squared(A):
+    """``||A||^2 = A:A/2 = (A_xx^2 + A_yy^2 + 2 A_xy^2) / 2`` of tensors of shape (..., 3)."""
     A = np.asarray(A)
-    return np.sqrt(0.5 * (A[..., 0] ** 2 + A[..., 1] ** 2 + 2.0 * A[..., 2] ** 2))
+    return (A * A) @ _HALF_DOUBLE_CONTRACTION
 
 
 def yield_limit(p, kappa0, mu_s):
