@@ -1,29 +1,29 @@
 """Profile one collapse run with cProfile and print where the time goes.
 
 The categories separate the linear algebra (factorisation, back-substitution)
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-
-from solver import runtime  # first: thread variables, netCDF4 before dolfinx, logging
-
-runtime.configure()
-
-from everything else (assembly, interpolation, numpy constitutive laws,  # noqa: E402
+from everything else (assembly, interpolation, numpy constitutive laws,
 remeshing, moving the mesh), so that the overhead around the linear solves
 can be measured before and after a change.
 
 Usage: python benchmarks/profile_collapse.py [--law constant|mu_i] [--h-min 0.0066 --h-max 0.02]
        [--dt 1e-3] [--t-max 0.3] [--accelerator none|anderson] [--out FILE.json]
 """
-import argparse  # noqa: E402
-import cProfile  # noqa: E402
-import json  # noqa: E402
-import os  # noqa: E402
-import pstats  # noqa: E402
-import sys  # noqa: E402
+import argparse
+import cProfile
+import json
+import os
+import pstats
+import sys
 
-from solver.collapse.simulation import run_collapse  # noqa: E402
-from solver.collapse.scenario import Scenario  # noqa: E402
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+from solver import runtime  # first: thread variables, netCDF4 before dolfinx, logging
+
+runtime.configure()
+
 from solver.atomic import write_text  # noqa: E402
+from solver.collapse.scenario import Scenario  # noqa: E402
+from solver.collapse.simulation import run_collapse  # noqa: E402
 
 #: (category, substrings of "file:function" whose own time counts for it)
 CATEGORIES = (
