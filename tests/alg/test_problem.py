@@ -57,7 +57,8 @@ def test_bagnold_layer_mu_i():
     xy, u = velocity_at_nodes(problem)
     u_exact = exact.bagnold_layer(xy[:, 1], H, np.deg2rad(theta), RHO, G,
                                   rheology.mu_s, rheology.mu_2, rheology.I0, rheology.k)
-    below = (xy[:, 1] < 0.9 * H) & (xy[:, 1] > 0)
+    # nodes off the bed (the dof coordinates of bed nodes carry round-off of the BLAS: y ~ 1e-20 m)
+    below = (xy[:, 1] < 0.9 * H) & (xy[:, 1] > 1e-9 * H)
     relative = np.abs(u[below, 0] - u_exact[below]) / u_exact[below]
     assert relative.max() < 0.01
     # the whole profile, surface included, within 1 % of the surface speed
