@@ -92,8 +92,10 @@ def test_a_boundary_fold_below_the_mesh_size_is_cut_and_the_run_goes_on():
     sim = CollapseSimulation(hard)
     result = sim.run()
     assert result.metrics["fold_cuts"] == 1 and result.metrics["split_moves"] >= 3
-    # the tongue cut off: 3.2 mm^2 of the 0.028 m^2 column (0.011 %)
-    assert -1e-5 < result.metrics["fold_cut_area"] < 0
+    # the cut leaves out the free-surface vertices whose removal changes the area least; which ones is
+    # decided at round-off (measured: -3.2 mm^2 with LU and the reference BLAS, the tongue cut off;
+    # +0.0066 mm^2 with LDL^T and OpenBLAS): at most 10 mm^2 of the 0.028 m^2 column (0.036 %)
+    assert abs(result.metrics["fold_cut_area"]) < 1e-5
     assert abs(result.metrics["max_mass_deviation"]) < 2e-3
     assert result.time_series["time"][-1] == pytest.approx(0.22, abs=1e-12)
     assert len(geometry.crossing_segments(sim.mesh.geometry.x[sim.domain.boundary_loop, :2])) == 0
