@@ -11,11 +11,10 @@ from __future__ import annotations
 import json
 import os
 
-import yaml
-
 from solver.atomic import atomic_output, write_text
 from solver.errors import ParameterError
 from solver.fields import METRICS
+from solver.yamlfile import load_yaml
 from solver.io.archive import metrics_dataset, metrics_row, open_results, rows_dataset, write_atomic
 
 
@@ -57,11 +56,7 @@ def summary_inputs(args, section_name, reader):
     """``(section, grouping, datasets)``: the section, the second value of ``reader(section)`` and
     ``{run: dataset}`` in the section's order; raises ``ParameterError`` or ``ArchiveError``."""
     if args.config:
-        try:
-            with open(args.config) as fh:
-                section = (yaml.safe_load(fh) or {}).get(section_name)
-        except yaml.YAMLError as err:
-            raise ParameterError(args.config, None, f"not valid YAML ({err})") from None
+        section = load_yaml(args.config).get(section_name)
         source = f"{args.config}: {section_name}"
     else:
         try:
