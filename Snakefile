@@ -13,7 +13,18 @@ if not config:
     configfile: "config/config.yaml"
 
 
-validate(config, "config/schema.yaml", set_default=False)
+# The one check of every entry point (solver.collapse.config.check_config, as `python -m solver run`):
+# numbers such as 1e-3 made numbers (Snakemake's YAML 1.1 loader reads them as strings), NaN and
+# infinity refused, the schema, the rules between keys; each message a line or two naming the key.
+from snakemake.exceptions import WorkflowError
+from solver.errors import ParameterError
+from solver.collapse.config import check_config
+
+try:
+    SCENARIOS = check_config(config, source=", ".join(map(str, workflow.configfiles)) or "config", study=True)
+except ParameterError as err:
+    raise WorkflowError(f"invalid configuration, nothing was run: {err}")
+validate(config, "config/schema.yaml", set_default=False)  # Snakemake's own check (passes after the above)
 
 
 include: "workflow/rules/common.smk"

@@ -6,7 +6,10 @@
 A config file is either one flat scenario mapping, or
 ``{defaults: {...}, scenarios: {name: {...}, ...}}`` where each scenario sets
 only what differs from the defaults (which themselves override the paper's
-values of :class:`solver.scenario.Scenario`).  Progress (time, front,
+values of :class:`solver.scenario.Scenario`).  The file and the ``--set``
+values are checked as the pipeline checks its config
+(:func:`solver.collapse.config.check_config`: schema, finite numbers, rules
+between keys; ``5e-4`` is a number) before anything runs.  Progress (time, front,
 iterations, ETA) is printed while the run goes; ``--out`` writes the time
 series (CSV) and the metrics (JSON) atomically.
 """
@@ -14,22 +17,25 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 import time
 
-import yaml
-
 from solver.errors import ParameterError
-from solver.collapse.scenario import Scenario
-from solver.collapse.config import add_checkpoint_arguments, check_checkpoint_arguments, load_scenarios, select_scenario
+from solver.collapse.config import add_checkpoint_arguments, check_checkpoint_arguments, load_config, select_scenario
+from solver.yamlfile import parse_value
 
 
 def parse_assignment(text):
+    """``key=value`` of ``--set`` as ``(key, value)``, the value read as YAML (``5e-4`` a number)."""
     key, sep, value = text.partition("=")
-    if not sep:
+    if not sep or not key.strip():
         raise ParameterError("--set", text, "must be key=value")
-    return key, yaml.safe_load(value)
+    try:
+        return key.strip(), parse_value(value)
+    except Exception as err:    # a yaml.YAMLError
+        raise ParameterError(f"--set {key}", value, f"not a valid YAML value ({err})") from None
 
 
 class Progress:
@@ -64,9 +70,21 @@ def write_outputs(result, out):
     from solver.atomic import atomic_output, write_text
     with atomic_output(os.path.join(out, "timeseries.csv")) as partial:
         pd.DataFrame(result.time_series).to_csv(partial, index=False)
-    write_text(os.path.join(out, "metrics.json"), json.dumps(
-        {"scenario": result.scenario.as_dict(), "stop_reason": result.stop_reason, **result.metrics}, indent=2))
+    write_text(os.path.join(out, "metrics.json"), json.dumps(standard_json(
+        {"scenario": result.scenario.as_dict(), "stop_reason": result.stop_reason, **result.metrics}),
+        indent=2, allow_nan=False))
     write_result(result, os.path.join(out, "collapse.nc"))
+
+
+def standard_json(value):
+    """``value`` with every NaN or infinite float made None (``null``: JSON has no NaN)."""
+    if isinstance(value, dict):
+        return {k: standard_json(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [standard_json(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
 
 
 def main(argv=None):
@@ -84,17 +102,15 @@ def main(argv=None):
     listing.add_argument("config")
     args = parser.parse_args(argv)
     try:
-        scenarios = load_scenarios(args.config)
+        overrides = dict(parse_assignment(a) for a in getattr(args, "set", []))
+        scenarios = load_config(args.config, getattr(args, "scenario", None), overrides)
         if args.command == "list":
             for name in scenarios:
                 print(name)
             return 0
         scenario = select_scenario(scenarios, args.scenario, args.config)
-        overrides = dict(parse_assignment(a) for a in args.set)
-        if overrides:
-            scenario = Scenario.from_dict({**scenario.as_dict(), **overrides})
         check_checkpoint_arguments(args)
-    except (ParameterError, OSError, yaml.YAMLError) as err:
+    except (ParameterError, OSError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
     from solver.collapse.simulation import SimulationError, remove_checkpoint, resumable_simulation

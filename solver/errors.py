@@ -39,7 +39,7 @@ def _is_number(value):
 def require_field_types(instance):
     """Every field of a dataclass ``instance`` has the type its annotation names.
 
-    ``float`` accepts int and float but not bool, ``int`` an int but not a
+    ``float`` accepts a finite int or float (not NaN, infinity or a bool), ``int`` an int but not a
     bool, ``bool`` only true/false, ``str`` a string, ``tuple`` a list or
     tuple of numbers; ``Optional[...]`` also accepts None.  The message
     names the key, the value and the expected type.
@@ -55,17 +55,14 @@ def require_field_types(instance):
             continue
         check, words = _TYPE_CHECKS.get(kind, (None, None))
         if check is not None:
-            require(check(value), f.name, value, f"must be {words}" + (" or null" if optional else ""))
-
-
-def _is_real(value):
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
+            finite = ", finite (not NaN or infinity)" if kind in ("float", "tuple") else ""
+            require(check(value), f.name, value, f"must be {words}" + (" or null" if optional else "") + finite)
 
 
 _TYPE_CHECKS = {
-    "float": (_is_real, "a number"),
+    "float": (_is_number, "a number"),
     "int": (lambda v: isinstance(v, int) and not isinstance(v, bool), "an integer"),
     "bool": (lambda v: isinstance(v, bool), "true or false"),
     "str": (lambda v: isinstance(v, str), "a string"),
-    "tuple": (lambda v: isinstance(v, (list, tuple)) and all(_is_real(t) for t in v), "a list of numbers"),
+    "tuple": (lambda v: isinstance(v, (list, tuple)) and all(_is_number(t) for t in v), "a list of numbers"),
 }

@@ -12,13 +12,135 @@ Each scenario sets only what differs from the defaults, which themselves
 override the documented values of :class:`solver.scenario.Scenario`.  A
 file may also be one flat scenario mapping.  Errors name the source, the
 scenario, the key and the rule.
+
+Every entry point checks a config the same way, with :func:`check_config`
+(the command line and the scripts through :func:`load_config`, the
+Snakefile on Snakemake's ``config``): numbers written ``1e-3`` read as
+numbers (:mod:`solver.yamlfile`), NaN and infinity refused for every
+numeric key, the JSON schema ``config/schema.yaml`` (limits, enums, the
+scenario-name pattern), then the rules between keys of :class:`Scenario`.
+Scenarios identical but for their names are reported by name with a
+warning on stderr (not an error: each stays a valid run, but it is
+probably a mistake; the pipeline would simulate both).
 """
 from __future__ import annotations
 
-import yaml
+import difflib
+import functools
+import json
+import math
+import os
+import sys
 
 from solver.errors import ParameterError
 from solver.collapse.scenario import Scenario
+from solver.yamlfile import load_yaml, numbers_from_strings
+
+#: The JSON schema of a config (the Snakefile validates Snakemake's config against the same file).
+SCHEMA_PATH = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
+                           "config", "schema.yaml")
+
+
+@functools.lru_cache(maxsize=None)
+def schema():
+    """The config schema (``config/schema.yaml``), read once."""
+    return load_yaml(SCHEMA_PATH)
+
+
+def check_config(data, source="config", study=False):
+    """``{name: Scenario}`` of a config mapping, checked as every entry point checks it.
+
+    ``data`` is a config (``scenarios`` and optional ``defaults``, or one
+    flat scenario mapping with an optional ``name``); exponent-form strings
+    in it are made numbers in place.  ``study``: the pipeline's config, whose
+    schema also requires the ``verification`` and ``benchmark`` sections.
+    Raises :class:`ParameterError` naming ``source``, the key, the value and
+    the rule broken (one or two lines).
+    """
+    if not isinstance(data, dict):
+        raise ParameterError(source, _short(data), "a config must be a mapping of settings")
+    numbers_from_strings(data)
+    require_finite(data, source)
+    full = schema()
+    if study or "scenarios" in data:
+        _validate(data, full if study else {**full, "required": ["scenarios"]}, source)
+    else:
+        _validate({k: v for k, v in data.items() if k != "name"},
+                  {"$schema": full["$schema"], "$defs": full["$defs"], "$ref": "#/$defs/scenario"}, source)
+        if "name" in data:
+            pattern = full["properties"]["scenarios"]["propertyNames"]["pattern"]
+            _validate(data["name"], {"type": "string", "pattern": pattern}, f"{source}: name")
+    scenarios = scenarios_from_config(data, source)
+    warn_identical(scenarios, source)
+    return scenarios
+
+
+def load_config(path, name=None, overrides=None):
+    """``{name: Scenario}`` of the YAML config file ``path``, checked by :func:`check_config`.
+
+    ``overrides`` (scenario keys) replace those of scenario ``name`` (or of
+    the file's only scenario) before the check, so they obey the same rules.
+    """
+    data = load_yaml(path)
+    source = str(path)
+    if overrides and isinstance(data, dict):
+        source = f"{path} with --set"
+        entries = data.get("scenarios")
+        if isinstance(entries, dict):
+            chosen = name if name is not None else (next(iter(entries)) if len(entries) == 1 else None)
+            if chosen in entries and isinstance(entries[chosen] or {}, dict):
+                entries[chosen] = {**(entries[chosen] or {}), **overrides}
+        else:
+            data.update(overrides)
+    return check_config(data, source)
+
+
+def require_finite(data, source, path=""):
+    """Refuse NaN and infinity anywhere in ``data`` (whether the chosen law uses the key or not)."""
+    items = data.items() if isinstance(data, dict) else enumerate(data) if isinstance(data, list) else ()
+    for key, value in items:
+        where = f"{path}[{key!r}]"
+        if isinstance(value, float) and not math.isfinite(value):
+            raise ParameterError(f"{source}: {where}", value, "must be a finite number (NaN and infinity are refused)")
+        require_finite(value, source, where)
+
+
+def warn_identical(scenarios, source, stream=None):
+    """A warning line on stderr for each group of scenarios whose settings are the same; returns the groups."""
+    groups = {}
+    for name, scenario in scenarios.items():
+        settings = {k: v for k, v in scenario.as_dict().items() if k != "name"}
+        groups.setdefault(json.dumps(settings, sort_keys=True, default=str), []).append(name)
+    same = [names for names in groups.values() if len(names) > 1]
+    for names in same:
+        print(f"warning: {source}: scenarios {', '.join(repr(n) for n in names)} are identical but for "
+              "their names (each would be simulated)", file=stream or sys.stderr)
+    return same
+
+
+def _validate(instance, schema_, source):
+    """The first error of ``instance`` against the JSON schema, as a :class:`ParameterError` of a line or two."""
+    import jsonschema
+
+    error = jsonschema.exceptions.best_match(jsonschema.validators.validator_for(schema_)(schema_)
+                                             .iter_errors(instance))
+    if error is None:
+        return
+    where = "".join(f"[{p!r}]" for p in error.absolute_path)
+    if error.validator == "additionalProperties" and isinstance(error.instance, dict):
+        known = error.schema.get("properties", {})
+        extra = next(k for k in error.instance if k not in known)
+        close = difflib.get_close_matches(str(extra), list(known), n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise ParameterError(f"{source}: {where}[{extra!r}]", error.instance[extra],
+                             f"unknown key{hint}; the keys and their limits are in config/schema.yaml")
+    raise ParameterError(f"{source}: {where}" if where else source, _short(error.instance), error.message
+                         if len(error.message) < 200 else error.message[:200] + " ...")
+
+
+def _short(value):
+    text = repr(value)
+    return value if len(text) <= 80 else f"{type(value).__name__} of {len(value)} entries"
 
 
 def scenarios_from_config(config, source="config"):
@@ -40,13 +162,6 @@ def scenarios_from_config(config, source="config"):
             raise ParameterError(f"{source}: scenario '{name}'", entries, "must be a mapping of scenario keys")
         out[str(name)] = scenario_from_entries(source, str(name), {**defaults, **(entries or {})})
     return out
-
-
-def load_scenarios(path):
-    """``{name: Scenario}`` from a YAML config file."""
-    with open(path) as fh:
-        data = yaml.safe_load(fh) or {}
-    return scenarios_from_config(data, source=str(path))
 
 
 def scenario_from_entries(source, name, entries):
@@ -93,7 +208,7 @@ def scenario_from_arguments(args):
         if not isinstance(entries, dict):
             raise ParameterError("--scenario-json", entries, "must be a JSON mapping of scenario keys")
         return scenario_from_entries("--scenario-json", entries.get("name", "collapse"), entries)
-    return select_scenario(load_scenarios(args.config), args.scenario, args.config)
+    return select_scenario(load_config(args.config), args.scenario, args.config)
 
 
 def select_scenario(scenarios, name, source):

@@ -1,5 +1,6 @@
 """The study configuration: schema, defaults, and the message of every kind of bad entry."""
 import copy
+import math
 import os
 
 import pytest
@@ -8,7 +9,7 @@ from snakemake.utils import validate
 
 from solver.errors import ParameterError
 from solver.collapse.scenario import Scenario
-from solver.collapse.config import scenarios_from_config
+from solver.collapse.config import check_config, load_config, scenarios_from_config
 
 pytestmark = pytest.mark.unit
 
@@ -122,3 +123,104 @@ def test_rules_between_keys_name_scenario_key_and_rule(entries, key, words):
         scenarios_from_config(config, source="config")
     message = str(err.value)
     assert "scenario 'mu_i_theta0'" in message and f": {key} = " in message and words in message
+
+
+# ---- the one check of every entry point: solver.collapse.config.check_config / load_config ----
+
+NUMERIC_KEYS = [k for k, p in scenario_schema().items() if p.get("type") in ("number", ["number", "null"])]
+
+
+def test_every_numeric_key_is_tested_for_nan():
+    assert {"eta", "k", "I0", "mu_2", "t_max", "size_pressure", "rho"} <= set(NUMERIC_KEYS)
+
+
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf], ids=["nan", "inf", "-inf"])
+@pytest.mark.parametrize("key", NUMERIC_KEYS)
+@pytest.mark.parametrize("law", ["mu_i", "constant"])
+def test_nan_and_infinity_are_refused_for_every_numeric_key_used_by_the_law_or_not(key, bad, law):
+    config = {"scenarios": {"s": {"law": law, key: bad}}}
+    with pytest.raises(ParameterError) as err:
+        check_config(config, source="c.yaml")
+    assert str(err.value) == (f"c.yaml: ['scenarios']['s']['{key}'] = {bad!r}: "
+                              "must be a finite number (NaN and infinity are refused)")
+    with pytest.raises(ParameterError) as err:                  # the API refuses them too
+        Scenario(law=law, **{key: bad})
+    assert err.value.key == key and "finite" in str(err.value)
+
+
+def test_nan_in_a_snapshot_time_or_a_flat_config_is_refused():
+    with pytest.raises(ParameterError, match=r"\['snapshot_times'\]\[1\] = nan"):
+        check_config({"snapshot_times": [0.1, math.nan]}, source="c.yaml")
+    with pytest.raises(ParameterError, match="snapshot_times"):
+        Scenario(snapshot_times=(0.1, math.nan))
+
+
+@pytest.mark.parametrize("name", ["a/b", "a b", "1st", "x-y", ""])
+def test_scenario_names_that_are_not_folder_names_are_refused(name):
+    with pytest.raises(ParameterError, match="does not match") as err:
+        check_config({"scenarios": {name: {}}}, source="c.yaml")
+    assert repr(name) in str(err.value)
+    with pytest.raises(ParameterError, match="does not match"):
+        check_config({"name": name, "dt": 1e-3}, source="c.yaml")
+
+
+@pytest.mark.parametrize("entries, words", [
+    ({"t_max": 1.0e9}, "['t_max'] = 1000000000.0: 1000000000.0 is greater than the maximum of 1000"),
+    ({"dt": "1e-3x"}, "['dt'] = '1e-3x': '1e-3x' is not of type 'number'"),
+    ({"etta": 1.0}, "['etta'] = 1.0: unknown key (did you mean 'eta'?)"),
+    ({"viscosity": 1.0}, "['viscosity'] = 1.0: unknown key; the keys and their limits are in config/schema.yaml"),
+    ({"law": "bingham"}, "'bingham' is not one of ['constant', 'mu_i']"),
+    ({"h_min": 0.02, "h_max": 0.01}, "scenario 's': h_max = 0.01: must be >= h_min"),
+])
+def test_a_bad_entry_gives_one_short_line(entries, words):
+    with pytest.raises(ParameterError) as err:
+        check_config({"scenarios": {"s": entries}}, source="c.yaml")
+    message = str(err.value)
+    assert words in message and message.startswith("c.yaml: ")
+    assert len(message.splitlines()) == 1 and len(message) < 250 and "$defs" not in message
+
+
+@pytest.mark.parametrize("text", ["dt: 1e-3", "dt: '1e-3'", "dt: 1.0e-3", "dt: 0.001"])
+def test_exponent_numbers_are_numbers_in_files_and_in_snakemakes_config(tmp_path, text):
+    path = tmp_path / "c.yaml"
+    path.write_text(f"defaults: {{{text}}}\nscenarios: {{a: {{}}}}\n")
+    assert load_config(path)["a"].dt == 1e-3
+    config = {"defaults": {"dt": "1e-3"}, "scenarios": {"a": {"snapshot_times": ["5E-2"]}}}   # as yte reads it
+    assert check_config(config)["a"].snapshot_times == (0.05,)
+    assert config["defaults"]["dt"] == 1e-3          # changed in place, as the Snakefile's rules then read it
+
+
+@pytest.mark.parametrize("name", ["config.yaml", "quick.yaml"])
+def test_shipped_configs_pass_the_check_of_the_pipeline(name, capsys):
+    assert check_config(load(name), source=name, study=True)
+    assert capsys.readouterr().err == ""       # no two scenarios are the same
+
+
+def test_the_pipeline_requires_its_sections_the_command_line_does_not():
+    config = {"scenarios": {"a": {}}}
+    assert set(check_config(copy.deepcopy(config))) == {"a"}
+    with pytest.raises(ParameterError, match="'verification' is a required property"):
+        check_config(config, study=True)
+
+
+def test_identical_scenarios_are_reported_by_name(capsys):
+    scenarios = check_config({"defaults": {"dt": 1e-3}, "scenarios": {"a": {}, "b": {"dt": 0.001}, "c": {"dt": 2e-3},
+                                                                       "d": {"theta": 0.0}}}, source="c.yaml")
+    assert set(scenarios) == {"a", "b", "c", "d"}
+    assert capsys.readouterr().err == ("warning: c.yaml: scenarios 'a', 'b', 'd' are identical but for their "
+                                       "names (each would be simulated)\n")
+
+
+@pytest.mark.parametrize("overrides, words", [
+    ({"t_max": 1e9}, "with --set: ['scenarios']['b']['t_max'] = 1000000000.0"),
+    ({"eta": math.nan}, "with --set: ['scenarios']['b']['eta'] = nan"),
+    ({"dt": -1}, "with --set: ['scenarios']['b']['dt'] = -1"),
+])
+def test_overrides_obey_the_same_rules(tmp_path, overrides, words):
+    path = tmp_path / "c.yaml"
+    path.write_text("scenarios: {a: {}, b: {law: constant}}\n")
+    with pytest.raises(ParameterError) as err:
+        load_config(path, "b", overrides)
+    assert words in str(err.value)
+    assert load_config(path, "b", {"dt": 5e-4})["b"].dt == 5e-4
+

@@ -47,14 +47,87 @@ def test_list_and_run_with_outputs(config, tmp_path):
 
 
 @pytest.mark.parametrize("extra, message", [
-    (["--scenario", "no_gate", "--set", "dt=-1"], "dt = -1: must be a number > 0"),
+    (["--scenario", "no_gate", "--set", "dt=-1"], "['no_gate']['dt'] = -1: -1 is less than or equal to the minimum of 0"),
     (["--scenario", "nope"], "--scenario = 'nope': not in "),
     ([], "has several scenarios: with_gate, no_gate"),
-    (["--scenario", "no_gate", "--set", "bogus=1"], "bogus = 1: unknown scenario key"),
-    (["--scenario", "no_gate", "--set", "gate=maybe"], "gate = 'maybe': must be true or false"),
+    (["--scenario", "no_gate", "--set", "bogus=1"], "['no_gate']['bogus'] = 1: unknown key"),
+    (["--scenario", "no_gate", "--set", "gate=maybe"], "['no_gate']['gate'] = 'maybe': 'maybe' is not of type 'boolean'"),
     (["--scenario", "no_gate", "--set", "rho"], "--set = 'rho': must be key=value"),
     (["--scenario", "no_gate", "--checkpoint-every", "-5"], "--checkpoint-every = -5.0: must be a number of seconds"),
 ])
 def test_bad_input_is_rejected_before_simulating(config, extra, message):
     done = run("run", str(config), *extra)
     assert done.returncode == 2 and message in done.stderr
+
+
+# (config file, words of the message): refused by the same check as the pipeline's, before anything runs
+BAD_FILES = [
+    ("", "the file is empty or has only comments"),
+    ("# nothing but a comment\n", "the file is empty or has only comments"),
+    ("scenarios: {'a/b': {}}\n", "['scenarios'] = 'a/b': 'a/b' does not match"),
+    ("scenarios: {'with space': {}}\n", "['scenarios'] = 'with space': 'with space' does not match"),
+    ("name: a/b\nt_max: 0.1\n", "name = 'a/b': 'a/b' does not match"),
+    ("t_max: 1.0e+9\n", "['t_max'] = 1000000000.0: 1000000000.0 is greater than the maximum of 1000"),
+    ("t_max: 1.0e9\n", "['t_max'] = 1000000000.0: 1000000000.0 is greater than the maximum of 1000"),
+    ("law: mu_i\neta: .nan\n", "['eta'] = nan: must be a finite number (NaN and infinity are refused)"),
+    ("law: constant\nk: .nan\n", "['k'] = nan: must be a finite number"),
+    ("scenarios: {a: {etta: 1}}\n", "['scenarios']['a']['etta'] = 1: unknown key (did you mean 'eta'?)"),
+    ("scenarios: {a: {dt: 1e-3}\n  b: 3}\n", ", line 2, column 3 = 'b: 3}': not valid YAML"),
+]
+
+
+@pytest.mark.parametrize("text, words", BAD_FILES, ids=[f"bad{i}" for i in range(len(BAD_FILES))])
+@pytest.mark.parametrize("command", ["run", "list"])
+def test_a_file_the_pipeline_would_refuse_is_refused_naming_it(tmp_path, command, text, words):
+    path = tmp_path / "bad.yaml"
+    path.write_text(text)
+    out = tmp_path / "out"
+    done = run(command, str(path), *(["--out", str(out)] if command == "run" else []))
+    assert done.returncode == 2, done.stderr[-2000:]
+    assert done.stderr.startswith(f"error: {path}") and words in done.stderr
+    assert len(done.stderr.splitlines()) == 1
+    assert not out.exists()
+
+
+def test_set_accepts_exponent_numbers_and_checks_them_as_the_file(config):
+    done = run("run", str(config), "--scenario", "no_gate", "--set", "t_max=1e9")
+    assert done.returncode == 2 and "with --set: ['scenarios']['no_gate']['t_max'] = 1000000000.0" in done.stderr
+    done = run("run", str(config), "--scenario", "no_gate", "--set", "dt=4e-3", "--set", "t_max=2e-2",
+               "--progress-every", "0")
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "t = 0.004 s" in done.stderr and "5 steps" in done.stdout
+
+
+def test_identical_scenarios_are_reported_by_name(tmp_path):
+    path = tmp_path / "same.yaml"
+    path.write_text("defaults: {dt: 1e-3}\nscenarios: {a: {}, b: {dt: 0.001}, c: {dt: 2e-3}}\n")
+    done = run("list", str(path))
+    assert done.returncode == 0 and done.stdout.split() == ["a", "b", "c"]
+    assert done.stderr == f"warning: {path}: scenarios 'a', 'b' are identical but for their names (each would be simulated)\n"
+
+
+def test_the_readme_command_line_example_parses_and_starts(tmp_path):
+    """The README's command, with a t_max of 3 steps (and no snapshots) so that it ends at once."""
+    import os
+    import re
+    import shlex
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    line = re.search(r"^\S*python -m solver run .*$", open(os.path.join(root, "README.md")).read(), re.M).group(0)
+    args = shlex.split(line)[3:]
+    assert args[:4] == ["run", "config/quick.yaml", "--scenario", "mu_i_theta0"] and "dt=5e-4" in args
+    args[args.index("--out") + 1] = str(tmp_path / "run")
+    done = subprocess.run([sys.executable, "-m", "solver", *args, "--set", "t_max=1.5e-3", "--set", "snapshot_times=[]"],
+                          capture_output=True, text=True, cwd=root)
+    assert done.returncode == 0, done.stderr[-2000:]
+    metrics = json.loads((tmp_path / "run" / "metrics.json").read_text())
+    assert metrics["steps"] == 3 and metrics["scenario"]["dt"] == 5e-4
+
+
+@pytest.mark.parametrize("value, expected", [
+    ({"front_stop_time": float("nan")}, '{"front_stop_time": null}'),
+    ({"a": [float("inf"), 1.0], "b": {"c": -float("inf")}}, '{"a": [null, 1.0], "b": {"c": null}}'),
+    ({"runout": 0.25, "steps": 3, "stop_reason": "t_max"}, '{"runout": 0.25, "steps": 3, "stop_reason": "t_max"}'),
+])
+def test_metrics_json_is_standard_json_without_nan(value, expected):
+    from solver.cli import standard_json
+    assert json.dumps(standard_json(value), allow_nan=False) == expected

@@ -229,6 +229,9 @@ def test_a_new_scenario_is_one_config_entry(workdir, tmp_path):
 @pytest.mark.parametrize("change,words", [
     ({"dt": 0.0}, ["['scenarios']['eta1_theta0_nogate_adherence']['dt']", "less than or equal to the minimum of 0"]),
     ({"h_min": 0.02, "h_max": 0.01}, ["scenario 'eta1_theta0_nogate_adherence': h_max = 0.01", "must be >= h_min"]),
+    ({"etta": 1.0}, ["['eta1_theta0_nogate_adherence']['etta'] = 1.0: unknown key (did you mean 'eta'?)"]),
+    ({"k": float("nan")}, ["['eta1_theta0_nogate_adherence']['k'] = nan: must be a finite number"]),
+    ({"t_max": 1e9}, ["['t_max'] = 1000000000.0: 1000000000.0 is greater than the maximum of 1000"]),
 ])
 def test_bad_config_stops_before_any_job(workdir, tmp_path, change, words):
     config = quick_scenarios()
@@ -241,7 +244,28 @@ def test_bad_config_stops_before_any_job(workdir, tmp_path, change, words):
     assert run.returncode != 0
     for w in words:
         assert w in message
+    assert "$defs" not in message and "additionalProperties" not in message    # no schema dump
     assert not (workdir / "results/never_run").exists()
+
+
+def test_a_bad_scenario_name_stops_before_any_job(workdir, tmp_path):
+    config = quick_scenarios()
+    config["scenarios"]["never/run"] = {}
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(config))
+    run = snakemake(workdir, "-n", "--configfile", str(path))
+    assert run.returncode != 0 and "['scenarios'] = 'never/run': 'never/run' does not match" in run.stdout + run.stderr
+
+
+def test_exponent_numbers_in_the_config_are_the_same_numbers(workdir, tmp_path):
+    """Snakemake's YAML 1.1 loader reads ``1e-3`` as a string; the Snakefile makes it the number (no job reruns)."""
+    text = open(os.path.join(ROOT, "config", "quick.yaml")).read()
+    assert "  dt: 0.001\n" in text and "  t_max: 0.2\n" in text
+    path = tmp_path / "exponents.yaml"
+    path.write_text(text.replace("  dt: 0.001\n", "  dt: 1e-3\n").replace("  t_max: 0.2\n", "  t_max: 2E-1\n"))
+    dry = snakemake(workdir, "-n", "--configfile", str(path))
+    assert dry.returncode == 0, dry.stderr[-2000:]
+    assert job_counts(dry.stdout + dry.stderr) == {}
 
 
 # Last in the file: it reruns one simulation, so later dry runs would see downstream jobs to redo.

@@ -15,14 +15,8 @@ envvars:
 _search_path = os.environ["PATH"]
 os.environ["PATH"] = os.path.dirname(sys.executable) + os.pathsep + _search_path
 
-# the config's scenarios, sweeps and figures (none of these modules loads dolfinx)
+# the config's sweeps and figures (none of these modules loads dolfinx); SCENARIOS: the Snakefile's check_config
 from solver.errors import ParameterError  # noqa: E402
-from solver.collapse.config import scenarios_from_config  # noqa: E402
-
-try:
-    SCENARIOS = scenarios_from_config(config, source="config")
-except ParameterError as err:
-    raise WorkflowError(f"invalid configuration, nothing was run: {err}")
 
 
 def scenario_json(wildcards):
