@@ -24,6 +24,8 @@ from solver.physics.rheology import Rheology, RheologyParameters
 #: time-step control; their defaults are the paper's method (ALG2 from the previous step, a fixed dt).
 VARIANT_KEYS = ("accelerator", "anderson_depth", "warm_start", "factorisation", "dt_control", "courant", "dt_max")
 DT_CONTROLS = ("fixed", "courant")
+#: The viscosity laws of a collapse (the paper's; :class:`~solver.physics.rheology.Rheology` also has Bingham's).
+SCENARIO_LAWS = ("constant", "mu_i")
 
 #: Scenario keys that are fields of :class:`~solver.alg.settings.AlgorithmSettings` (same names, same rules).
 ALGORITHM_KEYS = ("r", "tol", "max_iterations", "min_iterations", "pressure_relaxation", "accelerator",
@@ -116,6 +118,7 @@ class Scenario(RheologyParameters):
 
     def __post_init__(self):
         super().__post_init__()
+        require(self.law in SCENARIO_LAWS, "law", self.law, f"must be one of {SCENARIO_LAWS} (the paper's)")
         for key in ("r0", "h0", "bed_length", "rho", "g", "h_min", "h_max", "dt", "t_max",
                     "gate_speed", "size_speed", "front_stop_speed", "rest_speed"):
             require_positive(key, getattr(self, key))

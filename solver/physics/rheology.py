@@ -1,4 +1,4 @@
-"""The rheology of Ionescu et al. (2015): its parameters and the two viscosity laws (eqs. 7-18)."""
+"""The rheology of Ionescu et al. (2015): its parameters and the two viscosity laws (eqs. 7-18), and Bingham's."""
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, fields
@@ -8,7 +8,7 @@ from solver.physics import constitutive as law
 from solver.errors import require, require_field_types, require_non_negative, require_positive
 from solver.physics.parameters import TABLE1
 
-LAWS = ("constant", "mu_i")
+LAWS = ("constant", "mu_i", "bingham")
 
 
 @dataclass(frozen=True)
@@ -16,9 +16,13 @@ class RheologyParameters:
     """Parameters of the Drucker–Prager viscoplastic fluid, eqs. (7), (9), and its viscosity law.
 
     Attributes:
-        law: ``"constant"`` (Drucker–Prager fluid, eq. 18, viscosity ``eta``)
-            or ``"mu_i"`` (variable viscosity, eq. 14, equivalent to the
-            mu(I) rheology, eqs. 11-12).
+        law: ``"constant"`` (Drucker–Prager fluid, eq. 18, viscosity ``eta``
+            and the pressure-dependent yield limit ``kappa0 + mu_s p``: mu_s
+            defaults to the paper's 0.48), ``"mu_i"`` (variable viscosity,
+            eq. 14, equivalent to the mu(I) rheology, eqs. 11-12; the
+            default, with Table 1's values) or ``"bingham"`` (a Bingham
+            fluid: viscosity ``eta``, yield limit ``kappa0``; mu_s is 0,
+            and a mu_s other than 0 or the default is refused).
         mu_s: static friction coefficient mu_s = tan(delta_s) of the yield limit (9).
         mu_2: limiting friction coefficient of mu(I) at large I (11).
         I0: constant I_0 of mu(I) (dimensionless).
@@ -42,7 +46,11 @@ class RheologyParameters:
         require(self.law in LAWS, "law", self.law, f"must be one of {LAWS}")
         require_non_negative("mu_s", self.mu_s)
         require_non_negative("kappa0", self.kappa0)
-        if self.law == "constant":
+        if self.law == "bingham":
+            require(self.mu_s in (0.0, TABLE1["mu_s"]), "mu_s", self.mu_s,
+                    "a Bingham fluid's yield limit is kappa0 alone: mu_s is 0 (use law 'constant' for mu_s > 0)")
+            object.__setattr__(self, "mu_s", 0.0)
+        if self.law in ("constant", "bingham"):
             require_positive("eta", self.eta)
         else:
             require_non_negative("mu_2", self.mu_2)
@@ -65,8 +73,8 @@ class Rheology(RheologyParameters):
         return law.yield_limit(p, self.kappa0, self.mu_s)
 
     def viscosity(self, strain_rate_norm, p):
-        """eta(||D||, p) in Pa s: eq. (18) or eq. (14) with the floor eta_min."""
-        if self.law == "constant":
+        """eta(||D||, p) in Pa s: eq. (18) (also Bingham's) or eq. (14) with the floor eta_min."""
+        if self.law in ("constant", "bingham"):
             return law.constant_viscosity(strain_rate_norm, self.eta)
         return law.mu_i_viscosity(strain_rate_norm, p, self.mu_s, self.mu_2,
                                   self.I0, self.k, self.eta_min)
@@ -74,7 +82,7 @@ class Rheology(RheologyParameters):
     @property
     def reference_viscosity(self):
         """A viscosity scale in Pa s for default augmentation parameters."""
-        return self.eta if self.law == "constant" else max(self.eta_min, 1.0)
+        return self.eta if self.law in ("constant", "bingham") else max(self.eta_min, 1.0)
 
     def derived_fields(self, D, p, sigma_dev):
         """Output fields at nodes from ``D`` (n, 3), ``p`` (n,), ``sigma'`` (n, 3).

@@ -224,3 +224,9 @@ def test_overrides_obey_the_same_rules(tmp_path, overrides, words):
     assert words in str(err.value)
     assert load_config(path, "b", {"dt": 5e-4})["b"].dt == 5e-4
 
+
+def test_the_schema_laws_are_the_scenario_laws():
+    from solver.collapse.scenario import SCENARIO_LAWS
+    assert scenario_schema()["law"]["enum"] == list(SCENARIO_LAWS)
+    with pytest.raises(ParameterError, match="law = 'bingham': must be one of"):
+        Scenario(law="bingham")

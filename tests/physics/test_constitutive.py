@@ -81,7 +81,12 @@ def test_slip_multiplier_eq34_stick_and_slip():
 
 
 @pytest.mark.parametrize("kwargs, key", [
-    (dict(law="bingham"), "law"),
+    (dict(law="herschel_bulkley"), "law"),
+    (dict(law="bingham", mu_s=0.3), "mu_s"),
+    (dict(law="bingham", eta=0.0), "eta"),
+    (dict(law="bingham", kappa0=-1.0), "kappa0"),
+    (dict(law="constant", mu_2=float("nan")), "mu_2"),
+    (dict(law="bingham", eta=float("inf")), "eta"),
     (dict(law="constant", eta=0.0), "eta"),
     (dict(law="mu_i", mu_2=0.3), "mu_2"),
     (dict(law="mu_i", eta_min=-1.0), "eta_min"),
@@ -92,6 +97,23 @@ def test_bad_rheology_names_the_key(kwargs, key):
     with pytest.raises(ParameterError) as err:
         Rheology(**kwargs)
     assert err.value.key == key and key in str(err.value)
+
+
+@pytest.mark.parametrize("kwargs", [dict(eta=1.0, kappa0=2.0), dict(eta=0.5, kappa0=0.0, mu_s=0.0),
+                                    dict(eta=3.0, kappa0=10.0, mu_s=0.48)])
+def test_a_bingham_fluid_has_a_pressure_independent_yield_limit(kwargs):
+    r = Rheology(law="bingham", **kwargs)
+    p = np.array([-100.0, 0.0, 1000.0, 1e6])
+    assert r.mu_s == 0.0
+    np.testing.assert_array_equal(r.yield_limit(p), kwargs["kappa0"])
+    np.testing.assert_array_equal(r.viscosity(np.array([0.0, 1.0, 5.0, 1e3]), p), kwargs["eta"])
+    assert r.reference_viscosity == kwargs["eta"]
+    assert Rheology(law="constant", **kwargs).yield_limit(p)[2] == kwargs["kappa0"] + 1000.0 * kwargs.get("mu_s", 0.48)
+
+
+def test_the_default_rheology_is_the_papers_mu_i():
+    r = Rheology()
+    assert (r.law, r.mu_s, r.mu_2, r.I0, r.k, r.eta_min, r.kappa0) == ("mu_i", 0.48, 0.73, 0.279, 0.035, 0.1, 0.0)
 
 
 def test_gravity_in_slope_aligned_coordinates():
