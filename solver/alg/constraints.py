@@ -70,6 +70,16 @@ class DirichletConstraints:
         self._by_tag[tag] = self._dirichlet_bc(tag, condition, self._facet_override[tag])
         self._update_pressure_determination()
 
+    def largest_prescribed_speed(self):
+        """max |u| (m/s) of the ``Velocity`` parts' data at their nodes; 0 without a ``Velocity`` part."""
+        fdim = self._V.mesh.topology.dim - 1
+        speed = 0.0
+        for tag, function in self.velocity_functions.items():
+            dofs = fem.locate_dofs_topological(self._V, fdim, self.facets(tag))
+            values = function.x.array.reshape(-1, 2)[dofs]
+            speed = max(speed, float(np.linalg.norm(values, axis=1).max(initial=0.0)))
+        return speed
+
     def set_velocity(self, tag, value):
         """Change the data of a ``Velocity`` part (m/s: two numbers or a callable ``x -> (2, N)``)."""
         require(tag in self.velocity_functions, "tag", tag, "is not a Velocity boundary part")

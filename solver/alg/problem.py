@@ -83,6 +83,10 @@ class ViscoplasticProblem:
         rheology: :class:`solver.rheology.Rheology`.
         boundary_conditions: ``{tag: condition}`` with conditions from
             :mod:`solver.boundary`; untagged exterior facets are stress free.
+            Where two Dirichlet parts (``NoSlip``, ``Velocity``, and the
+            normal component of ``FrictionlessSlip``, ``CoulombFriction``)
+            share a node -- a corner -- the part listed last wins: list a
+            lid ``Velocity`` first for fixed corners, last for moving ones.
         density: rho in kg/m^3.
         gravity: body acceleration f in m/s^2 (2 numbers), e.g.
             ``gravity_vector(theta)``; the body force is ``rho f``.
@@ -144,13 +148,12 @@ class ViscoplasticProblem:
         g = float(np.linalg.norm(gravity))
         s = self.settings
         self.r = s.r if s.r is not None else rheology.reference_viscosity
-        self.velocity_scale = s.velocity_scale or (np.sqrt(g * L) if g > 0 else 1.0)
+        self.dt = dt
+        self.constraints = DirichletConstraints(self.W, self.V, facet_tags, self.boundary_conditions)
+        self.velocity_scale = s.velocity_scale or (np.sqrt(g * L) if g > 0 else self._driving_speed())
         self.strain_rate_scale = s.strain_rate_scale or self.velocity_scale / L
         self.stress_scale = s.stress_scale or (
             self.density * g * L if g > 0 else rheology.reference_viscosity * self.strain_rate_scale)
-
-        self.dt = dt
-        self.constraints = DirichletConstraints(self.W, self.V, facet_tags, self.boundary_conditions)
         ds = ufl.Measure("ds", domain=mesh, subdomain_data=facet_tags)
         self.coulomb_parts = [
             CoulombBoundary(tag, condition, self.constraints.facets(tag), self.constraints.normal_axis[tag],
@@ -172,6 +175,14 @@ class ViscoplasticProblem:
         self.update_geometry()
 
     # ------------------------------------------------------------------ set-up
+    def _driving_speed(self):
+        """Without gravity, the velocity scale of the convergence floors: the largest prescribed speed."""
+        speed = self.constraints.largest_prescribed_speed()
+        require(speed > 0, "settings.velocity_scale", self.settings.velocity_scale,
+                "gravity is zero and no Velocity part prescribes a speed: give the velocity scale (m/s) "
+                "of the convergence tests in AlgorithmSettings")
+        return speed
+
     def _check_conditions(self, conditions):
         require(isinstance(conditions, dict), "boundary_conditions", type(conditions).__name__,
                 "must be a dict {facet tag: condition}")

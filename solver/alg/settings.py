@@ -37,7 +37,9 @@ class AlgorithmSettings:
             (m/s, 1/s, Pa) of the relative criteria, so that a material at
             rest converges: ``None`` derives them from gravity and the
             domain size ``L = sqrt(area)``: ``U = sqrt(g L)``,
-            ``D = U / L``, ``S = rho g L``.
+            ``D = U / L``, ``S = rho g L``; with zero gravity from the
+            boundary data: ``U`` the largest speed of the ``Velocity``
+            parts (required otherwise), ``D = U / L``, ``S = eta D``.
         accelerator: ``"none"`` (the paper's ALG2, the reference) or
             ``"anderson"``: Anderson mixing of the multipliers
             (:mod:`solver.acceleration`), same fixed point.

@@ -173,3 +173,51 @@ def test_unknown_boundary_tag_is_rejected():
     msh, tags = meshes.rectangle(1.0, 1.0, 2, 2)
     with pytest.raises(ParameterError, match=r"boundary_conditions\[9\]"):
         ViscoplasticProblem(msh, tags, Rheology(), {9: NoSlip()})
+
+
+@pytest.mark.parametrize("lid_last", [True, False], ids=["lid-last", "lid-first"])
+def test_at_a_node_shared_by_two_dirichlet_parts_the_part_listed_last_wins(lid_last):
+    """The lid's corners (0, 1) and (1, 1) move with the lid if it is listed last, stay fixed if first."""
+    msh, tags = meshes.rectangle(1.0, 1.0, 4, 4)
+    walls = {meshes.LEFT: NoSlip(), meshes.RIGHT: NoSlip(), meshes.BOTTOM: NoSlip()}
+    lid = {meshes.TOP: Velocity((1.0, 0.0))}
+    problem = ViscoplasticProblem(msh, tags, Rheology(law="bingham", eta=1.0, kappa0=0.0),
+                                  {**walls, **lid} if lid_last else {**lid, **walls},
+                                  density=1.0, gravity=(0.0, 0.0),
+                                  settings=AlgorithmSettings(r=1.0, tol=1e-12, max_iterations=2,
+                                                             raise_on_failure=False))
+    problem.solve()
+    xy, u = velocity_at_nodes(problem)
+    corners = np.isclose(xy[:, 1], 1.0) & (np.isclose(xy[:, 0], 0.0) | np.isclose(xy[:, 0], 1.0))
+    inside_lid = np.isclose(xy[:, 1], 1.0) & ~corners
+    assert corners.sum() == 2 and inside_lid.sum() == 7
+    np.testing.assert_array_equal(u[corners], [[1.0, 0.0]] * 2 if lid_last else [[0.0, 0.0]] * 2)
+    np.testing.assert_array_equal(u[inside_lid], [[1.0, 0.0]] * 7)
+
+
+def _cavity(speed, settings, lid=True):
+    msh, tags = meshes.rectangle(1.0, 1.0, 8, 8)
+    conditions = {meshes.TOP: Velocity((speed, 0.0))} if lid else {meshes.TOP: NoSlip()}
+    conditions.update({meshes.LEFT: NoSlip(), meshes.RIGHT: NoSlip(), meshes.BOTTOM: NoSlip()})
+    return ViscoplasticProblem(msh, tags, Rheology(law="bingham", eta=1.0, kappa0=2.0 * speed), conditions,
+                               density=1.0, gravity=(0.0, 0.0), settings=settings)
+
+
+@pytest.mark.parametrize("speed", [1e-4, 1.0, 30.0])
+def test_without_gravity_the_convergence_floors_come_from_the_lid_speed(speed):
+    """A Bingham cavity at Bn = 2 is the same flow at every lid speed: u / U and the iterations do not depend on U."""
+    settings = AlgorithmSettings(r=10.0, tol=1e-5)
+    problem = _cavity(speed, settings)
+    assert problem.velocity_scale == speed and problem.strain_rate_scale == speed
+    result = problem.solve()
+    reference = _cavity(1.0, settings)
+    reference_result = reference.solve()
+    assert abs(result.iterations - reference_result.iterations) <= 2
+    np.testing.assert_allclose(problem.u.x.array / speed, reference.u.x.array, atol=1e-6)
+
+
+def test_without_gravity_or_a_prescribed_speed_the_velocity_scale_is_required():
+    with pytest.raises(ParameterError, match="settings.velocity_scale = None: gravity is zero"):
+        _cavity(1.0, AlgorithmSettings(r=10.0), lid=False)
+    problem = _cavity(1.0, AlgorithmSettings(r=10.0, velocity_scale=0.5), lid=False)
+    assert problem.velocity_scale == 0.5 and problem.strain_rate_scale == 0.5
