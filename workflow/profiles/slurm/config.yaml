@@ -1,12 +1,13 @@
-# Snakemake profile for a SLURM cluster (one job per rule instance):
+# Snakemake profile for a SLURM cluster (one job per rule instance; README, "On a SLURM cluster"):
 #
-#   .venv/bin/pip install snakemake-executor-plugin-slurm
 #   .venv/bin/snakemake --profile workflow/profiles/slurm
 #
+# The executor plugin (snakemake-executor-plugin-slurm) is in requirements.txt.
 # Every rule declares threads, mem_mb and runtime (minutes); SLURM gets them as
 # --cpus-per-task, --mem and --time. Set your partition and account below (or
-# with --default-resources on the command line). The venv of scripts/setup.sh
+# with --default-resources on the command line). The venv of tools/setup.sh
 # must be on a file system the compute nodes share; jobs run its `python`.
+# Tested on a one-node cluster (tools/slurm-local.sh, tests/pipeline/test_slurm.py).
 executor: slurm
 jobs: 50                  # scenarios in flight at once
 latency-wait: 60          # shared file systems can be slow to show a finished file
