@@ -363,7 +363,6 @@ class ViscoplasticProblem:
             length += part_length
         return np.sqrt(change2) / (np.sqrt(norm2) + self.stress_scale * np.sqrt(length))
 
-    # ---------------------------------------- kept for benchmarks/nonlinear_solvers.py
     # ------------------------------------------------------------------ state
     @property
     def has_iterated(self):
