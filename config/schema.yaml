@@ -141,3 +141,6 @@ $defs:
       anderson_depth: {type: integer, minimum: 1, default: 5, description: "previous iterates kept by the Anderson mixing"}
       warm_start: {type: string, enum: [previous, extrapolated], default: previous, description: "initial multipliers of a step: the previous step's, or extrapolated from the last two steps"}
       factorisation: {type: string, enum: [ldlt, lu], default: ldlt, description: "factorisation of the step-1 operator: MUMPS LDL^T of the symmetric matrix, or LU (the same solution to round-off)"}
+      multiplier_points: {type: string, enum: [gauss, vertices], default: gauss, description: "where sigma', gamma and the local step live: the 3 points of the degree-2 rule (one discrete augmented Lagrangian; a resting mass stays at rest) or the paper's vertices"}
+      stopping: {type: string, enum: [increments, residuals], default: increments, description: "stopping rule of a step's ALG: the paper's relative increments (with min_iterations), or the optimality residuals node by node (forces per unit mass below tol g, gaps below tol U)"}
+      augmentation: {type: string, enum: [uniform, local], default: uniform, description: "augmentation parameter: r everywhere (the paper's), or set node by node from the viscosity, the cell height and dt (constant on each cell)"}

@@ -40,6 +40,24 @@ class CoulombState(NamedTuple):
     u_T: np.ndarray
 
 
+class FrictionResiduals(NamedTuple):
+    """The convergence measures of the Coulomb parts at one iteration (:mod:`solver.alg.residuals`).
+
+    ``change2``, ``norm2``, ``length``: ``int change(sigma_T)^2``, ``int sigma_T^2`` and the parts'
+    length (lumped; the paper's increment); ``slip_gap`` = max |u_T - delta| (m/s).
+    """
+
+    change2: float = 0.0
+    norm2: float = 0.0
+    length: float = 0.0
+    slip_gap: float = 0.0
+
+    def combined(self, other):
+        """The measures over two sets of parts: sums of the integrals, the larger gap."""
+        return FrictionResiduals(self.change2 + other.change2, self.norm2 + other.norm2, self.length + other.length,
+                                 max(self.slip_gap, other.slip_gap))
+
+
 class CoulombBoundary:
     """A ``CoulombFriction`` part (serial numbering): its nodes, step-1 terms, multipliers and local step.
 
@@ -52,13 +70,14 @@ class CoulombBoundary:
         W, V, V2W: the mixed space, its collapsed P2 velocity space and the
             map of V dofs to W dofs.
         ds: the exterior facet measure with the facet tags.
-        default_r_f: ``AlgorithmSettings.r_f``; ``None`` for ``r / h_b``.
-        r: the augmentation parameter of the volume term (Pa s).
+        default_r_f: ``AlgorithmSettings.r_f``; ``None`` for ``r / h_b`` (uniform) or the local r_f.
+        r: the (uniform) augmentation parameter of the volume term (Pa s).
+        local: set r_f cell by cell (:meth:`update_augmentation`) unless the condition or ``default_r_f`` fixes it.
 
     Attributes:
-        r_f: the friction augmentation parameter (Pa s/m): the condition's,
-            else ``default_r_f``, else ``r / h_b`` with ``h_b`` the mean facet
-            length of the part, so that the boundary term weighs like the volume term.
+        r_f: the friction augmentation parameter (Pa s/m) at the part's nodes: the condition's,
+            else ``default_r_f``, else local (:meth:`update_augmentation`), else ``r / h_b`` with ``h_b``
+            the mean facet length of the part, so that the boundary term weighs like the volume term.
         nodes: P2 node indices of the part in V.
         normal_dofs, tangent_dofs: W dofs of the normal and tangential velocity.
         tangent_v_dofs: V dofs of the tangential velocity.
@@ -68,7 +87,7 @@ class CoulombBoundary:
         slip_matrix: the (W x V) matrix of ``int w_t v_t ds`` over the part.
     """
 
-    def __init__(self, tag, condition, facets, normal, W, V, V2W, ds, *, default_r_f, r):
+    def __init__(self, tag, condition, facets, normal, W, V, V2W, ds, *, default_r_f, r, local=False):
         self._mesh, self._ds = V.mesh, ds
         self.tag, self.condition = tag, condition
         self.normal_axis, self.normal_sign = normal
@@ -79,9 +98,17 @@ class CoulombBoundary:
         self.tangent_v_dofs = 2 * self.nodes + tangent
         one = fem.Constant(self._mesh, PETSc.ScalarType(1.0))
         mean_facet_length = fem.assemble_scalar(fem.form(one * ds(tag))) / len(facets)
-        self.r_f = condition.r_f or default_r_f or r / mean_facet_length
+        #: r_f is set by :meth:`update_augmentation` (``local``) unless the condition or the settings fix it
+        self.local_r_f = local and not (condition.r_f or default_r_f)
+        uniform_r_f = condition.r_f or default_r_f or r / mean_facet_length
+        # r_f as a cell field (the coefficient of the step-1 term) and at the part's nodes (the local step)
+        self._r_f_field = fem.Function(fem.FunctionSpace(self._mesh, ("DG", 0)))
+        self._r_f_field.x.array[:] = uniform_r_f
+        self._r_f_moments = fem.form(self._r_f_field * ufl.TestFunction(V)[tangent] * ds(tag))
+        self.r_f = np.full(len(self.nodes), float(uniform_r_f))
         self.rhs_function = fem.Function(V)
         self.sigma_T, self.delta, self.sigma_n = (np.zeros(len(self.nodes)) for _ in range(3))
+        self._traction_change, self._threshold_error = np.zeros(len(self.nodes)), np.zeros(len(self.nodes))
         self.lumped_mass = self.slip_matrix = None   # on the geometry: update_geometry
         v, _ = ufl.TestFunctions(W)
         self._slip = TransferMatrix(ufl.TrialFunction(V)[tangent] * v[tangent] * ds(tag))
@@ -91,8 +118,20 @@ class CoulombBoundary:
     def step1_terms(self, u, v):
         """The part's terms of (31): ``int r_f u_T v_T ds`` (operator) and ``int (r_f delta + sigma_T) v_T ds`` (rhs)."""
         t, ds = 1 - self.normal_axis, self._ds
-        r_f = fem.Constant(self._mesh, PETSc.ScalarType(self.r_f))
-        return r_f * u[t] * v[t] * ds(self.tag), self.rhs_function[t] * v[t] * ds(self.tag)
+        return self._r_f_field * u[t] * v[t] * ds(self.tag), self.rhs_function[t] * v[t] * ds(self.tag)
+
+    def update_augmentation(self, cell_r, cell_heights):
+        r"""With a local augmentation, ``r_f = r_c / h_c`` (Pa s/m) of the cell ``c`` on each facet
+        (``r_c`` the mean r of its nodes, ``h_c`` its smallest altitude: the boundary term weighs like
+        the volume term next to it, as the uniform ``r / h_b``), and at the nodes the lumped average
+        ``int r_f phi_i ds / int phi_i ds``.  Call before the operator is assembled; a no-op for a
+        uniform r_f."""
+        if not self.local_r_f:
+            return
+        self._r_f_field.x.array[self._r_f_field.function_space.dofmap.list.array] = cell_r / cell_heights
+        moments = fem.assemble_vector(self._r_f_moments).array[self.tangent_v_dofs]
+        self.r_f = moments / self.lumped_mass
+        self.set_multipliers(self.sigma_T, self.delta)
 
     def update_geometry(self):
         """Re-assemble the lumped boundary mass and the slip matrix on the current node positions."""
@@ -110,8 +149,7 @@ class CoulombBoundary:
         at the part's normal dofs (``reaction``, in the order of ``normal_dofs``).
 
         ``relax``: relax sigma_n from its last value by ``normal_stress_relaxation``
-        (1 takes the reaction itself).  Returns the part's sums of the slip
-        criterion: ``(int change(sigma_T)^2, int sigma_T^2, length)`` (lumped).
+        (1 takes the reaction itself).  Returns the part's :class:`FrictionResiduals`.
         """
         omega = normal_stress_relaxation
         # sigma_n: the reaction of u.n = 0 per unit length of boundary (outward sign)
@@ -120,12 +158,26 @@ class CoulombBoundary:
             self.sigma_n + omega * (normal_stress - self.sigma_n)
         u_T = x[self.tangent_dofs]
         # (34): the proximal map of the regularised friction (25) at S = sigma_T - r_f u_T
-        delta = law.slip_multiplier(self.sigma_T - self.r_f * u_T, self.sigma_n,
-                                    self.condition.mu, self.condition.eta_f, self.r_f)
+        mu, eta_f = self.condition.mu, self.condition.eta_f
+        delta = law.slip_multiplier(self.sigma_T - self.r_f * u_T, self.sigma_n, mu, eta_f, self.r_f)
         # step 3: sigma_T <- sigma_T - r_f (u_T - delta)
-        change = -self.r_f * (u_T - delta)
+        gap = u_T - delta
+        change = -self.r_f * gap
+        # the tractions of the equilibrium residual (:meth:`residual_tractions`)
+        self._traction_change = self.r_f * (delta - self.delta)
+        self._threshold_error = mu * np.abs(normal_stress - self.sigma_n)
         self.set_multipliers(self.sigma_T + change, delta)
-        return self.lumped_mass @ change ** 2, self.lumped_mass @ self.sigma_T ** 2, self.lumped_mass.sum()
+        return FrictionResiduals(self.lumped_mass @ change ** 2, self.lumped_mass @ self.sigma_T ** 2,
+                                 self.lumped_mass.sum(), np.abs(gap).max(initial=0.0))
+
+    def residual_tractions(self, size):
+        """The part's tangential tractions (Pa) of the last iteration's residuals, as V arrays of ``size``:
+        the dual residual ``r_f (delta^n - delta^{n-1})`` and the threshold error ``mu_C |R_n - sigma_n|``
+        of a relaxed normal stress (:mod:`solver.alg.residuals`)."""
+        dual, threshold = np.zeros(size), np.zeros(size)
+        dual[self.tangent_v_dofs] = self._traction_change
+        threshold[self.tangent_v_dofs] = self._threshold_error
+        return dual, threshold
 
     def set_multipliers(self, sigma_T, delta):
         """Set sigma_T (Pa) and delta (m/s) at the nodes, and the rhs function ``r_f delta + sigma_T``."""

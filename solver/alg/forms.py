@@ -19,6 +19,7 @@ from dolfinx.fem import petsc as fem_petsc
 from petsc4py import PETSc
 from scipy import sparse
 
+from solver.alg.settings import MULTIPLIER_POINTS  # noqa: F401  (the choices of DG1Projection)
 from solver.mesh import geometry
 from solver.physics import constitutive as law
 
@@ -71,7 +72,8 @@ class Step1Forms:
         density, gravity, body_force: rho (kg/m^3), f (m/s^2, 2 numbers), an
             optional extra body force (N/m^3, UFL expression or ``None``).
         dt: the time step (s) or ``None``; changed by :meth:`set_time_step`.
-        r: the augmentation parameter (Pa s).
+        r: the augmentation parameter (Pa s): a number or a DG1 function
+            (:class:`~solver.alg.augmentation.Augmentation`).
         u_old, sigma_dev, gamma: the functions ``u^{k-1}``, sigma', gamma.
         tractions: ``{tag: t}``, t two numbers (Pa) or a UFL vector expression.
         coulomb_parts: the :class:`~solver.alg.coulomb.CoulombBoundary` parts (their terms, in order).
@@ -86,7 +88,8 @@ class Step1Forms:
                  coulomb_parts, ds):
         mesh = W.mesh
         self._inv_dt = fem.Constant(mesh, PETSc.ScalarType(0.0 if dt is None else 1.0 / dt))
-        r = fem.Constant(mesh, PETSc.ScalarType(r))
+        if not isinstance(r, fem.Function):
+            r = fem.Constant(mesh, PETSc.ScalarType(r))
         (u, p), (v, q) = ufl.TrialFunctions(W), ufl.TestFunctions(W)
         rho = fem.Constant(mesh, PETSc.ScalarType(density))
         f = fem.Constant(mesh, PETSc.ScalarType(tuple(gravity)))
@@ -133,6 +136,21 @@ class Step1Forms:
             self.b_fixed = None
 
 
+def velocity_mass_diagonal(V):
+    """The diagonal of the P2 mass matrix ``int phi_i phi_i dx`` (m^2) at the nodes of ``V`` (one per node).
+
+    Exact per triangle: ``A/30`` at a vertex, ``8A/45`` at an edge midpoint
+    (the row sums of the P2 mass vanish at the vertices, so the lumped mass
+    is no mass).  The residual forces of :mod:`solver.alg.residuals` are
+    divided by ``rho`` times it.
+    """
+    mesh = V.mesh
+    cells = V.dofmap.list.array.reshape(-1, 6)
+    area = np.abs(geometry.signed_areas(mesh))
+    local = np.array([1 / 30, 1 / 30, 1 / 30, 8 / 45, 8 / 45, 8 / 45])
+    return np.bincount(cells.ravel(), weights=(area[:, None] * local).ravel(), minlength=V.dofmap.index_map.size_local)
+
+
 class TransferMatrix:
     """A bilinear form compiled once, assembled into one reused PETSc matrix, read as a scipy CSR matrix.
 
@@ -168,8 +186,38 @@ class TransferMatrix:
             self._petsc = None
 
 
+#: Values of a linear function at the points ``(2/3, 1/6, 1/6)`` (and permutations) from its vertex values.
+_VERTEX_TO_GAUSS = 0.5 * np.eye(3) + np.ones((3, 3)) / 6.0
+#: Its inverse: vertex values from the values at the three points.
+_GAUSS_TO_VERTEX = 2.0 * np.eye(3) - np.ones((3, 3)) / 3.0
+
+
 class DG1Projection:
-    r"""The step-1 fields at the DG1 nodes of ``sigma'`` and ``gamma``, and the lumped DG1 quadrature.
+    r"""The step-1 fields where the local step (33) acts, the quadrature of its norms, and the stress matrix.
+
+    ``sigma'`` and ``gamma`` are DG1 (linear on each triangle).  The local
+    step (33) is node-wise, so the iteration needs ``D(u)`` and ``p`` of the
+    step-1 solution at the same points as the multipliers.  Two choices
+    (``points``):
+
+    - ``"gauss"`` (default): the multipliers are held by their values at the
+      three points of the symmetric degree-2 rule, barycentric
+      ``(2/3, 1/6, 1/6)`` and permutations, weights ``A_c/3``.  The rule is
+      exact for the products of two linear fields in (31), so step 1 (the
+      paper's forms, integrated exactly) and the pointwise step 2 minimise one
+      discrete augmented Lagrangian in the inner product ``sum_q w_q a_q:b_q``:
+      the iteration is an exact ADMM, and the discrete problem is the
+      minimisation of the inertia and work plus the dissipation integrated by
+      that rule.  Every point is interior, so the yield limit
+      ``kappa0 + mu_s p`` at a point of a cell on the free surface is that of
+      the pressure inside the cell, and a lithostatic rest state (``sigma'``
+      and ``p`` linear, ``||sigma'|| <= mu_s p`` pointwise) is a discrete
+      solution, held at rest by the iteration.
+    - ``"vertices"`` (the paper's, Appendix 7.2): the values at the vertices
+      (the DG1 dofs).  Step 1 integrates exactly, step 2 is the proximal map
+      of the vertex-lumped dissipation: two different Lagrangians, and at a
+      free-surface vertex the yield limit is ``mu_s [p]_+`` of a pressure
+      0 +- its iteration error (measured: a layer at rest creeps, 5-70 mm/s).
 
     ``D(u)`` of a P2 velocity is linear on each (affine) triangle, so its
     DG1 interpolation is its L2 projection ``M^{-1} B u``; the DG1 mass
@@ -183,67 +231,105 @@ class DG1Projection:
 
     .. math::
 
-        D(u)_{\text{nodes}} = A_c^{-1} \, U \, S^T x,
+        D(u)_{\text{vertices}} = A_c^{-1} \, U \, S^T x,
 
     with the unit-area projection ``U = 3 (4 I - J) R`` (``R`` the node-wise
     recombination) fixed by the topology and the inverse cell areas
-    ``A_c^{-1}`` by the geometry.  The P1 pressure at the DG1 nodes is an
-    injection (each DG1 node is a vertex of its cell).
+    ``A_c^{-1}`` by the geometry; at the Gauss points ``G D_vertices`` with
+    ``G = I/2 + J/6`` per cell (``G^{-1} = 2 I - J/3``).  The P1 pressure at
+    the vertices is an injection.
 
     Args:
         W: the mixed P2-P1 space of step 1.
         P: the collapsed P1 pressure space.
         Q: the DG1 tensor space ``(xx, yy, xy)``.
         Qs: the DG1 scalar space (same dof numbering as ``Q``, one dof per node).
+        points: :data:`MULTIPLIER_POINTS`.
 
-    Call :meth:`update_geometry` before use and after every mesh motion.
+    Arrays "at the points" have one row per DG1 dof (the point of that dof's
+    vertex's corner of the cell).  Call :meth:`update_geometry` before use
+    and after every mesh motion.
     """
 
-    def __init__(self, W, P, Q, Qs):
+    def __init__(self, W, P, Q, Qs, points="gauss"):
         self._mesh = W.mesh
         v, _ = ufl.TestFunctions(W)
         self._stress = TransferMatrix(
             -ufl.inner(tensor_from_components(ufl.TrialFunction(Q)), strain_rate(v)) * ufl.dx)
         self._mass_form = fem.form(ufl.TestFunction(Qs) * ufl.dx)
+        self.points = points
         cells = Qs.dofmap.list.array.reshape(-1, 3)
+        #: the DG1 node indices of each cell (m, 3)
+        self.cells = cells
         p_cells = P.dofmap.list.array.reshape(-1, 3)
         self.pressure_to_dg = np.empty(cells.size, dtype=np.int64)
         self.pressure_to_dg[cells.ravel()] = p_cells.ravel()
-        # (A_c M_c^{-1}) per cell, times the node-wise recombination: fixed by the topology
         n = Qs.dofmap.index_map.size_local
-        local = np.broadcast_to(3.0 * (4.0 * np.eye(3) - 1.0), (len(cells), 3, 3))
-        rows = np.repeat(cells[:, :, None], 3, axis=2).ravel()
-        cols = np.repeat(cells[:, None, :], 3, axis=1).ravel()
-        inverse_mass = sum(sparse.csr_matrix((local.ravel(), (3 * rows + k, 3 * cols + k)), shape=(3 * n, 3 * n))
-                           for k in range(3))
+        # the per-cell maps between vertex values and values at the points (identities for "vertices")
+        to_points = _VERTEX_TO_GAUSS if points == "gauss" else np.eye(3)
+        to_vertices = _GAUSS_TO_VERTEX if points == "gauss" else np.eye(3)
+        self._to_points = _cellwise(cells, to_points, n)
+        self._to_vertices = _cellwise(cells, to_vertices, n)
+        # (A_c M_c^{-1}) per cell, times the node-wise recombination: fixed by the topology
+        inverse_mass = sparse.kron(_cellwise(cells, 3.0 * (4.0 * np.eye(3) - 1.0), n), sparse.identity(3)).tocsr()
         recombine = sparse.kron(sparse.identity(n),
                                 np.array([[-0.5, 0.5, 0.0], [0.5, -0.5, 0.0], [0.0, 0.0, -0.5]]))
-        self._unit_projection = (inverse_mass @ recombine).tocsr()
+        self._to_points_tensor = sparse.kron(self._to_points, sparse.identity(3)).tocsr()
+        self._unit_projection = (self._to_points_tensor @ inverse_mass @ recombine).tocsr()
+        self._to_vertices_tensor = sparse.kron(self._to_vertices, sparse.identity(3)).tocsr()
         self._cell_of_node = np.empty(n, dtype=np.int64)
         self._cell_of_node[cells.ravel()] = np.repeat(np.arange(len(cells)), 3)
         self.weights = self.stress_matrix = self._stress_matrix_T = self._inverse_area = None
+        self.node_heights = self.cell_heights = None
 
     def update_geometry(self):
-        """Re-assemble what depends on the node positions: ``weights``, ``S``, ``S^T`` and the inverse areas."""
-        #: lumped DG1 mass: area/3 per triangle node, the quadrature of the nodal L2 norms
+        """Re-assemble what depends on the node positions: ``weights``, ``S``, ``S^T``, areas and heights."""
+        #: A_c/3 per point: the weights of the rule (and of the lumped vertex quadrature) for nodal L2 norms
         self.weights = fem.assemble_vector(self._mass_form).array.copy()
-        #: S: tau -> -int T(tau):D(v) dx, W rows, Q columns
-        self.stress_matrix = self._stress.assemble()
-        self._stress_matrix_T = self.stress_matrix.T.tocsr()
+        S = self._stress.assemble()
+        #: the stress matrix on arrays at the points: tau -> -int T(tau):D(v) dx, W rows
+        self.stress_matrix = (S @ self._to_vertices_tensor).tocsr() if self.points == "gauss" else S
+        self._stress_matrix_T = S.T.tocsr()
         area = np.abs(geometry.signed_areas(self._mesh))
         self._inverse_area = np.repeat(1.0 / area[self._cell_of_node], 3)
+        #: the smallest altitude of each cell, and of each point's cell (m)
+        self.cell_heights = geometry.smallest_heights(self._mesh)
+        self.node_heights = self.cell_heights[self._cell_of_node]
 
     def strain_rate(self, x):
-        """The deviator of ``D(u)`` at the DG1 nodes from the mixed solution vector ``x`` (exact)."""
+        """The deviator of ``D(u)`` at the points (n, 3 flattened) from the mixed solution vector ``x`` (exact)."""
+        # the inverse area is constant on a cell, so it commutes with the cell-wise map to the points
         return self._inverse_area * (self._unit_projection @ (self._stress_matrix_T @ x))
 
     def pressure(self, p):
-        """The P1 pressure dof values ``p`` at the DG1 nodes."""
-        return p[self.pressure_to_dg]
+        """The P1 pressure (dof values ``p``) at the points."""
+        return self._to_points @ p[self.pressure_to_dg]
+
+    def vertex_values(self, A):
+        """The DG1 vertex values (the dofs) of arrays ``A`` at the points, (n,) or (n, 3)."""
+        A = np.asarray(A)
+        if A.ndim == 1:
+            return self._to_vertices @ A
+        return (self._to_vertices_tensor @ A.ravel()).reshape(A.shape)
+
+    def point_values(self, A):
+        """The values at the points of DG1 arrays ``A`` of vertex values, (n,) or (n, 3)."""
+        A = np.asarray(A)
+        if A.ndim == 1:
+            return self._to_points @ A
+        return (self._to_points_tensor @ A.ravel()).reshape(A.shape)
 
     def l2_norm(self, A):
-        """L2 norm over the domain of ``||A||`` for DG1 nodal tensors ``A`` (n, 3) (lumped quadrature)."""
+        """L2 norm over the domain of ``||A||`` for tensors ``A`` (n, 3) at the points (the rule's weights)."""
         return float(np.sqrt(self.weights @ law.tensor_norm_squared(A)))
 
     def destroy(self):
         self._stress.destroy()
+
+
+def _cellwise(cells, local, n):
+    """The (n x n) sparse matrix of the same 3x3 ``local`` map on the DG1 nodes of each cell."""
+    rows = np.repeat(cells[:, :, None], 3, axis=2).ravel()
+    cols = np.repeat(cells[:, None, :], 3, axis=1).ravel()
+    values = np.broadcast_to(local, (len(cells), 3, 3)).ravel()
+    return sparse.csr_matrix((values, (rows, cols)), shape=(n, n))

@@ -22,7 +22,7 @@ class MultiplierVector:
 
     Args:
         sigma_dev, gamma: the DG1 functions of sigma' and gamma (read and written in place).
-        r: the augmentation parameter (Pa s).
+        r: the augmentation parameter (Pa s) at each DG1 tensor dof (an array the owner updates in place).
         coulomb: the :class:`~solver.alg.coulomb.CoulombBoundary` parts, in order.
 
     ``p_bar`` (the relaxed pressure at the DG1 nodes) is the caller's array,

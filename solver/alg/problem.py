@@ -59,19 +59,21 @@ from dolfinx import fem
 from petsc4py import PETSc
 
 from solver.alg.acceleration import AndersonAcceleration
+from solver.alg.augmentation import Augmentation
 from solver.alg.constraints import DirichletConstraints
-from solver.alg.coulomb import CoulombBoundary, CoulombState  # noqa: F401  (CoulombState: public here too)
-from solver.alg.forms import DG1Projection, Step1Forms
+from solver.alg.coulomb import CoulombBoundary, CoulombState, FrictionResiduals  # noqa: F401  (CoulombState: public)
+from solver.alg.forms import DG1Projection, Step1Forms, velocity_mass_diagonal
 from solver.alg.multipliers import MultiplierVector
 from solver.alg.operator import Step1Operator
-from solver.alg.settings import CRITERIA, AlgorithmSettings, SolveResult
+from solver.alg.residuals import ConvergenceMonitor
+from solver.alg.settings import AlgorithmSettings, SolveResult
 from solver.errors import ConvergenceError, ParameterError, require, require_positive
 from solver.physics import boundary as bc_kinds
 from solver.physics import constitutive as law
 from solver.physics.rheology import Rheology
 
 #: The functions that carry a problem's state from one solve to the next.
-_STATE_FUNCTIONS = ("w", "u", "p", "u_old", "sigma_dev", "gamma", "_D_nodes", "_p_nodes")
+_STATE_FUNCTIONS = ("w", "u", "p", "u_old", "sigma_dev", "gamma", "_D_nodes", "_p_nodes", "viscosity_nodes")
 
 
 class ViscoplasticProblem:
@@ -144,29 +146,36 @@ class ViscoplasticProblem:
         self._p_nodes = fem.Function(self.Qs)   # p of step 1 at the DG1 nodes
         self._p_relaxed = None                  # p_bar at the DG1 nodes; None until the first iteration
 
-        L = np.sqrt(self._area())
+        L = self._length = np.sqrt(self._area())
         g = float(np.linalg.norm(gravity))
         s = self.settings
         self.r = s.r if s.r is not None else rheology.reference_viscosity
+        self.dg1 = DG1Projection(self.W, self.P, self.Q, self.Qs, s.multiplier_points)
+        self.augmentation = Augmentation(mesh, self.dg1.cells, uniform=self.r, local=s.augmentation == "local",
+                                         density=self.density)
+        #: eta at the DG1 nodes after the last solve (Pa s): sets the local augmentation of the next step
+        self.viscosity_nodes = fem.Function(self.Qs, name="viscosity")
+        self.viscosity_nodes.x.array[:] = rheology.reference_viscosity
         self.dt = dt
         self.constraints = DirichletConstraints(self.W, self.V, facet_tags, self.boundary_conditions)
         self.velocity_scale = s.velocity_scale or (np.sqrt(g * L) if g > 0 else self._driving_speed())
         self.strain_rate_scale = s.strain_rate_scale or self.velocity_scale / L
+        self.acceleration_scale = g if g > 0 else self.velocity_scale ** 2 / L
         self.stress_scale = s.stress_scale or (
             self.density * g * L if g > 0 else rheology.reference_viscosity * self.strain_rate_scale)
         ds = ufl.Measure("ds", domain=mesh, subdomain_data=facet_tags)
         self.coulomb_parts = [
             CoulombBoundary(tag, condition, self.constraints.facets(tag), self.constraints.normal_axis[tag],
-                            self.W, self.V, self._V2W, ds, default_r_f=s.r_f, r=self.r)
+                            self.W, self.V, self._V2W, ds, default_r_f=s.r_f, r=self.r,
+                            local=s.augmentation == "local")
             for tag, condition in self.boundary_conditions.items()
             if isinstance(condition, bc_kinds.CoulombFriction)]
-        self.dg1 = DG1Projection(self.W, self.P, self.Q, self.Qs)
         self.forms = Step1Forms(
-            self.W, density=self.density, gravity=gravity, body_force=body_force, dt=dt, r=self.r,
+            self.W, density=self.density, gravity=gravity, body_force=body_force, dt=dt, r=self.augmentation.field,
             u_old=self.u_old, sigma_dev=self.sigma_dev, gamma=self.gamma, ds=ds, coulomb_parts=self.coulomb_parts,
             tractions={tag: condition.value for tag, condition in self.boundary_conditions.items()
                        if isinstance(condition, bc_kinds.Traction)})
-        self.multipliers = MultiplierVector(self.sigma_dev, self.gamma, self.r, self.coulomb_parts)
+        self.multipliers = MultiplierVector(self.sigma_dev, self.gamma, self.augmentation.tensor, self.coulomb_parts)
         # A0 (the operator without constraints) serves only the reactions at the Coulomb parts' normal dofs
         self.operator = Step1Operator(
             self.forms.bilinear, self.forms.rhs, self.constraints,
@@ -215,6 +224,7 @@ class ViscoplasticProblem:
         self.dt = dt
         self.forms.set_time_step(dt)
         if refactorise:
+            self._update_augmentation()
             self.operator.assemble_and_factorise()
 
     def update_geometry(self):
@@ -224,10 +234,18 @@ class ViscoplasticProblem:
         recompilation); the operator is re-assembled and refactorised.
         """
         self.dg1.update_geometry()
+        self._velocity_mass = velocity_mass_diagonal(self.V)
         for part in self.coulomb_parts:
             part.update_geometry()
         self.multipliers.update_weights(self.dg1.weights)
+        self._update_augmentation()
         self.operator.assemble_and_factorise()
+
+    def _update_augmentation(self):
+        """r (and r_f) for the next solve from the last viscosity, the geometry and dt (before a factorisation)."""
+        self.augmentation.update(self.viscosity_nodes.x.array, self.dg1.cell_heights, self.dt)
+        for part in self.coulomb_parts:
+            part.update_augmentation(self.augmentation.cell_values, self.dg1.cell_heights)
 
     def set_part_facets(self, tag, facets, refactorise=True):
         """Change the facets of a Dirichlet-type part (``NoSlip``, ``Velocity``, ``FrictionlessSlip``).
@@ -262,12 +280,14 @@ class ViscoplasticProblem:
         ``settings.raise_on_failure`` is true.
         """
         s, t0 = self.settings, time.perf_counter()
-        history = {name: [] for name in CRITERIA}
+        # during the solve sigma' and gamma are held at the points of the local step (DG1Projection)
+        self._multipliers_at_points(True)
         sigma = self.sigma_dev.x.array.reshape(-1, 3)
         gamma = self.gamma.x.array.reshape(-1, 3)
-        weights = self.dg1.weights
-        omega = np.sqrt(weights.sum())
-        converged, n = False, 0
+        monitor = ConvergenceMonitor(s, self.dg1, self.coulomb_parts, self._free_velocity_mass(), self.augmentation,
+                                     self.rheology.mu_s, self.acceleration_tolerance, self.velocity_tolerance,
+                                     (self.velocity_scale, self.strain_rate_scale, self.stress_scale))
+        converged, n, r = False, 0, self.augmentation.nodes
         self.forms.assemble_fixed_rhs()
         if s.warm_start == "extrapolated" and self.has_iterated:
             extrapolated = self.multipliers.extrapolated()
@@ -289,44 +309,64 @@ class ViscoplasticProblem:
             # step 2 (33) at the DG1 nodes, with eta and kappa at (||D(u)||, p_bar); step 3 for sigma'
             eta = self.rheology.viscosity(law.tensor_norm(D), p)
             kappa = self.rheology.yield_limit(p)
-            gamma_new = law.strain_rate_multiplier(sigma + self.r * D, eta, kappa, self.r)
+            gamma_new = law.strain_rate_multiplier(sigma + r[:, None] * D, eta, kappa, r)
             gamma_change = gamma_new - gamma
-            sigma += self.r * (D - gamma_new)
+            sigma += r[:, None] * (D - gamma_new)
             gamma[:] = gamma_new
             # step 2 (34) and step 3 on the Coulomb parts
-            slip = self._friction_step(relax)
+            friction = self._friction_step(relax)
             if z is not None:
                 self.multipliers.set(mixing.update(z, self.multipliers.vector(self._p_relaxed)), self._p_relaxed)
-
-            l2 = self.dg1.l2_norm
-            D_norm = l2(D)
-            history["strain_rate"].append(l2(D - gamma) / (D_norm + self.strain_rate_scale * omega))
-            history["stress"].append(self.r * l2(gamma_change) / (l2(sigma) + self.stress_scale * omega))
-            du = np.abs(self.u.x.array - u_prev).max(initial=0.0)
-            history["velocity"].append(du / (np.abs(self.u.x.array).max(initial=0.0) + self.velocity_scale))
-            history["slip"].append(slip)
-            history["pressure"].append(float(np.sqrt(weights @ (self._p_nodes.x.array - p) ** 2))
-                                       / (float(np.sqrt(weights @ p ** 2)) + self.stress_scale * omega))
-            if n >= s.min_iterations and max(h[-1] for h in history.values()) <= s.tol:
+            if monitor.record(D=D, gamma=gamma, gamma_change=gamma_change, sigma=sigma, eta=eta,
+                              p=self._p_nodes.x.array, p_bar=p, friction=friction, u=self.u.x.array, u_prev=u_prev,
+                              V2W=self._V2W):
                 converged = True
                 break
         if self.has_iterated:
             self.multipliers.remember_solved(self._p_relaxed)
-        result = SolveResult(converged, n, {k: np.asarray(v) for k, v in history.items()},
-                             time.perf_counter() - t0, mixing.restarts if mixing is not None else 0)
+        if n:
+            self.viscosity_nodes.x.array[:] = eta
+        self._multipliers_at_points(False)
+        result = SolveResult(converged, n, monitor.arrays(), time.perf_counter() - t0,
+                             mixing.restarts if mixing is not None else 0, self.acceleration_tolerance, s.stopping)
         if not converged and s.raise_on_failure:
             raise ConvergenceError(
                 f"augmented Lagrangian iteration did not converge in {n} iterations "
-                f"(tol = {s.tol:g}, r = {self.r:g} Pa s); final residuals "
+                f"(stopping on {s.stopping}, tol = {s.tol:g}: {self.acceleration_tolerance:.3g} m/s^2, "
+                f"{self.augmentation.describe()}); final residuals "
                 + ", ".join(f"{k} = {v:.3g}" for k, v in result.final_residuals.items()), result)
         return result
+
+    def _multipliers_at_points(self, to_points):
+        """Hold sigma' and gamma by their values at the points (``True``) or by their DG1 dofs (``False``)."""
+        convert = self.dg1.point_values if to_points else self.dg1.vertex_values
+        for function in (self.sigma_dev, self.gamma):
+            function.x.array[:] = convert(function.x.array.reshape(-1, 3)).ravel()
+
+    @property
+    def acceleration_tolerance(self):
+        """The bound (m/s^2) of the optimality residuals (:mod:`solver.alg.residuals`): ``tol`` times
+        ``g`` (``U^2 / L`` without gravity)."""
+        return self.settings.tol * self.acceleration_scale
+
+    @property
+    def velocity_tolerance(self):
+        """The bound (m/s) of the compatibility gaps (:mod:`solver.alg.residuals`): ``tol * U``."""
+        return self.settings.tol * self.velocity_scale
+
+    def _free_velocity_mass(self):
+        """The W indices of the velocity dofs without a Dirichlet constraint, and ``rho M_ii`` of each (kg/m)."""
+        bcs = self.constraints.bcs
+        constrained = np.concatenate([bc.dof_indices()[0] for bc in bcs]) if bcs else np.zeros(0, dtype=np.int32)
+        free = ~np.isin(self._V2W, constrained)
+        return self._V2W[free], self.density * np.repeat(self._velocity_mass, 2)[free]
 
     # -------------------------------------------------------------- the steps
     def _solve_stokes_step(self):
         """Step 1 (31)-(32): the right-hand side, back-substitution, ``u``, ``p``, and ``D(u)``, ``p`` at the DG1 nodes."""
         b_raw = self.operator.b_raw.array
         b_raw[:] = self.forms.b_fixed.array
-        b_raw += self.dg1.stress_matrix @ (self.sigma_dev.x.array - self.r * self.gamma.x.array)
+        b_raw += self.dg1.stress_matrix @ (self.sigma_dev.x.array - self.augmentation.tensor * self.gamma.x.array)
         for part in self.coulomb_parts:
             part.add_slip_rhs(b_raw)
         x = self.operator.solve().array
@@ -346,22 +386,19 @@ class ViscoplasticProblem:
         return float(self._p_mass @ p / self._p_mass.sum())
 
     def _friction_step(self, relax):
-        """Steps 2-3 on the Coulomb parts: (34) and the sigma_T update; returns the slip criterion.
+        """Steps 2-3 on the Coulomb parts: (34) and the sigma_T update; returns their :class:`FrictionResiduals`.
 
         ``relax``: relax sigma_n (``settings.normal_stress_relaxation``) from its last value."""
+        total = FrictionResiduals()
         if not self.coulomb_parts:
-            return 0.0
+            return total
         reaction, x = self.operator.reaction(), self.operator.x.array
-        change2 = norm2 = length = 0.0
         offset = 0
         for part in self.coulomb_parts:
-            part_change2, part_norm2, part_length = part.local_step(
-                reaction[offset:offset + len(part.normal_dofs)], x, self.settings.normal_stress_relaxation, relax)
+            total = total.combined(part.local_step(
+                reaction[offset:offset + len(part.normal_dofs)], x, self.settings.normal_stress_relaxation, relax))
             offset += len(part.normal_dofs)
-            change2 += part_change2
-            norm2 += part_norm2
-            length += part_length
-        return np.sqrt(change2) / (np.sqrt(norm2) + self.stress_scale * np.sqrt(length))
+        return total
 
     # ------------------------------------------------------------------ state
     @property
@@ -414,12 +451,15 @@ class ViscoplasticProblem:
         return self.forms.assembled_rhs()
 
     def nodal_fields(self):
-        """Fields at the DG1 nodes: coordinates ``x`` (n, 2), ``D`` and ``sigma_dev`` (n, 3),
-        ``pressure`` (n,) and the derived fields of :meth:`Rheology.derived_fields`."""
+        """Fields at the points of the local step (:class:`~solver.alg.forms.DG1Projection`, one per DG1
+        dof): coordinates ``x`` (n, 2), ``D`` and ``sigma_dev`` (n, 3), ``pressure`` (n,) and the derived
+        fields of :meth:`Rheology.derived_fields` (where the yield condition is imposed)."""
         D = self._D_nodes.x.array.reshape(-1, 3).copy()
-        p = self._p_nodes.x.array.copy()
-        sigma = self.sigma_dev.x.array.reshape(-1, 3).copy()
-        out = dict(x=self.Qs.tabulate_dof_coordinates()[:, :2], D=D, pressure=p, sigma_dev=sigma)
+        p = self.dg1.pressure(self.p.x.array)
+        sigma = self.dg1.point_values(self.sigma_dev.x.array.reshape(-1, 3))
+        xy = self.Qs.tabulate_dof_coordinates()[:, :2]
+        x = np.column_stack([self.dg1.point_values(xy[:, 0]), self.dg1.point_values(xy[:, 1])])
+        out = dict(x=x, D=D, pressure=p, sigma_dev=sigma)
         out.update(self.rheology.derived_fields(D, p, sigma))
         return out
 

@@ -7,10 +7,16 @@ from typing import Dict, Optional
 import numpy as np
 
 from solver.alg.acceleration import ACCELERATORS, WARM_STARTS
+from solver.alg.augmentation import AUGMENTATIONS
+from solver.errors import require, require_field_types, require_positive
 
 #: Factorisations of the step-1 operator (:mod:`solver.alg.operator`): LDL^T of the symmetric matrix, or LU.
 FACTORISATIONS = ("ldlt", "lu")
-from solver.errors import require, require_field_types, require_positive
+
+#: Stopping rules of one solve (:mod:`solver.alg.residuals`): optimality residuals, or the paper's increments.
+STOPPING_RULES = ("residuals", "increments")
+#: Where the local step acts (:class:`solver.alg.forms.DG1Projection`): a degree-2 rule's points, or the vertices.
+MULTIPLIER_POINTS = ("gauss", "vertices")
 
 
 @dataclass(frozen=True)
@@ -26,11 +32,22 @@ class AlgorithmSettings:
             it diverges for ``r`` much larger than the viscosity (measured:
             Drucker–Prager layer, eta = 1 Pa s, converges for r = 1, 10
             (traction sides), diverges for r = 100).
+        augmentation: ``"local"`` (r set node by node at each step from the
+            viscosity, the cell height and dt, constant on each cell;
+            :mod:`solver.alg.augmentation`)
+            or ``"uniform"`` (``r`` everywhere, the paper's scheme).
         r_f: default friction augmentation parameter in Pa s/m for Coulomb
             parts that do not set their own.  ``None``: ``r / h_b`` with
             ``h_b`` the mean boundary facet length of the part, so that the
             boundary term of step 1 weighs like the volume term.
-        tol: relative tolerance of every convergence criterion.
+        tol: tolerance of the stopping rule.  ``stopping="residuals"``: every
+            optimality residual (an acceleration, :mod:`solver.alg.residuals`)
+            is below ``tol * g`` (``tol * U^2 / L`` without gravity): every
+            node balanced to ``tol`` of gravity; ``"increments"``: every
+            relative increment is below ``tol``.
+        stopping: ``"residuals"`` (the optimality conditions, node by node)
+            or ``"increments"`` (the paper's: relative L2 changes of the
+            iterates, Appendix 7.2), see :mod:`solver.alg.residuals`.
         max_iterations: iteration limit of one solve.
         min_iterations: iterations always performed.
         velocity_scale, strain_rate_scale, stress_scale: absolute floors
@@ -52,6 +69,11 @@ class AlgorithmSettings:
         factorisation: ``"ldlt"`` (MUMPS LDL^T of the symmetric step-1
             operator: half the cost of LU) or ``"lu"``; the same solution to
             round-off (:mod:`solver.alg.operator`).
+        multiplier_points: where sigma', gamma and the local step (33) live:
+            ``"gauss"`` (the three points of the degree-2 rule, exact for the
+            forms of step 1: one discrete augmented Lagrangian, a resting
+            mass stays at rest) or ``"vertices"`` (the paper's, the DG1
+            dofs); see :class:`solver.alg.forms.DG1Projection`.
         raise_on_failure: raise :class:`ConvergenceError` when ``max_iterations``
             is reached; otherwise return a result flagged ``converged=False``.
         pressure_relaxation: omega in (0, 1]: step 2 evaluates kappa and
@@ -70,6 +92,7 @@ class AlgorithmSettings:
     r: Optional[float] = None
     r_f: Optional[float] = None
     tol: float = 1e-6
+    stopping: str = "increments"
     max_iterations: int = 5000
     min_iterations: int = 1
     velocity_scale: Optional[float] = None
@@ -82,6 +105,8 @@ class AlgorithmSettings:
     anderson_depth: int = 5
     warm_start: str = "previous"
     factorisation: str = "ldlt"
+    multiplier_points: str = "gauss"
+    augmentation: str = "uniform"
 
     def __post_init__(self):
         require_field_types(self)
@@ -102,12 +127,13 @@ class AlgorithmSettings:
         require(isinstance(self.anderson_depth, int) and self.anderson_depth >= 1,
                 "anderson_depth", self.anderson_depth, "must be an integer >= 1")
         require(self.warm_start in WARM_STARTS, "warm_start", self.warm_start, f"must be one of {WARM_STARTS}")
+        require(self.stopping in STOPPING_RULES, "stopping", self.stopping, f"must be one of {STOPPING_RULES}")
+        require(self.multiplier_points in MULTIPLIER_POINTS, "multiplier_points", self.multiplier_points,
+                f"must be one of {MULTIPLIER_POINTS}")
+        require(self.augmentation in AUGMENTATIONS, "augmentation", self.augmentation,
+                f"must be one of {AUGMENTATIONS}")
         require(self.factorisation in FACTORISATIONS, "factorisation", self.factorisation,
                 f"must be one of {FACTORISATIONS}")
-
-
-#: Names of the convergence criteria, in the order of the residual history.
-CRITERIA = ("strain_rate", "stress", "velocity", "slip", "pressure")
 
 
 @dataclass
@@ -115,15 +141,11 @@ class SolveResult:
     """Outcome of one ALG solve.
 
     ``residuals[name]`` is the history (one value per iteration) of each
-    criterion of :data:`CRITERIA`: ``strain_rate`` = ||D(u) - gamma|| /
-    (||D(u)|| + D_s), the primal residual (the change of sigma' is
-    ``r (D(u) - gamma)``, the same quantity in stress units);
-    ``stress`` = r ||gamma^n - gamma^{n-1}|| / (||sigma'|| + S_s), the
-    dual residual of the splitting (L2 norms over the domain); ``velocity`` =
-    max|u^n - u^{n-1}| / (max|u| + U_s), ``slip`` = ||sigma_T^n -
-    sigma_T^{n-1}|| / (||sigma_T|| + S_s) over the Coulomb parts;
-    ``pressure`` = ||p^{k,n} - p_bar|| / (||p_bar|| + S_s), zero unless the
-    pressure is relaxed (``pressure_relaxation < 1``).
+    measure of :mod:`solver.alg.residuals`: the optimality residuals
+    (:data:`~solver.alg.residuals.OPTIMALITY_RESIDUALS`, m/s, max norms)
+    and the paper's relative increments
+    (:data:`~solver.alg.residuals.INCREMENTS`); ``stopping`` says which
+    decided, ``acceleration_tolerance`` (m/s^2) is the bound of the residuals.
     """
 
     converged: bool
@@ -131,7 +153,15 @@ class SolveResult:
     residuals: Dict[str, np.ndarray]
     wall_time: float
     restarts: int = 0   # restarts of the Anderson mixing
+    acceleration_tolerance: float = float("nan")
+    stopping: str = "increments"
 
     @property
     def final_residuals(self):
         return {k: float(v[-1]) if len(v) else 0.0 for k, v in self.residuals.items()}
+
+    @property
+    def largest_residual(self):
+        """The largest optimality residual of the last iteration (m/s^2)."""
+        from solver.alg.residuals import OPTIMALITY_RESIDUALS
+        return max(self.final_residuals[name] for name in OPTIMALITY_RESIDUALS)

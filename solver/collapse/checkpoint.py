@@ -29,8 +29,9 @@ from solver.collapse.recovery import no_events
 from solver.errors import ParameterError
 from solver.fields import TIME_SERIES
 
-#: Format of the checkpoint files (3: the fields of RunState and SavedDomain; 2 held a list of attributes).
-CHECKPOINT_VERSION = 3
+#: Format of the checkpoint files (4: the optimality residuals in the series and the viscosity of the local
+#: augmentation; 3: the fields of RunState and SavedDomain; 2 held a list of attributes).
+CHECKPOINT_VERSION = 4
 
 
 class CheckpointError(ParameterError):

@@ -16,6 +16,7 @@ from typing import Dict
 
 import numpy as np
 
+from solver.alg.residuals import OPTIMALITY_RESIDUALS
 from solver.fields import CELL_FIELDS
 from solver.mesh import geometry
 
@@ -79,6 +80,7 @@ def step_record(domain, result, *, t, dt, remeshed, potential_energy0, gate_heig
         residual_stress=result.final_residuals["stress"],
         residual_velocity=result.final_residuals["velocity"],
         residual_slip=result.final_residuals["slip"],
+        **{f"residual_{name}": result.final_residuals[name] for name in OPTIMALITY_RESIDUALS},
         front_position=float(x[:, 0].max()),
         wall_thickness=float(x[on_wall, 1].max()) if on_wall.any() else 0.0,
         kinetic_energy=domain.kinetic_energy(),

@@ -198,14 +198,17 @@ class MaterialDomain:
 
     def take_fields_from(self, old: "MaterialDomain"):
         """Transfer every state field of ``old`` onto this domain: velocity (also as the previous one),
-        stress deviator, strain rate multiplier, material coordinates, and the Coulomb state of each
-        boundary part, interpolated along it."""
+        stress deviator, strain rate multiplier, viscosity (of the local augmentation), material
+        coordinates, and the Coulomb state of each boundary part, interpolated along it."""
         locator = transfer.PointLocator(old.mesh)
         p = self.problem
         transfer.transfer(old.problem.u, p.u, locator)
         p.set_previous_velocity(p.u)
         transfer.transfer(old.problem.sigma_dev, p.sigma_dev, locator)
         transfer.transfer(old.problem.gamma, p.gamma, locator)
+        transfer.transfer(old.problem.viscosity_nodes, p.viscosity_nodes, locator)
+        # a local augmentation parameter follows the transferred viscosity: refactorise before the next solve
+        self.operator_stale = self.operator_stale or p.augmentation.local
         transfer.transfer(old.material_coordinates, self.material_coordinates, locator)
         old_parts = old.problem.coulomb_state()
         for tag, new in p.coulomb_state().items():
@@ -395,7 +398,9 @@ class MaterialDomain:
         self.problem.restore(saved.problem_state)
         self.problem.linear_algebra = dict(saved.problem_costs)
         self.material_coordinates.x.array[:] = saved.material_coordinates
-        self.gate_facets, self.operator_stale = saved.gate_facets, saved.operator_stale
+        self.gate_facets = saved.gate_facets
+        # a local augmentation parameter follows the restored viscosity (as at the step that saved it)
+        self.operator_stale = saved.operator_stale or self.problem.augmentation.local
 
 
 def close_notches(points, kinds, tolerance):

@@ -65,6 +65,15 @@ def signed_areas(mesh, x=None):
     return 0.5 * (e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
 
 
+def smallest_heights(mesh, x=None):
+    """The smallest altitude (m) of each triangle, ``2 |A| / longest edge``: its thickness where it is a sliver."""
+    x = mesh.geometry.x[:, :2] if x is None else x
+    c = x[cell_nodes(mesh)]
+    longest = np.sqrt(np.max([((c[:, 1] - c[:, 0]) ** 2).sum(axis=1), ((c[:, 2] - c[:, 1]) ** 2).sum(axis=1),
+                              ((c[:, 0] - c[:, 2]) ** 2).sum(axis=1)], axis=0))
+    return 2.0 * np.abs(signed_areas(mesh, x)) / longest
+
+
 def shape_quality(mesh, x=None):
     """Triangle quality ``4 sqrt(3) A / (l1^2 + l2^2 + l3^2)``: 1 equilateral, 0 degenerate, < 0 inverted
     (relative to the orientation of ``mesh.geometry.x``)."""

@@ -10,7 +10,10 @@ from solver.collapse.simulation import CollapseSimulation
 
 @pytest.mark.verification
 def test_matrix_right_hand_side_and_strain_rate_equal_the_forms():
-    """The iteration applies (31)'s multiplier terms and u -> D(u) as matrices: equal to the UFL forms to round-off."""
+    """The iteration applies (31)'s multiplier terms and u -> D(u) as matrices: equal to the UFL forms to round-off.
+
+    During a solve sigma' and gamma are held at the points of the local step, so the
+    matrix right-hand side is compared with the form of their DG1 (vertex) values."""
     s = Scenario(name="c", law="mu_i", h_min=0.01, h_max=0.02, dt=2e-3, t_max=0.02, snapshot_times=())
     sim = CollapseSimulation(s)
     for _ in range(5):
@@ -19,12 +22,28 @@ def test_matrix_right_hand_side_and_strain_rate_equal_the_forms():
     p.update_geometry()
     p.sigma_dev.x.array[:] += np.random.default_rng(0).normal(0, 50, p.sigma_dev.x.array.shape)
     p.forms.assemble_fixed_rhs()
-    p._solve_stokes_step()
     reference = p.assembled_rhs()
+    p._multipliers_at_points(True)
+    p._solve_stokes_step()
+    p._multipliers_at_points(False)
     assert np.abs(p.operator.b_raw.array - reference).max() <= 1e-12 * np.abs(reference).max()
     D = fem.Function(p.Q)
     D.interpolate(fem.Expression(strain_rate_components(p.u), p.Q.element.interpolation_points()))
-    assert np.abs(D.x.array - p._D_nodes.x.array).max() <= 1e-12 * np.abs(D.x.array).max()
+    D_points = p.dg1.point_values(D.x.array.reshape(-1, 3)).ravel()
+    assert np.abs(D_points - p._D_nodes.x.array).max() <= 1e-12 * np.abs(D.x.array).max()
     P = fem.Function(p.Qs)
     P.interpolate(fem.Expression(p.p, p.Qs.element.interpolation_points()))
-    assert np.abs(P.x.array - p._p_nodes.x.array).max() <= 1e-12 * np.abs(P.x.array).max()
+    assert np.abs(p.dg1.point_values(P.x.array) - p._p_nodes.x.array).max() <= 1e-12 * np.abs(P.x.array).max()
+
+
+@pytest.mark.unit
+def test_the_points_of_the_local_step_hold_a_linear_field_exactly():
+    """Values at the three points of the degree-2 rule and vertex values map to each other exactly (per cell)."""
+    from solver.alg.forms import _GAUSS_TO_VERTEX, _VERTEX_TO_GAUSS
+    np.testing.assert_allclose(_GAUSS_TO_VERTEX @ _VERTEX_TO_GAUSS, np.eye(3), atol=1e-15)
+    vertices = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+    points = _VERTEX_TO_GAUSS @ vertices           # barycentric (2/3, 1/6, 1/6) and permutations
+    np.testing.assert_allclose(points, [[1 / 6, 1 / 6], [2 / 3, 1 / 6], [1 / 6, 2 / 3]], atol=1e-15)
+    # the rule (weights 1/3 of the area) integrates every quadratic exactly on the unit triangle
+    for f, exact in ((lambda x, y: x * x, 1 / 12), (lambda x, y: x * y, 1 / 24), (lambda x, y: 1.0 + y, 2 / 3)):
+        assert np.mean([f(*q) for q in points]) * 0.5 == pytest.approx(exact, rel=1e-14)

@@ -1,0 +1,91 @@
+r"""The augmentation parameter r of the ALG as a field: uniform (the paper's), or set node by node.
+
+The ALG is ADMM on the splitting ``D(u) = gamma`` (and ``u_T = delta``).
+Its speed depends on r against the curvatures of the two sub-problems it
+couples: step 1 (the inertia ``rho/dt |u|^2/2``, seen through ``D``, which
+scales like ``1/h`` on a cell of height ``h``: a curvature ``a = rho h^2 /
+dt`` in Pa s) and step 2 (the viscous dissipation, ``b = 2 eta``).  For a
+quadratic model problem the best r is the geometric mean of the two
+(Ghadimi, Teixeira, Shames & Johansson, IEEE Trans. Autom. Control 60
+(2015) 644-658); without inertia it is of the order of ``2 eta``.  With
+``augmentation="local"`` each cell gets
+
+.. math::
+
+    r_c = \sqrt{2\eta_c\,(2\eta_c + \rho h_c^2/\Delta t)}
+
+from the mean viscosity ``eta_c`` of its points in the last solve (``h_c``
+its smallest altitude), so a thin, weakly viscous front (``h`` a millimetre,
+``eta = eta_min``) gets an r of about 1 Pa s while the bulk of a collapse
+gets tens.  A uniform r is too large at the front by two orders of
+magnitude there, where it slows the iteration by the same factor (the
+damping per iteration of a mode is about ``a/(a + r)``).  r is fixed during
+a solve and reset at each step before the operator is factorised (the
+operator is refactorised every step anyway, so this costs nothing); the
+ADMM then works in the weighted inner product ``sum_q w_q r_c a_q:b_q`` of
+the degree-2 rule (r constant on a cell keeps the products of step 1 of
+degree 2, integrated exactly by the rule), in which steps 1 and 2 stay one
+augmented Lagrangian.  On a Coulomb part ``r_f = r/h`` of the adjacent cell, as the
+uniform default ``r/h_b`` (the boundary term weighs like the volume term).
+
+``augmentation="uniform"`` keeps one r everywhere (``settings.r``, or the
+rheology's reference viscosity), the paper's scheme.
+"""
+from __future__ import annotations
+
+import numpy as np
+from dolfinx import fem
+
+#: The choices of the augmentation parameter field.
+AUGMENTATIONS = ("local", "uniform")
+
+
+class Augmentation:
+    """The augmentation parameter r (Pa s), constant on each cell: a coefficient of step 1 and arrays at the points.
+
+    Args:
+        mesh: the mesh.
+        cells: the DG1 node (point) indices of each cell, (m, 3).
+        uniform: the uniform r (Pa s): that of ``augmentation="uniform"`` and the
+            initial value of ``"local"`` before a viscosity is known.
+        local: whether r is set cell by cell (:meth:`update`).
+        density: rho (kg/m^3).
+
+    Attributes:
+        field: r as a DG0 function (the coefficient of the step-1 forms).
+        cell_values: r per cell (m,).
+        nodes: r at the points (n,).
+        tensor: r at each component of the tensor arrays at the points (3n,), for ``(xx, yy, xy)``.
+    """
+
+    def __init__(self, mesh, cells, *, uniform, local, density):
+        self.uniform, self.local, self.density = float(uniform), bool(local), float(density)
+        self._cells = cells
+        self.field = fem.Function(fem.FunctionSpace(mesh, ("DG", 0)), name="augmentation_parameter")
+        self._field_dofs = self.field.function_space.dofmap.list.array
+        n = cells.size
+        self._cell_of_node = np.empty(n, dtype=np.int64)
+        self._cell_of_node[cells.ravel()] = np.repeat(np.arange(len(cells)), 3)
+        self.cell_values = np.full(len(cells), self.uniform)
+        self.nodes = np.empty(n)
+        self.tensor = np.empty(3 * n)
+        self._spread()
+
+    def update(self, viscosity, cell_heights, dt):
+        """Set r from the viscosity at the points (Pa s) and the cell heights (m), for a step of ``dt`` (s; None: steady)."""
+        if self.local:
+            b = 2.0 * np.asarray(viscosity, dtype=float)[self._cells].mean(axis=1)
+            a = 0.0 if dt is None else self.density * np.asarray(cell_heights) ** 2 / dt
+            self.cell_values = np.sqrt(b * (b + a))
+        self._spread()
+
+    def _spread(self):
+        self.field.x.array[self._field_dofs] = self.cell_values
+        self.nodes[:] = self.cell_values[self._cell_of_node]
+        self.tensor[:] = np.repeat(self.nodes, 3)
+
+    def describe(self):
+        """``r = ... Pa s`` for messages: the value, or the range of the field."""
+        if not self.local:
+            return f"r = {self.uniform:g} Pa s"
+        return f"r = {self.cell_values.min():.3g}-{self.cell_values.max():.3g} Pa s (local)"
