@@ -118,7 +118,10 @@ class CoulombBoundary:
     def step1_terms(self, u, v):
         """The part's terms of (31): ``int r_f u_T v_T ds`` (operator) and ``int (r_f delta + sigma_T) v_T ds`` (rhs)."""
         t, ds = 1 - self.normal_axis, self._ds
-        return self._r_f_field * u[t] * v[t] * ds(self.tag), self.rhs_function[t] * v[t] * ds(self.tag)
+        # a uniform r_f stays a Constant: with a cell-function coefficient the assembled operator was
+        # measured to differ at round-off between otherwise identical runs of one process
+        r_f = self._r_f_field if self.local_r_f else fem.Constant(self._mesh, PETSc.ScalarType(self.r_f[0]))
+        return r_f * u[t] * v[t] * ds(self.tag), self.rhs_function[t] * v[t] * ds(self.tag)
 
     def update_augmentation(self, cell_r, cell_heights):
         r"""With a local augmentation, ``r_f = r_c / h_c`` (Pa s/m) of the cell ``c`` on each facet

@@ -171,7 +171,9 @@ class ViscoplasticProblem:
             for tag, condition in self.boundary_conditions.items()
             if isinstance(condition, bc_kinds.CoulombFriction)]
         self.forms = Step1Forms(
-            self.W, density=self.density, gravity=gravity, body_force=body_force, dt=dt, r=self.augmentation.field,
+            self.W, density=self.density, gravity=gravity, body_force=body_force, dt=dt,
+            # a uniform r stays a Constant (see CoulombBoundary.step1_terms: run-to-run round-off otherwise)
+            r=self.augmentation.field if self.augmentation.local else self.r,
             u_old=self.u_old, sigma_dev=self.sigma_dev, gamma=self.gamma, ds=ds, coulomb_parts=self.coulomb_parts,
             tractions={tag: condition.value for tag, condition in self.boundary_conditions.items()
                        if isinstance(condition, bc_kinds.Traction)})
