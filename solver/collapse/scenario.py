@@ -63,6 +63,15 @@ class Scenario(RheologyParameters):
     0.2218 / 0.2208 m for 20 / 60 / 120; 0 deg, mu(I): still flowing at
     1.5 s (0.51 m) for 20, 0.2802 / 0.2799 m for 60 / 120.
 
+    The local step (33) acts at the points of the degree-2 rule
+    (``multiplier_points = "gauss"``, :class:`~solver.alg.forms.DG1Projection`):
+    a resting mass stays at rest, and the mu(I) collapse at 16 deg comes to
+    rest (coarse mesh: at 1.198 s, r_f 0.960 m; at the vertices, the paper's
+    ``"vertices"``, it still slides at 0.46 m/s at 1.6 s).  ``stopping``
+    (``"increments"``, the paper's, or ``"residuals"``) and ``augmentation``
+    (``"uniform"`` or ``"local"``) are options measured in the README (Rest
+    and the thin front); the residuals of every step are archived either way.
+
     Solver variants (``accelerator``, ``anderson_depth``, ``warm_start``;
     defaults: the paper's ALG2 started from the previous step): measured in
     the speed-against-error study (``config/config.yaml: speed_vs_error``,

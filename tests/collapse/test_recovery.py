@@ -70,7 +70,8 @@ def test_an_unrecoverable_solve_stops_naming_scenario_step_time_and_remedy():
 
 @pytest.mark.verification
 def test_triangles_inverting_within_a_step_are_recovered_by_splitting_the_move(monkeypatch):
-    # mu(I) with 4 ms steps on a 6.6 mm mesh: the front flattens a triangle within one step at t = 0.176 s
+    # mu(I) with 4 ms steps on a 6.6 mm mesh: the front flattens a triangle within one step (measured at
+    # t = 0.176 s with the local step at the vertices, at t = 0.148 s at the Gauss points)
     hard = Scenario(law="mu_i", h_min=0.0066, h_max=0.02, dt=0.004, t_max=0.18, snapshot_times=[])
     result = CollapseSimulation(hard).run()
     assert result.metrics["split_moves"] >= 1
@@ -78,7 +79,7 @@ def test_triangles_inverting_within_a_step_are_recovered_by_splitting_the_move(m
     assert np.all(np.isfinite(result.time_series["max_speed"]))
     monkeypatch.setattr(recovery, "MAX_MOVE_SPLITS", 0)
     monkeypatch.setattr(recovery, "MAX_FOLD_CUTS", 0)
-    with pytest.raises(SimulationError, match=r"step 44, t = 0\.1760 s: \d+ triangles invert within one move .* "
+    with pytest.raises(SimulationError, match=r"step \d+, t = 0\.1\d+ s: \d+ triangles invert within one move .* "
                                               r"after splitting the move 0 times and cutting 0 boundary folds"):
         CollapseSimulation(hard).run()
 
@@ -103,8 +104,9 @@ def test_a_boundary_fold_below_the_mesh_size_is_cut_and_the_run_goes_on():
 
 @pytest.mark.verification
 def test_a_free_surface_sliding_over_itself_is_cut_although_no_triangle_inverts(monkeypatch):
-    # the same case on the 1.32 cm mesh: at t = 0.370 s a folded film 2-3 mm thick near the stuck front
-    # slides over itself; every triangle keeps its orientation, only the boundary crosses itself
+    # the same case on the 1.32 cm mesh: a folded film 2-3 mm thick near the stuck front slides over
+    # itself; every triangle keeps its orientation, only the boundary crosses itself (measured: at 0.370 s
+    # and later with the local step at the vertices, once at 0.225 s at the Gauss points)
     hard = Scenario(law="mu_i", bed="adherence", h_min=0.0132, h_max=0.04, dt=0.001, t_max=0.375,
                     bed_length=2.0, snapshot_times=[])
     calls = []
@@ -117,7 +119,7 @@ def test_a_free_surface_sliding_over_itself_is_cut_although_no_triangle_inverts(
     sim = CollapseSimulation(hard)
     result = sim.run()
     assert any(quality > 0 and crossed > 0 for _, quality, crossed in calls), calls
-    assert result.metrics["fold_cuts"] == len(calls) >= 2
+    assert result.metrics["fold_cuts"] == len(calls) >= 1
     assert abs(result.metrics["fold_cut_area"]) < 1e-6          # m^2, of 0.028 m^2
     assert result.time_series["time"][-1] == pytest.approx(0.375, abs=1e-12)
     loop = sim.domain.boundary_loop

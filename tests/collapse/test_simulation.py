@@ -126,12 +126,15 @@ def test_front_reaching_the_end_of_the_bed_stops_the_run():
 def test_front_rolling_onto_an_adhering_bed_is_remeshed_not_fatal():
     # No slip at the bed: the front advances by material rolling over it and
     # landing on the bed, which flattens the triangles under it.  On this
-    # coarse mesh with 2 ms steps that happens within 0.2 s; the moved domain
-    # is remeshed along the bed and the run goes on.
-    sim = CollapseSimulation(Scenario(t_max=0.2, gate=False, bed="adherence", **{**COARSE, "dt": 2e-3}))
+    # coarse mesh with 2 ms steps that happens within 0.3 s for mu(I) (3
+    # touchdowns measured; eta = 1 lands within 0.2 s with the local step at the
+    # vertices, not within 0.3 s at the Gauss points); the moved domain is
+    # remeshed along the bed and the run goes on.
+    landing = {**COARSE, "law": "mu_i", "dt": 2e-3}
+    sim = CollapseSimulation(Scenario(t_max=0.3, gate=False, bed="adherence", **landing))
     result = sim.run()
     assert sim.touchdowns >= 1
-    assert result.metrics["end_time"] == pytest.approx(0.2)
+    assert result.metrics["end_time"] == pytest.approx(0.3)
     # Known defect (issue "numerical stability on hard cases"): a free-surface
     # vertex that lands beside the front stays free until the next remesh and is
     # clamped to the bed at every step, which removes area.  How much depends on
@@ -141,9 +144,9 @@ def test_front_rolling_onto_an_adhering_bed_is_remeshed_not_fatal():
     assert abs(result.metrics["mass_drift"]) < 2e-2
     assert np.all(np.isfinite(result.snapshots[-1].node_fields["speed"]))
     # and the front stays behind that of the same run on a Coulomb bed (measured
-    # ratio 0.971 at 0.2 s on this mesh; the landing defect above moves it by a
-    # few tenths of a percent; at paper resolution, to rest, 0.82)
-    sliding = CollapseSimulation(Scenario(t_max=0.2, gate=False, **{**COARSE, "dt": 2e-3})).run()
+    # for eta = 1: ratio 0.971 at 0.2 s on this mesh with the vertices; at paper
+    # resolution, to rest, 0.82)
+    sliding = CollapseSimulation(Scenario(t_max=0.3, gate=False, **landing)).run()
     assert result.metrics["runout"] < 0.99 * sliding.metrics["runout"]
 
 

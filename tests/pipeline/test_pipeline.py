@@ -22,13 +22,14 @@ SNAKEMAKE = os.path.join(os.path.dirname(sys.executable), "snakemake")
 ENV = {**os.environ, "PYTHONPATH": ROOT}
 QUICK = ["--configfile", "config/quick.yaml"]
 
-# Pinned quick-config results (1.5-3 cm mesh, dt 1 ms, t = 0.2 s; measured 2026-12-13).
-# Tolerances allow for round-off differences between machines, not for changed physics.
+# Pinned quick-config results (1.5-3 cm mesh, dt 1 ms, t = 0.2 s; measured 2026-12-15 with the local step
+# at the Gauss points; with the paper's vertices, 2026-12-13: 0.1169/0.1407, 0.1017/0.1399, 0.1513/0.1096,
+# 0.1055/0.1398). Tolerances allow for round-off differences between machines, not for changed physics.
 EXPECTED = {  # scenario: (x_f - r0 at 0.2 s in m, thickness at the wall in m)
-    "mu_i_theta0": (0.1169, 0.1407),
-    "eta1_theta0": (0.1017, 0.1399),
-    "eta1_theta16_nogate": (0.1513, 0.1096),
-    "eta1_theta0_nogate_adherence": (0.1055, 0.1398),
+    "mu_i_theta0": (0.1081, 0.1400),
+    "eta1_theta0": (0.0967, 0.1400),
+    "eta1_theta16_nogate": (0.1509, 0.1114),
+    "eta1_theta0_nogate_adherence": (0.1061, 0.1400),
 }
 STEPS = 200
 
