@@ -167,7 +167,7 @@ class ViscoplasticProblem:
         self.coulomb_parts = [
             CoulombBoundary(tag, condition, self.constraints.facets(tag), self.constraints.normal_axis[tag],
                             self.W, self.V, self._V2W, ds, default_r_f=s.r_f, r=self.r,
-                            local=s.augmentation == "local")
+                            local=s.augmentation == "local", inertial=s.friction_augmentation == "inertia")
             for tag, condition in self.boundary_conditions.items()
             if isinstance(condition, bc_kinds.CoulombFriction)]
         self.forms = Step1Forms(
@@ -247,7 +247,7 @@ class ViscoplasticProblem:
         """r (and r_f) for the next solve from the last viscosity, the geometry and dt (before a factorisation)."""
         self.augmentation.update(self.viscosity_nodes.x.array, self.dg1.cell_heights, self.dt)
         for part in self.coulomb_parts:
-            part.update_augmentation(self.augmentation.cell_values, self.dg1.cell_heights)
+            part.update_augmentation(self.augmentation.cell_values, self.dg1.cell_heights, self.density, self.dt)
 
     def set_part_facets(self, tag, facets, refactorise=True):
         """Change the facets of a Dirichlet-type part (``NoSlip``, ``Velocity``, ``FrictionlessSlip``).

@@ -13,6 +13,8 @@ from solver.errors import require, require_field_types, require_positive
 #: Factorisations of the step-1 operator (:mod:`solver.alg.operator`): LDL^T of the symmetric matrix, or LU.
 FACTORISATIONS = ("ldlt", "lu")
 
+#: Rules of the default r_f (:meth:`solver.alg.coulomb.CoulombBoundary.update_augmentation`).
+FRICTION_AUGMENTATIONS = ("volume", "inertia")
 #: Stopping rules of one solve (:mod:`solver.alg.residuals`): optimality residuals, or the paper's increments.
 STOPPING_RULES = ("residuals", "increments")
 #: Where the local step acts (:class:`solver.alg.forms.DG1Projection`): a degree-2 rule's points, or the vertices.
@@ -36,6 +38,10 @@ class AlgorithmSettings:
             viscosity, the cell height and dt, constant on each cell;
             :mod:`solver.alg.augmentation`)
             or ``"uniform"`` (``r`` everywhere, the paper's scheme).
+        friction_augmentation: the default r_f of a Coulomb part: ``"volume"``
+            (``r / h_b``, the boundary term weighing like the volume term) or
+            ``"inertia"`` (``rho h_c / dt`` of the cell on each facet, the
+            stiffness of the slip velocity's own sub-problem).
         r_f: default friction augmentation parameter in Pa s/m for Coulomb
             parts that do not set their own.  ``None``: ``r / h_b`` with
             ``h_b`` the mean boundary facet length of the part, so that the
@@ -107,6 +113,7 @@ class AlgorithmSettings:
     factorisation: str = "ldlt"
     multiplier_points: str = "gauss"
     augmentation: str = "uniform"
+    friction_augmentation: str = "volume"
 
     def __post_init__(self):
         require_field_types(self)
@@ -132,6 +139,8 @@ class AlgorithmSettings:
                 f"must be one of {MULTIPLIER_POINTS}")
         require(self.augmentation in AUGMENTATIONS, "augmentation", self.augmentation,
                 f"must be one of {AUGMENTATIONS}")
+        require(self.friction_augmentation in FRICTION_AUGMENTATIONS, "friction_augmentation",
+                self.friction_augmentation, f"must be one of {FRICTION_AUGMENTATIONS}")
         require(self.factorisation in FACTORISATIONS, "factorisation", self.factorisation,
                 f"must be one of {FACTORISATIONS}")
 

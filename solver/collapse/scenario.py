@@ -23,14 +23,14 @@ from solver.physics.rheology import Rheology, RheologyParameters
 #: Solver variants added after the first study (speed against error): the nonlinear iteration and the
 #: time-step control; their defaults are the paper's method (ALG2 from the previous step, a fixed dt).
 VARIANT_KEYS = ("accelerator", "anderson_depth", "warm_start", "factorisation", "multiplier_points", "stopping",
-                "augmentation", "dt_control", "courant", "dt_max")
+                "augmentation", "friction_augmentation", "dt_control", "courant", "dt_max")
 DT_CONTROLS = ("fixed", "courant")
 #: The viscosity laws of a collapse (the paper's; :class:`~solver.physics.rheology.Rheology` also has Bingham's).
 SCENARIO_LAWS = ("constant", "mu_i")
 
 #: Scenario keys that are fields of :class:`~solver.alg.settings.AlgorithmSettings` (same names, same rules).
 ALGORITHM_KEYS = ("r", "tol", "max_iterations", "min_iterations", "pressure_relaxation", "accelerator",
-                  "anderson_depth", "warm_start", "factorisation", "multiplier_points", "stopping", "augmentation")
+                  "anderson_depth", "warm_start", "factorisation", "multiplier_points", "stopping", "augmentation", "friction_augmentation")
 
 #: The augmented Lagrangian settings of a collapse run (not in the paper; see :class:`Scenario`).
 COLLAPSE_ALGORITHM = AlgorithmSettings(r=100.0, tol=1e-3, max_iterations=1000, min_iterations=60,

@@ -103,3 +103,24 @@ def test_a_sliding_film_stops_at_the_exact_time(law):
             break
     assert stopped is not None
     assert abs(stopped - stop_exact) / stop_exact < 0.02
+
+
+def test_a_tenth_of_a_millimetre_film_gets_its_friction_with_the_inertial_r_f():
+    """A 0.05 mm film (cells 250 times longer than thick) sliding at 0.3 m/s, 60 iterations per step: with
+    r_f = rho h / dt its velocity after 60 steps equals the converged one (r = 1 Pa s, increments of 1e-8) to
+    0.1 %; with the default r_f = r / h_b it is 38 % too fast (measured 0.238 against 0.1725 m/s)."""
+    def velocity_after(steps, **settings):
+        # the first step builds the stress from sigma' = 0 and may end at max_iterations: not raised
+        problem = layer(RHEOLOGIES["mu_i"], 16.0, 5e-5, 4, 1, 0.05, raise_on_failure=False, **settings)
+        start = np.zeros(problem.u_old.x.array.size)
+        start[0::2] = 0.3
+        problem.set_previous_velocity(start)
+        for _ in range(steps):
+            problem.solve()
+            problem.accept_step()
+        return float(problem.u.x.array[0::2].mean())
+
+    # the reference: r = 1 Pa s (the film's scale), iterated to relative increments of 1e-8
+    converged = velocity_after(60, r=1.0, tol=1e-8, min_iterations=1, max_iterations=20000)
+    assert velocity_after(60, friction_augmentation="inertia") == pytest.approx(converged, rel=1e-3)
+    assert velocity_after(60) > 1.3 * converged
