@@ -22,14 +22,15 @@ from solver.physics.rheology import Rheology, RheologyParameters
 
 #: Solver variants added after the first study (speed against error): the nonlinear iteration and the
 #: time-step control; their defaults are the paper's method (ALG2 from the previous step, a fixed dt).
-VARIANT_KEYS = ("accelerator", "anderson_depth", "warm_start", "factorisation", "dt_control", "courant", "dt_max")
+VARIANT_KEYS = ("accelerator", "anderson_depth", "warm_start", "factorisation", "multiplier_points", "stopping",
+                "augmentation", "friction_augmentation", "dt_control", "courant", "dt_max")
 DT_CONTROLS = ("fixed", "courant")
 #: The viscosity laws of a collapse (the paper's; :class:`~solver.physics.rheology.Rheology` also has Bingham's).
 SCENARIO_LAWS = ("constant", "mu_i")
 
 #: Scenario keys that are fields of :class:`~solver.alg.settings.AlgorithmSettings` (same names, same rules).
 ALGORITHM_KEYS = ("r", "tol", "max_iterations", "min_iterations", "pressure_relaxation", "accelerator",
-                  "anderson_depth", "warm_start", "factorisation")
+                  "anderson_depth", "warm_start", "factorisation", "multiplier_points", "stopping", "augmentation", "friction_augmentation")
 
 #: The augmented Lagrangian settings of a collapse run (not in the paper; see :class:`Scenario`).
 COLLAPSE_ALGORITHM = AlgorithmSettings(r=100.0, tol=1e-3, max_iterations=1000, min_iterations=60,
@@ -61,6 +62,15 @@ class Scenario(RheologyParameters):
     (still flowing at t = 2 s for 5 and 10); 0 deg, eta = 1: 0.2306 /
     0.2218 / 0.2208 m for 20 / 60 / 120; 0 deg, mu(I): still flowing at
     1.5 s (0.51 m) for 20, 0.2802 / 0.2799 m for 60 / 120.
+
+    The local step (33) acts at the points of the degree-2 rule
+    (``multiplier_points = "gauss"``, :class:`~solver.alg.forms.DG1Projection`):
+    a resting mass stays at rest, and the mu(I) collapse at 16 deg comes to
+    rest (coarse mesh: at 1.198 s, r_f 0.960 m; at the vertices, the paper's
+    ``"vertices"``, it still slides at 0.46 m/s at 1.6 s).  ``stopping``
+    (``"increments"``, the paper's, or ``"residuals"``) and ``augmentation``
+    (``"uniform"`` or ``"local"``) are options measured in the README (Rest
+    and the thin front); the residuals of every step are archived either way.
 
     Solver variants (``accelerator``, ``anderson_depth``, ``warm_start``;
     defaults: the paper's ALG2 started from the previous step): measured in
