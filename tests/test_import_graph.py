@@ -2,6 +2,8 @@
 never imports the study (read from the source with ast, so a lazy or function-level import counts too)."""
 import ast
 import os
+import subprocess
+import sys
 
 import pytest
 
@@ -83,3 +85,17 @@ def test_the_library_loads_neither_matplotlib_nor_snakemake():
     found = [f"{module} imports {target}" for path, module in modules() if module.startswith("solver")
              for target in imports(path, module, known) if target.split(".")[0] in ("matplotlib", "snakemake")]
     assert not found, found
+
+
+def test_what_the_snakefile_imports_starts_no_mpi():
+    """The Snakefile's imports (the config check, the study's run lists) load neither DOLFINx nor mpi4py.
+
+    On SLURM the snakemake process of a job runs inside an srun step; an MPI library initialised there
+    takes the step's PMIx rank, and every job's own MPI_Init then fails ("MPI_Init_thread on a NULL
+    communicator": measured when solver.alg.settings imported the DOLFINx-based augmentation module).
+    """
+    code = ("import sys; import solver.collapse.config, solver.errors, study.speed_vs_error, study.hard_cases, "
+            "study.figures; print(sorted(m for m in ('dolfinx', 'mpi4py', 'petsc4py') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         cwd=ROOT, env={**os.environ, "PYTHONPATH": ROOT}).stdout.strip()
+    assert out == "[]", out

@@ -36,8 +36,7 @@ from __future__ import annotations
 import numpy as np
 from dolfinx import fem
 
-#: The choices of the augmentation parameter field.
-AUGMENTATIONS = ("local", "uniform")
+from solver.alg.settings import AUGMENTATIONS  # noqa: F401  (the choices, owned by the settings)
 
 
 class Augmentation:

@@ -7,12 +7,13 @@ from typing import Dict, Optional
 import numpy as np
 
 from solver.alg.acceleration import ACCELERATORS, WARM_STARTS
-from solver.alg.augmentation import AUGMENTATIONS
 from solver.errors import require, require_field_types, require_positive
 
 #: Factorisations of the step-1 operator (:mod:`solver.alg.operator`): LDL^T of the symmetric matrix, or LU.
 FACTORISATIONS = ("ldlt", "lu")
 
+#: The choices of the augmentation parameter field (:mod:`solver.alg.augmentation`).
+AUGMENTATIONS = ("local", "uniform")
 #: Rules of the default r_f (:meth:`solver.alg.coulomb.CoulombBoundary.update_augmentation`).
 FRICTION_AUGMENTATIONS = ("volume", "inertia")
 #: Stopping rules of one solve (:mod:`solver.alg.residuals`): optimality residuals, or the paper's increments.
