@@ -45,6 +45,7 @@ class Augmentation:
     Args:
         mesh: the mesh.
         cells: the DG1 node (point) indices of each cell, (m, 3).
+        cell_of_node: the cell of each DG1 node, (n,) (:attr:`~solver.alg.forms.DG1Projection.cell_of_node`).
         uniform: the uniform r (Pa s): that of ``augmentation="uniform"`` and the
             initial value of ``"local"`` before a viscosity is known.
         local: whether r is set cell by cell (:meth:`update`).
@@ -57,14 +58,13 @@ class Augmentation:
         tensor: r at each component of the tensor arrays at the points (3n,), for ``(xx, yy, xy)``.
     """
 
-    def __init__(self, mesh, cells, *, uniform, local, density):
+    def __init__(self, mesh, cells, cell_of_node, *, uniform, local, density):
         self.uniform, self.local, self.density = float(uniform), bool(local), float(density)
         self._cells = cells
         self.field = fem.Function(fem.FunctionSpace(mesh, ("DG", 0)), name="augmentation_parameter")
         self._field_dofs = self.field.function_space.dofmap.list.array
         n = cells.size
-        self._cell_of_node = np.empty(n, dtype=np.int64)
-        self._cell_of_node[cells.ravel()] = np.repeat(np.arange(len(cells)), 3)
+        self._cell_of_node = cell_of_node
         self.cell_values = np.full(len(cells), self.uniform)
         self.nodes = np.empty(n)
         self.tensor = np.empty(3 * n)

@@ -101,15 +101,16 @@ class CoulombBoundary:
         one = fem.Constant(self._mesh, PETSc.ScalarType(1.0))
         mean_facet_length = fem.assemble_scalar(fem.form(one * ds(tag))) / len(facets)
         #: r_f is set by :meth:`update_augmentation` (``local``) unless the condition or the settings fix it
-        self.local_r_f = local and not (condition.r_f or default_r_f)
-        self.inertial_r_f = inertial and not (condition.r_f or default_r_f)
-        self.local_r_f = self.local_r_f or self.inertial_r_f
-        uniform_r_f = condition.r_f or default_r_f or r / mean_facet_length
-        # r_f as a cell field (the coefficient of the step-1 term) and at the part's nodes (the local step)
-        self._r_f_field = fem.Function(fem.FunctionSpace(self._mesh, ("DG", 0)))
-        self._r_f_field.x.array[:] = uniform_r_f
-        self._r_f_moments = fem.form(self._r_f_field * ufl.TestFunction(V)[tangent] * ds(tag))
+        fixed = condition.r_f or default_r_f
+        self.inertial_r_f = inertial and not fixed
+        self.local_r_f = (local or inertial) and not fixed
+        uniform_r_f = fixed or r / mean_facet_length
         self.r_f = np.full(len(self.nodes), float(uniform_r_f))
+        # a cell-by-cell r_f: a cell field (the coefficient of the step-1 term) and its nodal averages
+        self._r_f_field = self._r_f_moments = None
+        if self.local_r_f:
+            self._r_f_field = fem.Function(fem.FunctionSpace(self._mesh, ("DG", 0)))
+            self._r_f_moments = fem.form(self._r_f_field * ufl.TestFunction(V)[tangent] * ds(tag))
         self.rhs_function = fem.Function(V)
         self.sigma_T, self.delta, self.sigma_n = (np.zeros(len(self.nodes)) for _ in range(3))
         self._traction_change, self._threshold_error = np.zeros(len(self.nodes)), np.zeros(len(self.nodes))

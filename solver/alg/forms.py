@@ -277,8 +277,9 @@ class DG1Projection:
         self._to_points_tensor = sparse.kron(self._to_points, sparse.identity(3)).tocsr()
         self._unit_projection = (self._to_points_tensor @ inverse_mass @ recombine).tocsr()
         self._to_vertices_tensor = sparse.kron(self._to_vertices, sparse.identity(3)).tocsr()
-        self._cell_of_node = np.empty(n, dtype=np.int64)
-        self._cell_of_node[cells.ravel()] = np.repeat(np.arange(len(cells)), 3)
+        #: the cell of each DG1 node (n,)
+        self.cell_of_node = np.empty(n, dtype=np.int64)
+        self.cell_of_node[cells.ravel()] = np.repeat(np.arange(len(cells)), 3)
         self.weights = self.stress_matrix = self._stress_matrix_T = self._inverse_area = None
         self.node_heights = self.cell_heights = None
 
@@ -291,10 +292,10 @@ class DG1Projection:
         self.stress_matrix = (S @ self._to_vertices_tensor).tocsr() if self.points == "gauss" else S
         self._stress_matrix_T = S.T.tocsr()
         area = np.abs(geometry.signed_areas(self._mesh))
-        self._inverse_area = np.repeat(1.0 / area[self._cell_of_node], 3)
+        self._inverse_area = np.repeat(1.0 / area[self.cell_of_node], 3)
         #: the smallest altitude of each cell, and of each point's cell (m)
         self.cell_heights = geometry.smallest_heights(self._mesh)
-        self.node_heights = self.cell_heights[self._cell_of_node]
+        self.node_heights = self.cell_heights[self.cell_of_node]
 
     def strain_rate(self, x):
         """The deviator of ``D(u)`` at the points (n, 3 flattened) from the mixed solution vector ``x`` (exact)."""

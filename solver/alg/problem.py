@@ -151,7 +151,7 @@ class ViscoplasticProblem:
         s = self.settings
         self.r = s.r if s.r is not None else rheology.reference_viscosity
         self.dg1 = DG1Projection(self.W, self.P, self.Q, self.Qs, s.multiplier_points)
-        self.augmentation = Augmentation(mesh, self.dg1.cells, uniform=self.r, local=s.augmentation == "local",
+        self.augmentation = Augmentation(mesh, self.dg1.cells, self.dg1.cell_of_node, uniform=self.r, local=s.augmentation == "local",
                                          density=self.density)
         #: eta at the DG1 nodes after the last solve (Pa s): sets the local augmentation of the next step
         self.viscosity_nodes = fem.Function(self.Qs, name="viscosity")
@@ -320,8 +320,7 @@ class ViscoplasticProblem:
             if z is not None:
                 self.multipliers.set(mixing.update(z, self.multipliers.vector(self._p_relaxed)), self._p_relaxed)
             if monitor.record(D=D, gamma=gamma, gamma_change=gamma_change, sigma=sigma, eta=eta,
-                              p=self._p_nodes.x.array, p_bar=p, friction=friction, u=self.u.x.array, u_prev=u_prev,
-                              V2W=self._V2W):
+                              p=self._p_nodes.x.array, p_bar=p, friction=friction, u=self.u.x.array, u_prev=u_prev):
                 converged = True
                 break
         if self.has_iterated:

@@ -88,14 +88,14 @@ class ConvergenceMonitor:
         self.history = {name: [] for name in OPTIMALITY_RESIDUALS + INCREMENTS}
         self._omega = np.sqrt(dg1.weights.sum())
 
-    def record(self, *, D, gamma, gamma_change, sigma, eta, p, p_bar, friction, u, u_prev, V2W):
+    def record(self, *, D, gamma, gamma_change, sigma, eta, p, p_bar, friction, u, u_prev):
         """Append the residuals of one iteration; return whether the solve has converged.
 
         ``D``, ``gamma``, ``gamma_change``, ``sigma`` (n, 3) and ``eta``, ``p``,
         ``p_bar`` (n,) at the DG1 nodes; ``friction`` the
         :class:`~solver.alg.coulomb.FrictionResiduals` summed over the
         Coulomb parts; ``u``, ``u_prev`` the velocity dofs of this and the
-        previous iteration; ``V2W`` the W index of each V dof.
+        previous iteration.
         """
         add, S = self._append, self.dg1.stress_matrix
         gap, change = law.tensor_norm(D - gamma), law.tensor_norm(gamma_change)

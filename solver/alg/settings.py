@@ -169,9 +169,3 @@ class SolveResult:
     @property
     def final_residuals(self):
         return {k: float(v[-1]) if len(v) else 0.0 for k, v in self.residuals.items()}
-
-    @property
-    def largest_residual(self):
-        """The largest optimality residual of the last iteration (m/s^2)."""
-        from solver.alg.residuals import OPTIMALITY_RESIDUALS
-        return max(self.final_residuals[name] for name in OPTIMALITY_RESIDUALS)
