@@ -136,7 +136,7 @@ speed_vs_error:
       - {h_min: 0.0033, h_max: 0.01, min_iterations: 20, warm_start: extrapolated, dt_control: courant}
 
 # Numerical stability on hard cases (study/hard_cases.py; `snakemake -j2 hard_cases`): every case
-# on the base mesh (1.32-4 cm) and on the refined one (6.6 mm-2 cm), 1 ms steps, 60 ALG iterations;
+# on the base mesh (1.32-4 cm) and on the refined one (6.6 mm-2 cm), 1 ms steps, the default numerics;
 # a case that sets its own mesh runs once. Checks: ended at rest or t_max, no NaN/inf, mass within
 # 0.8 %, kinetic energy below the potential energy released; the change under refinement is reported.
 hard_cases:

@@ -141,15 +141,15 @@ $defs:
       rest_speed: {type: number, exclusiveMinimum: 0, default: 0.005, description: "the run ends when max |u| falls below, m s-1"}
       # augmented Lagrangian
       r: {type: number, exclusiveMinimum: 0, default: 100.0, description: "augmentation parameter, Pa s"}
-      tol: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.001, description: "ALG relative tolerance"}
+      tol: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.01, description: "ALG tolerance: of the residual forces per unit mass in units of g (stopping: residuals), or of the relative increments (stopping: increments)"}
       max_iterations: {type: integer, minimum: 1, default: 1000, description: "ALG iterations per step at most"}
-      min_iterations: {type: integer, minimum: 1, default: 60, description: "ALG iterations per step at least"}
+      min_iterations: {type: integer, minimum: 1, default: 1, description: "ALG iterations per step at least (the paper's increments need about 60: see the README)"}
       pressure_relaxation: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.3, description: "relaxation of the pressure in kappa(p)"}
-      accelerator: {type: string, enum: [none, anderson], default: none, description: "nonlinear solver: the paper's ALG2 (none) or ALG2 with Anderson mixing of the multipliers"}
+      accelerator: {type: string, enum: [none, anderson, nesterov], default: nesterov, description: "nonlinear solver: the paper's ALG2 (none), ALG2 with Anderson mixing of the multipliers, or with Nesterov's extrapolation of the multipliers and adaptive restart (nesterov)"}
       anderson_depth: {type: integer, minimum: 1, default: 5, description: "previous iterates kept by the Anderson mixing"}
       warm_start: {type: string, enum: [previous, extrapolated], default: previous, description: "initial multipliers of a step: the previous step's, or extrapolated from the last two steps"}
       factorisation: {type: string, enum: [ldlt, lu], default: ldlt, description: "factorisation of the step-1 operator: MUMPS LDL^T of the symmetric matrix, or LU (the same solution to round-off)"}
       multiplier_points: {type: string, enum: [gauss, vertices], default: gauss, description: "where sigma', gamma and the local step live: the 3 points of the degree-2 rule (one discrete augmented Lagrangian; a resting mass stays at rest) or the paper's vertices"}
-      stopping: {type: string, enum: [increments, residuals], default: increments, description: "stopping rule of a step's ALG: the paper's relative increments (with min_iterations), or the optimality residuals node by node (forces per unit mass below tol g, gaps below tol U)"}
-      augmentation: {type: string, enum: [uniform, local], default: uniform, description: "augmentation parameter: r everywhere (the paper's), or set node by node from the viscosity, the cell height and dt (constant on each cell)"}
-      friction_augmentation: {type: string, enum: [volume, inertia, spectral], default: volume, description: "default r_f of the Coulomb parts: r / h_b (weighs like the volume term), rho h_c / dt of the cell on each facet (the inertia of the slip velocity), or the geometric mean of the extreme curvatures of the slip sub-problem from the facet length and the depth of material (spectral)"}
+      stopping: {type: string, enum: [increments, residuals], default: residuals, description: "stopping rule of a step's ALG: the paper's relative increments (with min_iterations), or the optimality residuals node by node (forces per unit mass below tol g, gaps below tol U)"}
+      augmentation: {type: string, enum: [uniform, local], default: local, description: "augmentation parameter: r everywhere (the paper's), or set node by node from the viscosity, the cell height and dt (constant on each cell)"}
+      friction_augmentation: {type: string, enum: [volume, inertia, spectral], default: spectral, description: "default r_f of the Coulomb parts: r / h_b (the paper's, weighs like the volume term), rho h_c / dt of the cell on each facet (the inertia of the slip velocity), or the geometric mean of the extreme curvatures of the slip sub-problem from the facet length and the depth of material (spectral)"}

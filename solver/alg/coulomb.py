@@ -274,10 +274,10 @@ class CoulombBoundary:
         n = len(self.nodes)
         self.set_multipliers(np.array(sigma_T, dtype=float).reshape(n), np.array(delta, dtype=float).reshape(n))
 
-    def nodal_state(self, xy, x):
-        """:class:`CoulombState` from the V dof coordinates ``xy`` and the solution vector ``x``."""
+    def nodal_state(self, xy, u):
+        """:class:`CoulombState` from the V dof coordinates ``xy`` and the V dof values ``u`` of the velocity."""
         return CoulombState(self.normal_axis, xy[self.nodes], self.sigma_n.copy(), self.sigma_T.copy(),
-                            self.delta.copy(), x[self.tangent_dofs].copy())
+                            self.delta.copy(), u[self.tangent_v_dofs].copy())
 
     def destroy(self):
         self._slip.destroy()

@@ -87,17 +87,20 @@ class Step1Forms:
     def __init__(self, W, *, density, gravity, body_force, dt, r, u_old, sigma_dev, gamma, tractions,
                  coulomb_parts, ds):
         mesh = W.mesh
-        self._inv_dt = fem.Constant(mesh, PETSc.ScalarType(0.0 if dt is None else 1.0 / dt))
+        # rho / dt and rho f are one Constant each, not products of two: UFL orders the operands of a
+        # product of two Constants by their creation counts as text ("100" < "99"), so the same form
+        # compiled at another point of a run (a resumed run) had another kernel and differed at round-off
+        self._density = float(density)
+        self._mass_rate = fem.Constant(mesh, PETSc.ScalarType(0.0 if dt is None else self._density / dt))
         if not isinstance(r, fem.Function):
             r = fem.Constant(mesh, PETSc.ScalarType(r))
         (u, p), (v, q) = ufl.TrialFunctions(W), ufl.TestFunctions(W)
-        rho = fem.Constant(mesh, PETSc.ScalarType(density))
-        f = fem.Constant(mesh, PETSc.ScalarType(tuple(gravity)))
+        weight = fem.Constant(mesh, PETSc.ScalarType(tuple(self._density * np.asarray(gravity, float))))
         Dv = strain_rate(v)
-        a = (rho * self._inv_dt * ufl.inner(u, v) + r * ufl.inner(deviatoric_strain_rate(u), Dv)
+        a = (self._mass_rate * ufl.inner(u, v) + r * ufl.inner(deviatoric_strain_rate(u), Dv)
              - p * ufl.div(v) - q * ufl.div(u)) * ufl.dx
-        force = rho * f if body_force is None else rho * f + body_force
-        L_fixed = (rho * self._inv_dt * ufl.inner(u_old, v) + ufl.inner(force, v)) * ufl.dx
+        force = weight if body_force is None else weight + body_force
+        L_fixed = (self._mass_rate * ufl.inner(u_old, v) + ufl.inner(force, v)) * ufl.dx
         for tag, value in tractions.items():
             if not isinstance(value, ufl.core.expr.Expr):
                 value = fem.Constant(mesh, PETSc.ScalarType(tuple(np.asarray(value, float))))
@@ -114,7 +117,7 @@ class Step1Forms:
         self.b_fixed = fem_petsc.create_vector(self.fixed_rhs)
 
     def set_time_step(self, dt):
-        self._inv_dt.value = 0.0 if dt is None else 1.0 / dt
+        self._mass_rate.value = 0.0 if dt is None else self._density / dt
 
     def assemble_fixed_rhs(self):
         """``b_fixed``: the terms that stay fixed during one solve (``u^{k-1}``, weight, tractions)."""

@@ -58,7 +58,7 @@ import ufl
 from dolfinx import fem
 from petsc4py import PETSc
 
-from solver.alg.acceleration import AndersonAcceleration
+from solver.alg.acceleration import AndersonAcceleration, NesterovRestart
 from solver.alg.augmentation import Augmentation
 from solver.alg.constraints import DirichletConstraints
 from solver.alg.coulomb import CoulombBoundary, CoulombState, FrictionResiduals  # noqa: F401  (CoulombState: public)
@@ -305,7 +305,8 @@ class ViscoplasticProblem:
             extrapolated = self.multipliers.extrapolated()
             if extrapolated is not None:
                 self.multipliers.set(extrapolated, self._p_relaxed, weighted=False)
-        mixing = AndersonAcceleration(s.anderson_depth) if s.accelerator == "anderson" else None
+        mixing = {"anderson": lambda: AndersonAcceleration(s.anderson_depth), "nesterov": NesterovRestart,
+                  "none": lambda: None}[s.accelerator]()
         for n in range(1, s.max_iterations + 1):
             u_prev = self.u.x.array.copy()
             z = self.multipliers.vector(self._p_relaxed) if mixing is not None and self.has_iterated else None
@@ -451,7 +452,7 @@ class ViscoplasticProblem:
         """``{tag: CoulombState}`` of the Coulomb parts: normal axis, node coordinates (n, 2),
         ``sigma_n``, ``sigma_T`` (Pa), ``delta`` and ``u_T`` (m/s) at the part's P2 nodes."""
         xy = self.V.tabulate_dof_coordinates()[:, :2]
-        return {part.tag: part.nodal_state(xy, self.x.array) for part in self.coulomb_parts}
+        return {part.tag: part.nodal_state(xy, self.u.x.array) for part in self.coulomb_parts}
 
     def set_coulomb_state(self, tag, sigma_T, delta):
         """Set the tangential stress sigma_T (Pa) and slip multiplier delta (m/s) of a Coulomb part."""

@@ -67,9 +67,11 @@ class AlgorithmSettings:
             ``D = U / L``, ``S = rho g L``; with zero gravity from the
             boundary data: ``U`` the largest speed of the ``Velocity``
             parts (required otherwise), ``D = U / L``, ``S = eta D``.
-        accelerator: ``"none"`` (the paper's ALG2, the reference) or
-            ``"anderson"``: Anderson mixing of the multipliers
-            (:mod:`solver.acceleration`), same fixed point.
+        accelerator: ``"none"`` (the paper's ALG2, the reference),
+            ``"anderson"`` (Anderson mixing of the multipliers) or
+            ``"nesterov"`` (Nesterov's extrapolation of the multipliers with
+            adaptive restart, the fast ADMM of Goldstein et al. 2014), see
+            :mod:`solver.alg.acceleration`; the same fixed point.
         anderson_depth: number of previous iterates of the Anderson mixing.
         warm_start: initial multipliers of a solve: ``"previous"`` (those of
             the last solve, the reference) or ``"extrapolated"``

@@ -33,8 +33,9 @@ ALGORITHM_KEYS = ("r", "tol", "max_iterations", "min_iterations", "pressure_rela
                   "anderson_depth", "warm_start", "factorisation", "multiplier_points", "stopping", "augmentation", "friction_augmentation")
 
 #: The augmented Lagrangian settings of a collapse run (not in the paper; see :class:`Scenario`).
-COLLAPSE_ALGORITHM = AlgorithmSettings(r=100.0, tol=1e-3, max_iterations=1000, min_iterations=60,
-                                       pressure_relaxation=0.3)
+COLLAPSE_ALGORITHM = AlgorithmSettings(r=100.0, tol=1e-2, max_iterations=1000, min_iterations=1,
+                                       pressure_relaxation=0.3, friction_augmentation="spectral",
+                                       augmentation="local", stopping="residuals", accelerator="nesterov")
 
 
 @dataclass(frozen=True)
@@ -46,34 +47,45 @@ class Scenario(RheologyParameters):
     normal to it), on a bed inclined at ``theta`` degrees that extends to
     ``x = bed_length``.
 
-    The augmented Lagrangian settings are not in the paper.  ``r = 100 Pa s``
-    is of the order of the stress scale over the strain-rate scale,
-    ``rho g h0 / sqrt(g/h0)`` = 250 Pa s: with ``r`` of the order of the
-    viscosity (1 Pa s) the stress needs hundreds of iterations to build up
-    when the gate opens.  ``pressure_relaxation = 0.3`` damps the feedback
-    of the step-1 pressure on kappa(p) (same converged solution); with 1
-    the iteration stalls near the yield surface within the first 20 steps.
-    ``min_iterations = 60``: the ALG converges linearly with a rate close to
-    1, so a small increment (the ``tol`` test) does not mean a small error.
-    With fewer iterations the thin front is under-converged and does not
-    stop.  Measured on coarse collapses (h_min 1 cm, dt 2 ms), runout r_f
-    against the minimum number of iterations per step:
-    16 deg, eta = 1: 1.35 / 1.03 / 0.758 / 0.748 m for 5 / 10 / 20 / 40
-    (still flowing at t = 2 s for 5 and 10); 0 deg, eta = 1: 0.2306 /
-    0.2218 / 0.2208 m for 20 / 60 / 120; 0 deg, mu(I): still flowing at
-    1.5 s (0.51 m) for 20, 0.2802 / 0.2799 m for 60 / 120.
+    The augmented Lagrangian settings are not in the paper.  Each step is
+    solved to its optimality conditions (``stopping = "residuals"``,
+    :mod:`solver.alg.residuals`): every velocity node balanced to
+    ``tol = 1e-2`` of gravity, the compatibility gaps below ``tol`` of the
+    velocity scale; the iterations per step are an output.  Three choices
+    make that affordable and robust on the thin front (measured in the
+    README, Rest and the thin front):
+
+    - ``augmentation = "local"``: r set cell by cell from the viscosity,
+      the cell height and dt (:mod:`solver.alg.augmentation`), instead of
+      one r = 100 Pa s (kept as the value of ``r`` for ``"uniform"``);
+    - ``friction_augmentation = "spectral"``: the Coulomb parts' r_f facet
+      by facet from the facet length and the depth of material above it;
+    - ``accelerator = "nesterov"``: Nesterov's extrapolation of the
+      multipliers with adaptive restart (:mod:`solver.alg.acceleration`).
+      The first step at paper resolution needs 154 iterations with it and
+      2 131 without (the yield limit of the resting column converges at
+      ALG2's O(1/sqrt(k)) rate).
+
+    ``pressure_relaxation = 0.3`` damps the feedback of the step-1 pressure
+    on kappa(p) (same converged solution); with 1 the equilibrium residual
+    stagnates at 20 m/s^2 within the first 7 steps at paper resolution.
+    The paper's scheme (``stopping = "increments"``, ``augmentation =
+    "uniform"``, ``friction_augmentation = "volume"``, ``accelerator =
+    "none"``) needs ``min_iterations`` of about 60: its increments are small
+    long before the error is, and with fewer iterations the thin front is
+    under-converged and does not stop (coarse collapses, h_min 1 cm, dt
+    2 ms, r_f against the minimum: 16 deg, eta = 1: 1.35 / 1.03 / 0.758 /
+    0.748 m for 5 / 10 / 20 / 40; 0 deg, mu(I): still flowing at 1.5 s for
+    20, 0.2802 / 0.2799 m for 60 / 120).
 
     The local step (33) acts at the points of the degree-2 rule
     (``multiplier_points = "gauss"``, :class:`~solver.alg.forms.DG1Projection`):
-    a resting mass stays at rest, and the mu(I) collapse at 16 deg comes to
-    rest (coarse mesh: at 1.198 s, r_f 0.960 m; at the vertices, the paper's
-    ``"vertices"``, it still slides at 0.46 m/s at 1.6 s).  ``stopping``
-    (``"increments"``, the paper's, or ``"residuals"``) and ``augmentation``
-    (``"uniform"`` or ``"local"``) are options measured in the README (Rest
-    and the thin front); the residuals of every step are archived either way.
+    a resting mass stays at rest (at the vertices, the paper's
+    ``"vertices"``, the coarse 16 deg mu(I) collapse still slides at
+    0.46 m/s at 1.6 s).
 
     Solver variants (``accelerator``, ``anderson_depth``, ``warm_start``;
-    defaults: the paper's ALG2 started from the previous step): measured in
+    the warm start's default: the previous step's multipliers): measured in
     the speed-against-error study (``config/config.yaml: speed_vs_error``,
     README).  ``warm_start = "extrapolated"`` starts each step from
     ``2 z^{k-1} - z^{k-2}`` of the multipliers; ``accelerator = "anderson"``

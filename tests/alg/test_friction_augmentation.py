@@ -54,8 +54,10 @@ def sliding_layer_step(rule, H=0.004, nx=12, ny=2, length=0.04, u0=0.3):
     p, tau = RHO * G * np.cos(theta) * (H - y), RHO * G * np.sin(theta) * (H - y)
     conditions = {meshes.LEFT: Traction(ufl.as_vector([p, -tau])), meshes.RIGHT: Traction(ufl.as_vector([-p, tau])),
                   meshes.BOTTOM: CoulombFriction(mu=TABLE1["mu_b"], eta_f=TABLE1["eta_f"])}
+    # the uniform r (so that "volume" is one r_f) and the paper's increments
     settings = dataclasses.replace(COLLAPSE_ALGORITHM, friction_augmentation=rule, tol=1e-9, min_iterations=1,
-                                   max_iterations=5000, raise_on_failure=False)
+                                   max_iterations=5000, raise_on_failure=False, augmentation="uniform",
+                                   stopping="increments", accelerator="none")
     problem = ViscoplasticProblem(msh, tags, Rheology(law="constant", eta=1.0), conditions, density=RHO,
                                   gravity=gravity_vector(16.0, G), dt=DT, settings=settings)
     start = np.zeros(problem.u_old.x.array.size)

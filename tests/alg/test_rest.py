@@ -82,7 +82,13 @@ def test_a_film_one_element_thick_stays_at_rest():
 
 @pytest.mark.parametrize("law", sorted(RHEOLOGIES))
 def test_a_sliding_film_stops_at_the_exact_time(law):
-    """A 2 mm film sliding at 0.3 m/s stops at t = u0 / (g (mu_b cos - sin)) = 0.1646 s within 2 %."""
+    """A 2 mm film sliding at 0.3 m/s stops at t = u0 / (g (mu_b cos - sin)) = 0.1646 s within 2 %, and stays.
+
+    "Stopped" is max |u| below the velocity that the stopping rule resolves in one step, an unbalanced
+    acceleration of tol g over dt (1e-4 m/s with the collapse's tol = 1e-2 and dt = 1 ms): a step solved
+    to its residuals leaves velocities of that order (measured 1e-5 to 5e-5 m/s after the stop).  Measured:
+    stopped at 0.166 s for both laws (0.165 s with the paper's increments and 60 iterations per step).
+    """
     theta = np.deg2rad(16.0)
     u0 = 0.3
     stop_exact = u0 / (G * (MU_B * np.cos(theta) - np.sin(theta)))
@@ -90,25 +96,31 @@ def test_a_sliding_film_stops_at_the_exact_time(law):
     start = np.zeros(problem.u_old.x.array.size)
     start[0::2] = u0
     problem.set_previous_velocity(start)
-    t, stopped, default = 0.0, None, problem.settings
+    resolved = problem.acceleration_tolerance * DT if problem.settings.stopping == "residuals" else 1e-6
+    t, stopped, default, after = 0.0, None, problem.settings, []
     # the first step builds the stress from sigma' = 0: solved tightly, as in settle()
     problem.settings = dataclasses.replace(default, tol=1e-10, max_iterations=20000, raise_on_failure=False)
-    while t < 1.5 * stop_exact:
+    while t < 1.5 * stop_exact and len(after) < 20:
         problem.solve()
         problem.settings = default
         problem.accept_step()
         t += DT
-        if np.abs(problem.u.x.array).max() < 1e-6:
+        speed = np.abs(problem.u.x.array).max()
+        if stopped is None and speed < resolved:
             stopped = t
-            break
+        elif stopped is not None:
+            after.append(speed)
     assert stopped is not None
     assert abs(stopped - stop_exact) / stop_exact < 0.02
+    assert max(after) < resolved
 
 
 def test_a_tenth_of_a_millimetre_film_gets_its_friction_with_the_inertial_r_f():
-    """A 0.05 mm film (cells 250 times longer than thick) sliding at 0.3 m/s, 60 iterations per step: with
-    r_f = rho h / dt its velocity after 60 steps equals the converged one (r = 1 Pa s, increments of 1e-8) to
-    0.1 %; with the default r_f = r / h_b it is 38 % too fast (measured 0.238 against 0.1725 m/s)."""
+    """A 0.05 mm film (cells 250 times longer than thick) sliding at 0.3 m/s.  In the paper's scheme (60
+    iterations per step, uniform r): with r_f = rho h / dt or the spectral r_f its velocity after 60 steps
+    equals the converged one (r = 1 Pa s, increments of 1e-8) to 0.1 %; with the paper's r_f = r / h_b it is
+    38 % too fast (measured 0.238 against 0.1725 m/s).  The collapse's default (steps solved to their
+    residuals, local r, spectral r_f) also gives it to 0.1 %."""
     def velocity_after(steps, **settings):
         # the first step builds the stress from sigma' = 0 and may end at max_iterations: not raised
         problem = layer(RHEOLOGIES["mu_i"], 16.0, 5e-5, 4, 1, 0.05, raise_on_failure=False, **settings)
@@ -120,9 +132,11 @@ def test_a_tenth_of_a_millimetre_film_gets_its_friction_with_the_inertial_r_f():
             problem.accept_step()
         return float(problem.u.x.array[0::2].mean())
 
+    paper = dict(stopping="increments", tol=1e-3, min_iterations=60, augmentation="uniform", accelerator="none")
     # the reference: r = 1 Pa s (the film's scale), iterated to relative increments of 1e-8
-    converged = velocity_after(60, r=1.0, tol=1e-8, min_iterations=1, max_iterations=20000)
-    assert velocity_after(60, friction_augmentation="inertia") == pytest.approx(converged, rel=1e-3)
+    converged = velocity_after(60, **{**paper, "r": 1.0, "tol": 1e-8, "min_iterations": 1, "max_iterations": 20000})
+    assert velocity_after(60, **paper, friction_augmentation="inertia") == pytest.approx(converged, rel=1e-3)
     # the spectral r_f of its facets (135 Pa s/m): measured 6e-7 off
-    assert velocity_after(60, friction_augmentation="spectral") == pytest.approx(converged, rel=1e-3)
-    assert velocity_after(60) > 1.3 * converged
+    assert velocity_after(60, **paper, friction_augmentation="spectral") == pytest.approx(converged, rel=1e-3)
+    assert velocity_after(60, **paper, friction_augmentation="volume") > 1.3 * converged
+    assert velocity_after(60) == pytest.approx(converged, rel=1e-3)

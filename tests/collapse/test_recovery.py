@@ -68,18 +68,32 @@ def test_an_unrecoverable_solve_stops_naming_scenario_step_time_and_remedy():
     assert sim.relaxed_retries == 1 and sim.time_step_cuts == 3 and sim.partial_result("x") is None
 
 
+#: The events of the three cases below (a triangle inverting within a move, a fold cut, a free surface sliding
+#: over itself) are events of the paper's scheme (increments with 60 iterations per step, uniform r, the
+#: wall's and bed's r_f = r / h_b), where they were measured.  The default numerics make none of them in
+#: these runs (the 4 ms case needs no split move; with 8 ms steps it needs 5), nor do the adhering-bed runs;
+#: the tests are of what the remedies do to the domain, so they keep the runs that make the events.
+PAPER_SCHEME = dict(friction_augmentation="volume", augmentation="uniform", stopping="increments",
+                    accelerator="none", tol=1e-3, min_iterations=60)
+
+
 @pytest.mark.verification
 def test_triangles_inverting_within_a_step_are_recovered_by_splitting_the_move(monkeypatch):
     # mu(I) with 4 ms steps on a 6.6 mm mesh: the front flattens a triangle within one step (measured at
     # t = 0.176 s with the local step at the vertices, at t = 0.148 s at the Gauss points)
-    hard = Scenario(law="mu_i", h_min=0.0066, h_max=0.02, dt=0.004, t_max=0.18, snapshot_times=[])
+    # (with the paper's whole scheme, vertices included: measured 2 split moves; the Gauss points with the
+    # paper's increments make none since rho/dt became one constant, a round-off change)
+    hard = Scenario(law="mu_i", h_min=0.0066, h_max=0.02, dt=0.004, t_max=0.18, snapshot_times=[],
+                    **PAPER_SCHEME, multiplier_points="vertices")
     result = CollapseSimulation(hard).run()
     assert result.metrics["split_moves"] >= 1
     assert abs(result.metrics["max_mass_deviation"]) < 2e-3
     assert np.all(np.isfinite(result.time_series["max_speed"]))
     monkeypatch.setattr(recovery, "MAX_MOVE_SPLITS", 0)
     monkeypatch.setattr(recovery, "MAX_FOLD_CUTS", 0)
-    with pytest.raises(SimulationError, match=r"step \d+, t = 0\.1\d+ s: \d+ triangles invert within one move .* "
+    # (measured with the spectral r_f: at t = 0.156 s a triangle inverts and the free surface crosses itself)
+    with pytest.raises(SimulationError, match=r"step \d+, t = 0\.1\d+ s: \d+ triangles invert (and the free surface "
+                                              r"crosses itself \(\d+ pairs of segments\) )?within one move .* "
                                               r"after splitting the move 0 times and cutting 0 boundary folds"):
         CollapseSimulation(hard).run()
 
@@ -89,7 +103,7 @@ def test_a_boundary_fold_below_the_mesh_size_is_cut_and_the_run_goes_on():
     # mu(I) on an adhering bed, 6.6 mm: the flow rolls over its stuck front tip; at t = 0.212 s a tongue
     # about 3 mm long folds back onto itself and its root triangle inverts even in a move of dt/8
     hard = Scenario(law="mu_i", bed="adherence", h_min=0.0066, h_max=0.02, dt=0.001, t_max=0.22,
-                    bed_length=2.0, snapshot_times=[])
+                    bed_length=2.0, snapshot_times=[], **PAPER_SCHEME)
     sim = CollapseSimulation(hard)
     result = sim.run()
     assert result.metrics["fold_cuts"] == 1 and result.metrics["split_moves"] >= 3
@@ -108,7 +122,7 @@ def test_a_free_surface_sliding_over_itself_is_cut_although_no_triangle_inverts(
     # itself; every triangle keeps its orientation, only the boundary crosses itself (measured: at 0.370 s
     # and later with the local step at the vertices, once at 0.225 s at the Gauss points)
     hard = Scenario(law="mu_i", bed="adherence", h_min=0.0132, h_max=0.04, dt=0.001, t_max=0.375,
-                    bed_length=2.0, snapshot_times=[])
+                    bed_length=2.0, snapshot_times=[], **PAPER_SCHEME)
     calls = []
     real = MaterialDomain.fold_cut
 

@@ -98,7 +98,8 @@ def test_collapse_runs_to_rest_with_small_mass_drift(deposit):
 
 
 def test_resting_deposit_stays_at_rest(deposit):
-    """Once at rest, the deposit stays: 20 more steps move the front by less than 0.1 mm.
+    """Once at rest, the deposit stays: 20 more steps move the front by less than 0.1 mm, each solved in
+    at most 20 iterations (the residual rule; measured 8 per step).
 
     What remains is a creep of a few mm/s near the free surface, where
     p -> 0 and the P2/P1/DG1 discretisation holds a cohesionless slope only
@@ -112,7 +113,7 @@ def test_resting_deposit_stays_at_rest(deposit):
         values = sim.step()
         assert values["max_speed"] < 2 * sim.scenario.rest_speed
         assert values["kinetic_energy"] < 1e-4 * peak_energy
-        assert values["iterations"] == sim.scenario.min_iterations
+        assert values["iterations"] <= 20
     assert abs(sim.series["front_position"][-1] - front) < 1e-4     # m
     assert abs(sim.series["area"][-1] / sim.series["area"][-21] - 1) < 1e-5
 
@@ -126,15 +127,16 @@ def test_front_reaching_the_end_of_the_bed_stops_the_run():
 def test_front_rolling_onto_an_adhering_bed_is_remeshed_not_fatal():
     # No slip at the bed: the front advances by material rolling over it and
     # landing on the bed, which flattens the triangles under it.  On this
-    # coarse mesh with 2 ms steps that happens within 0.3 s for mu(I) (3
-    # touchdowns measured; eta = 1 lands within 0.2 s with the local step at the
+    # coarse mesh with 2 ms steps that happens within 0.4 s for mu(I) (one
+    # touchdown at 0.340 s with the spectral r_f, 3 within 0.3 s with the
+    # paper's r / h_b; eta = 1 lands within 0.2 s with the local step at the
     # vertices, not within 0.3 s at the Gauss points); the moved domain is
     # remeshed along the bed and the run goes on.
     landing = {**COARSE, "law": "mu_i", "dt": 2e-3}
-    sim = CollapseSimulation(Scenario(t_max=0.3, gate=False, bed="adherence", **landing))
+    sim = CollapseSimulation(Scenario(t_max=0.4, gate=False, bed="adherence", **landing))
     result = sim.run()
     assert sim.touchdowns >= 1
-    assert result.metrics["end_time"] == pytest.approx(0.3)
+    assert result.metrics["end_time"] == pytest.approx(0.4)
     # Known defect (issue "numerical stability on hard cases"): a free-surface
     # vertex that lands beside the front stays free until the next remesh and is
     # clamped to the bed at every step, which removes area.  How much depends on
@@ -146,7 +148,7 @@ def test_front_rolling_onto_an_adhering_bed_is_remeshed_not_fatal():
     # and the front stays behind that of the same run on a Coulomb bed (measured
     # for eta = 1: ratio 0.971 at 0.2 s on this mesh with the vertices; at paper
     # resolution, to rest, 0.82)
-    sliding = CollapseSimulation(Scenario(t_max=0.3, gate=False, **landing)).run()
+    sliding = CollapseSimulation(Scenario(t_max=0.4, gate=False, **landing)).run()
     assert result.metrics["runout"] < 0.99 * sliding.metrics["runout"]
 
 

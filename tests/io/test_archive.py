@@ -107,9 +107,10 @@ def test_one_ugrid_mesh_per_snapshot(archived):
     edges = last["boundary_edges"]
     np.testing.assert_array_equal(edges[1:, 0], edges[:-1, 1])
     assert set(np.unique(last["boundary_kinds"])) <= {1, 2, 3, 4}
-    # the stored surface profile is the highest boundary point at each x
+    # the stored surface profile is the highest boundary point at each x; the highest vertex may lie
+    # between two x of the grid (measured 3.4e-8 m above the profile's highest value)
     h = ds["surface_height"].values[-1]
-    assert h.max() == pytest.approx(y.max(), abs=1e-9)
+    assert h.max() <= y.max() + 1e-12 and h.max() == pytest.approx(y.max(), abs=1e-6)
 
 
 def test_damaged_or_foreign_files_are_rejected(archived, tmp_path):

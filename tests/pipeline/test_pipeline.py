@@ -22,14 +22,17 @@ SNAKEMAKE = os.path.join(os.path.dirname(sys.executable), "snakemake")
 ENV = {**os.environ, "PYTHONPATH": ROOT}
 QUICK = ["--configfile", "config/quick.yaml"]
 
-# Pinned quick-config results (1.5-3 cm mesh, dt 1 ms, t = 0.2 s; measured 2026-12-15 with the local step
-# at the Gauss points; with the paper's vertices, 2026-12-13: 0.1169/0.1407, 0.1017/0.1399, 0.1513/0.1096,
-# 0.1055/0.1398). Tolerances allow for round-off differences between machines, not for changed physics.
+# Pinned quick-config results (1.5-3 cm mesh, dt 1 ms, t = 0.2 s; measured 2026-12-15 with the collapse's
+# numerics of that day: steps solved to their optimality residuals with the local r, the spectral r_f and
+# Nesterov's restarted extrapolation, 12 iterations per step; with the paper's increments and 60 iterations
+# per step (Gauss points, r_f = r / h_b): 0.1081/0.1400, 0.0967/0.1400, 0.1509/0.1114, 0.1061/0.1400; with
+# the paper's vertices, 2026-12-13: 0.1169/0.1407, 0.1017/0.1399, 0.1513/0.1096, 0.1055/0.1398).
+# Tolerances allow for round-off differences between machines, not for changed physics.
 EXPECTED = {  # scenario: (x_f - r0 at 0.2 s in m, thickness at the wall in m)
-    "mu_i_theta0": (0.1081, 0.1400),
-    "eta1_theta0": (0.0967, 0.1400),
-    "eta1_theta16_nogate": (0.1509, 0.1114),
-    "eta1_theta0_nogate_adherence": (0.1061, 0.1400),
+    "mu_i_theta0": (0.1064, 0.1400),
+    "eta1_theta0": (0.0968, 0.1400),
+    "eta1_theta16_nogate": (0.1509, 0.1113),
+    "eta1_theta0_nogate_adherence": (0.1064, 0.1400),
 }
 STEPS = 200
 
@@ -112,7 +115,8 @@ def test_metrics_table_matches_pinned_values(workdir):
         assert row["final_height"] == pytest.approx(height, rel=0.01), name
         assert abs(row["mass_drift"]) < 5e-3, name
         assert row["steps"] == STEPS and row["stop_reason"].startswith("t_max")
-        assert 60 * STEPS <= row["total_iterations"] <= 1000 * STEPS
+        # iterations are an output of the residual stopping rule (measured 11.6-12.1 per step)
+        assert 2 * STEPS <= row["total_iterations"] <= 100 * STEPS
     with xr.open_dataset(workdir / "results/metrics.nc") as ds:
         assert ds.attrs["Conventions"] == "CF-1.11"
         assert ds["runout"].attrs["units"] == "m"

@@ -19,7 +19,8 @@ def test_richardson_recovers_order_and_limit():
     assert math.isnan(order) and limit == 1.05 and error == pytest.approx(0.05)
 
 
-SECTION = dict(cases={"eta1": {"law": "constant", "eta": 1.0}}, base={"h_min": 0.02, "h_max": 0.04, "t_max": 0.1},
+SECTION = dict(cases={"eta1": {"law": "constant", "eta": 1.0}},
+               base={"h_min": 0.02, "h_max": 0.04, "t_max": 0.1, "min_iterations": 60},
                reference="mesh", sweeps={"mesh": [{"h_min": 0.03, "h_max": 0.06}, {"h_min": 0.02, "h_max": 0.04}],
                                          "iterations": [{"min_iterations": 10}, {"min_iterations": 60}]})
 
