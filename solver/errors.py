@@ -17,6 +17,10 @@ class ConvergenceError(RuntimeError):
         self.result = result
 
 
+class FactorisationError(RuntimeError):
+    """The step-1 operator could not be factorised (MUMPS' error code in the message)."""
+
+
 def require(condition, key, value, rule):
     """Raise :class:`ParameterError` naming ``key``, ``value`` and ``rule`` unless ``condition``."""
     if not condition:

@@ -39,9 +39,12 @@ import numpy as np
 from dolfinx.fem import petsc as fem_petsc
 from petsc4py import PETSc
 from scipy import sparse
+from solver.errors import FactorisationError
 
 #: PETSc preconditioner of each factorisation of :data:`solver.alg.settings.FACTORISATIONS` (MUMPS behind both).
 PC_TYPES = {"ldlt": "cholesky", "lu": "lu"}
+#: MUMPS ICNTL(14): the working space allowed over the analysis' estimate, in percent (see assemble_and_factorise).
+MUMPS_WORKSPACE_MARGIN = 100
 
 
 class Step1Operator:
@@ -112,13 +115,25 @@ class Step1Operator:
             self.A.zeroRowsColumns(rows, 1.0)
         self.ksp.setOperators(self.A)
         pc = self.ksp.getPC()
+        pc.setFactorSetUpSolverType()
+        # LDL^T of the indefinite step-1 matrix delays pivots beyond the analysis' estimate when r varies
+        # from cell to cell (the local r: 6-177 Pa s under mu_b = 4.8 at 6.6 mm, with the analysis reused
+        # from the matrix of the last remesh): MUMPS then stops with INFOG(1) = -9 (measured at t = 0.118 s).
+        # ICNTL(14) is the workspace margin over the estimate, in percent (MUMPS' default 20).
+        pc.getFactorMatrix().setMumpsIcntl(14, MUMPS_WORKSPACE_MARGIN)
         if not self._constraints.pressure_is_determined:
             # pressure known up to a constant: let MUMPS detect the null pivot,
             # then the caller fixes the constant by a zero mean
-            pc.setFactorSetUpSolverType()
             pc.getFactorMatrix().setMumpsIcntl(24, 1)
             pc.getFactorMatrix().setMumpsIcntl(25, 0)
-        self.ksp.setUp()
+        try:
+            self.ksp.setUp()
+        except PETSc.Error as err:
+            factor = pc.getFactorMatrix()
+            raise FactorisationError(
+                f"MUMPS could not factorise the step-1 operator ({self.A.getSize()[0]} dofs): INFOG(1) = "
+                f"{factor.getMumpsInfog(1)}, INFO(2) = {factor.getMumpsInfo(2)} (-10: numerically singular; "
+                f"-9: workspace; PETSc error {err.ierr})") from None
         self.factorisation_time = time.perf_counter() - t0
         self.linear_algebra["factorisations"] += 1
         self.linear_algebra["factorisation_seconds"] += self.factorisation_time
@@ -147,7 +162,13 @@ class Step1Operator:
     def back_substitute(self):
         """``x = A^{-1} b`` with the factorisation (timed, counted)."""
         t0 = time.perf_counter()
-        self.ksp.solve(self.b, self.x)
+        try:
+            self.ksp.solve(self.b, self.x)
+        except PETSc.Error as err:
+            # a factor that MUMPS flagged (singular or incomplete) without stopping the factorisation
+            raise FactorisationError(
+                f"MUMPS could not solve with the step-1 factor ({self.A.getSize()[0]} dofs): INFOG(1) = "
+                f"{self.ksp.getPC().getFactorMatrix().getMumpsInfog(1)} (PETSc error {err.ierr})") from None
         self.linear_algebra["back_substitutions"] += 1
         self.linear_algebra["back_substitution_seconds"] += time.perf_counter() - t0
         return self.x

@@ -51,7 +51,7 @@ from solver.collapse.domain import (MaterialDomain, boundary_tolerance, initial_
 from solver.collapse.gate import Gate
 from solver.collapse.recovery import RecoveryPolicy, RemediesExhausted, Remedy, StepFailure
 from solver.collapse.scenario import Scenario
-from solver.errors import ConvergenceError
+from solver.errors import ConvergenceError, FactorisationError
 from solver.fields import RUN_EVENTS
 from solver.mesh import generation
 
@@ -211,6 +211,9 @@ class CollapseSimulation:
             return self._advance(t_end, state.step_multiple * s.dt, self.recovery.step_cuts(), t_end)
         except RemediesExhausted as exhausted:
             self._fail(str(exhausted))
+        except FactorisationError as err:
+            # the operator of a fresh mesh (a remedy's remesh) could not be factorised either
+            self._fail(str(err))
         finally:
             self.recovery.end_step()
             self._solve_with_recovery_relaxation()
@@ -251,14 +254,17 @@ class CollapseSimulation:
         domain.cover_gate(t_end)
         domain.use_time_step(dt)
         state.step_dt = dt
-        # a new problem (after remeshing) is assembled already
-        domain.assemble_if_stale()
         p = domain.problem
         try:
+            # a new problem (after remeshing) is assembled already
+            domain.assemble_if_stale()
             result = p.solve()
         except ConvergenceError as err:
             state.total_iterations += err.result.iterations
             raise StepFailure(f"the augmented Lagrangian iteration did not converge ({err})") from None
+        except FactorisationError as err:
+            domain.operator_stale = True      # the failed factor must not be used by the retry
+            raise StepFailure(str(err)) from None
         if not np.all(np.isfinite(p.u.x.array)) or not np.all(np.isfinite(p.p.x.array)):
             state.total_iterations += result.iterations
             raise StepFailure("NaN or inf in the velocity or pressure")

@@ -7,7 +7,8 @@ from solver.collapse import recovery
 from solver.collapse.domain import MaterialDomain
 from solver.mesh import geometry
 from solver.collapse.simulation import CollapseSimulation, SimulationError
-from solver.errors import ConvergenceError
+from solver.alg.operator import Step1Operator
+from solver.errors import ConvergenceError, FactorisationError
 from solver.collapse.scenario import Scenario
 from solver.alg.problem import ViscoplasticProblem
 
@@ -54,6 +55,30 @@ def test_a_failed_solve_is_retried_on_a_fresh_mesh_then_as_two_half_steps_from_t
     assert np.allclose(ts["dt"][3:6], [dt, dt / 2, dt / 2])
     assert len(ts["time"]) == 61 and ts["time"][-1] == pytest.approx(COARSE["t_max"], abs=1e-12)
     assert abs(untouched.metrics["mass_drift"]) < 1e-3
+
+
+@pytest.mark.verification
+def test_a_step_whose_operator_cannot_be_factorised_is_retried_not_fatal(monkeypatch):
+    """MUMPS failing on the step-1 operator (measured: INFOG(1) = -9, then -10, under mu_b = 4.8 on 6.6 mm at
+    t = 0.118 s) is a failed step with the remedies of a failed solve, not an exception out of the run."""
+    sim = CollapseSimulation(Scenario(**COARSE))
+    real, failed = Step1Operator.assemble_and_factorise, []
+
+    def factorise(operator):
+        if sim.k == 5 and not failed:
+            failed.append(sim.k)
+            raise FactorisationError("MUMPS could not factorise the step-1 operator: INFOG(1) = -10 (forced)")
+        return real(operator)
+    monkeypatch.setattr(Step1Operator, "assemble_and_factorise", factorise)
+    result = sim.run()
+    assert failed == [5] and result.metrics["relaxed_retries"] == 1
+    assert result.time_series["time"][-1] == pytest.approx(COARSE["t_max"], abs=1e-12)
+    always = CollapseSimulation(Scenario(**COARSE))
+    monkeypatch.setattr(Step1Operator, "assemble_and_factorise",
+                        lambda operator: (_ for _ in ()).throw(FactorisationError("INFOG(1) = -10 (forced)"))
+                        if always.k >= 3 else real(operator))
+    with pytest.raises(SimulationError, match=r"step 3, t = 0\.0040 s: INFOG\(1\) = -10 \(forced\)"):
+        always.run()
 
 
 @pytest.mark.verification
