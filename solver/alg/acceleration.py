@@ -124,3 +124,13 @@ class NesterovRestart:
         extrapolated = g + (self._alpha - 1.0) / alpha * (g - self._z_prev)
         self._alpha, self._z_prev, self._c_prev = alpha, g, c
         return extrapolated
+
+
+def accelerator_for(settings):
+    """The accelerator of one solve for ``settings.accelerator`` (:data:`ACCELERATORS`):
+    a fresh :class:`AndersonAcceleration` or :class:`NesterovRestart`, or ``None`` for the plain ALG."""
+    if settings.accelerator == "anderson":
+        return AndersonAcceleration(settings.anderson_depth)
+    if settings.accelerator == "nesterov":
+        return NesterovRestart()
+    return None

@@ -14,7 +14,10 @@ and the augmentation ``r_f``, in 2-D one scalar per P2 node of the part:
 The normal stress ``sigma_n`` of the threshold is the reaction of the
 no-penetration constraint: the residual ``R = A_0 x - b`` of the
 unconstrained step-1 equations at the normal velocity dofs of the part,
-divided by the lumped boundary mass of each node.
+divided by the lumped boundary mass of each node.  The threshold and the
+reaction are a fixed point ``sigma_n = R_n(sigma_n)`` solved along the
+iteration (:func:`threshold_normal_stress`: the reaction itself, or a secant
+step where the residual ``R_n - sigma_n`` changed sign).
 """
 from __future__ import annotations
 
@@ -58,6 +61,41 @@ class FrictionResiduals(NamedTuple):
         """The measures over two sets of parts: sums of the integrals, the larger gap."""
         return FrictionResiduals(self.change2 + other.change2, self.norm2 + other.norm2, self.length + other.length,
                                  max(self.slip_gap, other.slip_gap))
+
+
+def threshold_normal_stress(sigma_n, reaction_stress, last, omega=1.0):
+    r"""One iterate of the fixed point ``sigma_n = R_n(sigma_n)`` of the Coulomb threshold, node by node.
+
+    The threshold ``mu_C [-sigma_n]_+`` feeds back on the reaction ``R_n``: the friction force
+    of a node at a thin front tilts the stress of its cell and changes its own ``R_n``.  Under
+    a large mu_C the map ``sigma_n -> R_n`` has a slope below -1 there, and the plain iteration
+    ``sigma_n <- R_n`` cycles with period two (measured: the front node of the coarse mu_b = 4.8
+    collapse at 0.107 s flips between R_n = -6.1 Pa, full friction, and +8.9 Pa, none, for 1 000
+    iterations, the equilibrium residual stuck at 37 m/s^2).  Where the residual
+    ``F = R_n - sigma_n`` has changed sign since the last iteration the fixed point lies between
+    the two iterates, and the node takes the secant step between them,
+
+    .. math::
+
+        \sigma_n \leftarrow \sigma_n - F\,\frac{\sigma_n - \sigma_n^{last}}{F - F^{last}},
+
+    which lands inside the bracket whatever the slope.  Every other node takes
+    ``sigma_n + omega F`` (omega = 1 unless a retry relaxes it).
+
+    Args: ``sigma_n`` and ``reaction_stress`` (Pa) per node; ``last`` the memory returned by the
+    previous call on these nodes (``None`` at the first); omega in (0, 1].
+    Returns ``(next sigma_n, memory for the next call)``.
+    """
+    residual = reaction_stress - sigma_n
+    step = omega * residual
+    if last is not None:
+        last_sigma, last_residual = last
+        bracketed = residual * last_residual < 0
+        # where bracketed, F and F_last have opposite signs: F - F_last is nonzero
+        slope = np.divide(sigma_n - last_sigma, residual - last_residual,
+                          out=np.zeros_like(residual), where=bracketed)
+        step = np.where(bracketed, -residual * slope, step)
+    return sigma_n + step, (sigma_n, residual)
 
 
 class CoulombBoundary:
@@ -133,6 +171,7 @@ class CoulombBoundary:
         self.weighted_slip_matrix = None
         self.sigma_T, self.delta, self.sigma_n = (np.zeros(len(self.nodes)) for _ in range(3))
         self._delta_change, self._threshold_error = np.zeros(len(self.nodes)), np.zeros(len(self.nodes))
+        self._last_normal_iterate = None   # (sigma_n, R_n - sigma_n) of the last iteration
         self.lumped_mass = self.slip_matrix = None   # on the geometry: update_geometry
         self._slip = TransferMatrix(ufl.TrialFunction(V)[tangent] * v[tangent] * ds(tag))
         self._boundary_mass_form = fem.form(ufl.TestFunction(V)[tangent] * ds(tag))
@@ -200,14 +239,13 @@ class CoulombBoundary:
         """(34) and the sigma_T update from the step-1 solution ``x`` and its reaction ``R = A_0 x - b``
         at the part's normal dofs (``reaction``, in the order of ``normal_dofs``).
 
-        ``relax``: relax sigma_n from its last value by ``normal_stress_relaxation``
-        (1 takes the reaction itself).  Returns the part's :class:`FrictionResiduals`.
+        ``relax``: sigma_n is the next iterate of its fixed point (:func:`threshold_normal_stress`
+        with ``normal_stress_relaxation``); else (the first iteration on a mesh) the reaction itself.
+        Returns the part's :class:`FrictionResiduals`.
         """
-        omega = normal_stress_relaxation
         # sigma_n: the reaction of u.n = 0 per unit length of boundary (outward sign)
         normal_stress = self.normal_sign * reaction / self.lumped_mass
-        self.sigma_n = normal_stress if omega == 1.0 or not relax else \
-            self.sigma_n + omega * (normal_stress - self.sigma_n)
+        self.sigma_n = self._threshold_normal_stress(normal_stress, normal_stress_relaxation, relax)
         u_T = x[self.tangent_dofs]
         # (34): the proximal map of the regularised friction (25) at S = sigma_T - r_f u_T
         mu, eta_f = self.condition.mu, self.condition.eta_f
@@ -221,6 +259,22 @@ class CoulombBoundary:
         self.set_multipliers(self.sigma_T + change, delta)
         return FrictionResiduals(self.lumped_mass @ change ** 2, self.lumped_mass @ self.sigma_T ** 2,
                                  self.lumped_mass.sum(), np.abs(gap).max(initial=0.0))
+
+    def begin_solve(self):
+        """Start the threshold's fixed point afresh: its secant brackets iterates of one solve only
+        (a step's first iterate is no bracket of the last one's, and a run resumed from its
+        checkpoint starts the step as the uninterrupted run)."""
+        self._last_normal_iterate = None
+
+    def _threshold_normal_stress(self, reaction_stress, omega, relax):
+        """The next sigma_n of the threshold (:func:`threshold_normal_stress`); the first iteration on
+        a mesh (``relax`` false) takes the reaction itself."""
+        if not relax:
+            self._last_normal_iterate = None
+            return reaction_stress.copy()
+        sigma_n, self._last_normal_iterate = threshold_normal_stress(
+            self.sigma_n, reaction_stress, self._last_normal_iterate, omega)
+        return sigma_n
 
     def residual_forces(self, size):
         """The part's forces (N/m, W vectors) in the last iteration's residuals, from V arrays of ``size``:

@@ -43,8 +43,6 @@ from solver.errors import FactorisationError
 
 #: PETSc preconditioner of each factorisation of :data:`solver.alg.settings.FACTORISATIONS` (MUMPS behind both).
 PC_TYPES = {"ldlt": "cholesky", "lu": "lu"}
-#: MUMPS ICNTL(14): the working space allowed over the analysis' estimate, in percent (see assemble_and_factorise).
-MUMPS_WORKSPACE_MARGIN = 100
 
 
 class Step1Operator:
@@ -116,28 +114,36 @@ class Step1Operator:
         self.ksp.setOperators(self.A)
         pc = self.ksp.getPC()
         pc.setFactorSetUpSolverType()
-        # LDL^T of the indefinite step-1 matrix delays pivots beyond the analysis' estimate when r varies
-        # from cell to cell (the local r: 6-177 Pa s under mu_b = 4.8 at 6.6 mm, with the analysis reused
-        # from the matrix of the last remesh): MUMPS then stops with INFOG(1) = -9 (measured at t = 0.118 s).
-        # ICNTL(14) is the workspace margin over the estimate, in percent (MUMPS' default 20).
-        pc.getFactorMatrix().setMumpsIcntl(14, MUMPS_WORKSPACE_MARGIN)
         if not self._constraints.pressure_is_determined:
             # pressure known up to a constant: let MUMPS detect the null pivot,
             # then the caller fixes the constant by a zero mean
             pc.getFactorMatrix().setMumpsIcntl(24, 1)
             pc.getFactorMatrix().setMumpsIcntl(25, 0)
-        try:
-            self.ksp.setUp()
-        except PETSc.Error as err:
-            factor = pc.getFactorMatrix()
-            raise FactorisationError(
-                f"MUMPS could not factorise the step-1 operator ({self.A.getSize()[0]} dofs): INFOG(1) = "
-                f"{factor.getMumpsInfog(1)}, INFO(2) = {factor.getMumpsInfo(2)} (-10: numerically singular; "
-                f"-9: workspace; PETSc error {err.ierr})") from None
+        self._factorise()
         self.factorisation_time = time.perf_counter() - t0
         self.linear_algebra["factorisations"] += 1
         self.linear_algebra["factorisation_seconds"] += self.factorisation_time
         self.assemble_lifting()
+
+    def _factorise(self):
+        """MUMPS' factorisation of ``A`` (the operators set); a :class:`FactorisationError` if it fails."""
+        try:
+            self.ksp.setUp()
+        except PETSc.Error as err:
+            raise self._mumps_failure("factorise the step-1 operator", err) from None
+        # PETSc can return from a failed MUMPS factorisation without an error, and the solve then meets
+        # INFOG(1) = -3 ("no factorisation"); MUMPS' own code says why (measured: -9, working space, at
+        # t = 0.237 s of the mu_b = 4.8 collapse on 6.6 mm after fold cuts and touchdowns, on every remedy)
+        if self.ksp.getPC().getFactorMatrix().getMumpsInfog(1) < 0:
+            raise self._mumps_failure("factorise the step-1 operator", None)
+
+    def _mumps_failure(self, what, err):
+        """The :class:`FactorisationError` of a failed MUMPS phase, with MUMPS' own codes."""
+        factor = self.ksp.getPC().getFactorMatrix()
+        return FactorisationError(
+            f"MUMPS could not {what} ({self.A.getSize()[0]} dofs): INFOG(1) = {factor.getMumpsInfog(1)}, "
+            f"INFO(2) = {factor.getMumpsInfo(2)} (-10: numerically singular; -9: workspace"
+            + (f"; PETSc error {err.ierr})" if err is not None else ")"))
 
     def factor_info(self):
         """The factorisation's kind, factor entries (MUMPS INFOG(9)) and flops of the elimination (RINFOG(3))."""
@@ -166,9 +172,7 @@ class Step1Operator:
             self.ksp.solve(self.b, self.x)
         except PETSc.Error as err:
             # a factor that MUMPS flagged (singular or incomplete) without stopping the factorisation
-            raise FactorisationError(
-                f"MUMPS could not solve with the step-1 factor ({self.A.getSize()[0]} dofs): INFOG(1) = "
-                f"{self.ksp.getPC().getFactorMatrix().getMumpsInfog(1)} (PETSc error {err.ierr})") from None
+            raise self._mumps_failure("solve with the step-1 factor", err) from None
         self.linear_algebra["back_substitutions"] += 1
         self.linear_algebra["back_substitution_seconds"] += time.perf_counter() - t0
         return self.x

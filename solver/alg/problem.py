@@ -58,7 +58,7 @@ import ufl
 from dolfinx import fem
 from petsc4py import PETSc
 
-from solver.alg.acceleration import AndersonAcceleration, NesterovRestart
+from solver.alg.acceleration import accelerator_for
 from solver.alg.augmentation import Augmentation
 from solver.alg.constraints import DirichletConstraints
 from solver.alg.coulomb import CoulombBoundary, CoulombState, FrictionResiduals  # noqa: F401  (CoulombState: public)
@@ -305,8 +305,9 @@ class ViscoplasticProblem:
             extrapolated = self.multipliers.extrapolated()
             if extrapolated is not None:
                 self.multipliers.set(extrapolated, self._p_relaxed, weighted=False)
-        mixing = {"anderson": lambda: AndersonAcceleration(s.anderson_depth), "nesterov": NesterovRestart,
-                  "none": lambda: None}[s.accelerator]()
+        mixing = accelerator_for(s)
+        for part in self.coulomb_parts:
+            part.begin_solve()
         for n in range(1, s.max_iterations + 1):
             u_prev = self.u.x.array.copy()
             z = self.multipliers.vector(self._p_relaxed) if mixing is not None and self.has_iterated else None

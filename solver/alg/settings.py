@@ -96,9 +96,11 @@ class AlgorithmSettings:
         normal_stress_relaxation: the same for the normal stress of the
             Coulomb threshold (34): ``sigma_n <- sigma_n + omega_n (R_n -
             sigma_n)`` with ``R_n`` the reaction of the iterate; 1 (the
-            paper's scheme) uses the reaction itself.  Below 1 it damps the
-            stick-slip cycle of a front node under a high mu_C, where the
-            threshold mu_C |sigma_n| amplifies each swing of the reaction.
+            paper's scheme) uses the reaction itself.  Either way a node whose
+            residual ``R_n - sigma_n`` changed sign takes a secant step
+            (:func:`solver.alg.coulomb.threshold_normal_stress`: the cycle of
+            a front node under a high mu_C, where the threshold mu_C |sigma_n|
+            amplifies each swing of the reaction); below 1 the other nodes are damped.
     """
 
     r: Optional[float] = None

@@ -8,10 +8,10 @@ can fail in two places, and each has its remedies, tried in this order
   tolerance within ``max_iterations``, or the velocity or pressure is not finite.  The
   step is retried from the state it started from, first on a fresh mesh
   with the normal stress of the Coulomb threshold relaxed
-  (:data:`RETRY_NORMAL_STRESS_RELAXATION`: under a high mu_b the iteration
-  can cycle between two states at a front node that sticks and slips in
-  turn, and the relaxation damps the cycle; the converged step is a solution
-  of the same discrete problem), then as two steps of dt/2 (inertia rho/dt
+  (:data:`RETRY_NORMAL_STRESS_RELAXATION`: the converged step is a solution
+  of the same discrete problem; the cycle of a front node that sticks and
+  slips in turn under a high mu_b is broken in every solve by the secant step
+  of :func:`solver.alg.coulomb.threshold_normal_stress`), then as two steps of dt/2 (inertia rho/dt
   makes the step-1 operator better conditioned), at most
   :data:`MAX_STEP_CUTS` times (dt/8) before the run stops.  The next step
   is solved with the paper's scheme again.

@@ -1,11 +1,13 @@
 """The step-1 operator: the matrix built from A0 is DOLFINx's assembly with boundary conditions bit for bit,
-and the LDL^T solution is LU's to round-off."""
+the LDL^T solution is LU's to round-off, and a failed factorisation is an error with MUMPS' code."""
 import dataclasses
 
 import numpy as np
 import pytest
 from dolfinx.fem import petsc as fem_petsc
 
+from solver.alg.operator import Step1Operator
+from solver.errors import FactorisationError
 from solver import AlgorithmSettings, CoulombFriction, NoSlip, Rheology, Velocity, ViscoplasticProblem, meshes
 
 pytestmark = pytest.mark.unit
@@ -73,3 +75,46 @@ def test_the_factorisation_is_a_setting_with_a_rule():
     with pytest.raises(ParameterError, match="factorisation"):
         AlgorithmSettings(factorisation="qr")
     assert dataclasses.replace(AlgorithmSettings(), factorisation="lu").factorisation == "lu"
+
+
+
+class _Factor:
+    """A MUMPS factor whose factorisation ran out of working space (INFOG(1) = -9), as PETSc leaves it."""
+
+    def getMumpsInfog(self, i):
+        return -9
+
+    def getMumpsInfo(self, i):
+        return 21421
+
+
+class _FailedFactorisation:
+    """A KSP and its PC whose set-up returned without an error from a failed MUMPS factorisation."""
+
+    setups = 0
+
+    def setUp(self):
+        self.setups += 1
+
+    def getPC(self):
+        return self
+
+    def getFactorMatrix(self):
+        return _Factor()
+
+
+class _Matrix:
+    def getSize(self):
+        return (7744, 7744)
+
+
+@pytest.mark.unit
+def test_a_failed_factorisation_that_petsc_does_not_report_is_a_factorisation_error_with_mumps_code():
+    """Measured at t = 0.237 s of the mu_b = 4.8 collapse on 6.6 mm: the solve reported INFOG(1) = -3 (no
+    factor); the factorisation's own code is -9 (working space), and the error says so."""
+    operator = Step1Operator.__new__(Step1Operator)
+    operator.ksp, operator.A = _FailedFactorisation(), _Matrix()
+    with pytest.raises(FactorisationError, match=r"could not factorise the step-1 operator \(7744 dofs\): "
+                                                 r"INFOG\(1\) = -9, INFO\(2\) = 21421 .*-9: workspace\)$"):
+        operator._factorise()
+    assert operator.ksp.setups == 1

@@ -102,25 +102,54 @@ PAPER_SCHEME = dict(friction_augmentation="volume", augmentation="uniform", stop
                     accelerator="none", tol=1e-3, min_iterations=60)
 
 
+def forced_inversion(monkeypatch, sim, step, full_step_only):
+    """Make every trial move of ``step`` (only those of the full dt if ``full_step_only``) invert one
+    interior triangle (none of its vertices on the bed or the wall: no touchdown)."""
+    real = MaterialDomain.trial_move
+
+    def trial(domain, dt, t):
+        move = real(domain, dt, t)
+        if sim.k != step or (full_step_only and dt < sim.scenario.dt * (1 - 1e-9)):
+            return move
+        x = move.positions[geometry.cell_nodes(domain.mesh)]
+        interior = np.flatnonzero((x[:, :, 0] > 0.05).all(axis=1) & (x[:, :, 1] > 0.02).all(axis=1))
+        quality = move.quality.copy()
+        quality[interior[0]] = -1.0
+        return move._replace(quality=quality)
+    monkeypatch.setattr(MaterialDomain, "trial_move", trial)
+
+
 @pytest.mark.verification
 def test_triangles_inverting_within_a_step_are_recovered_by_splitting_the_move(monkeypatch):
-    # mu(I) with 4 ms steps on a 6.6 mm mesh: the front flattens a triangle within one step (measured at
-    # t = 0.176 s with the local step at the vertices, at t = 0.148 s at the Gauss points)
-    # (with the paper's whole scheme, vertices included: measured 2 split moves; the Gauss points with the
-    # paper's increments make none since rho/dt became one constant, a round-off change)
-    hard = Scenario(law="mu_i", h_min=0.0066, h_max=0.02, dt=0.004, t_max=0.18, snapshot_times=[],
-                    **PAPER_SCHEME, multiplier_points="vertices")
-    result = CollapseSimulation(hard).run()
-    assert result.metrics["split_moves"] >= 1
+    """A move that inverts a triangle even on a fresh mesh is made as two half moves with a remesh between.
+
+    The event is forced (a triangle of the full move of step 10 reported inverted): the real ones depend
+    on round-off (mu(I) with 4 ms steps on 6.6 mm inverted a front triangle at t = 0.176 s with the local
+    step at the vertices, at 0.148 s at the Gauss points, and since the secant step of the Coulomb
+    threshold at neither).  After the split step the front is within 0.5 mm of the same run's without the
+    split (measured: 0.26 mm), and the mass within 2e-3 (0.12 %, with two more remeshes).  Later the
+    runs differ by more: on this 2-4 cm mesh any extra remesh changes the final runout by millimetres
+    (one extra remesh after step 10 without a split: 0.0406 against 0.0488 m)."""
+    plain = CollapseSimulation(Scenario(**COARSE)).run()
+    sim = CollapseSimulation(Scenario(**COARSE))
+    forced_inversion(monkeypatch, sim, step=10, full_step_only=True)
+    result = sim.run()
+    assert result.metrics["split_moves"] == 1 and plain.metrics["split_moves"] == 0
+    assert result.metrics["end_time"] == pytest.approx(COARSE["t_max"], abs=1e-12)
+    front, plain_front = result.time_series["front_position"][10], plain.time_series["front_position"][10]
+    assert front == pytest.approx(plain_front, abs=5e-4)
     assert abs(result.metrics["max_mass_deviation"]) < 2e-3
     assert np.all(np.isfinite(result.time_series["max_speed"]))
-    monkeypatch.setattr(recovery, "MAX_MOVE_SPLITS", 0)
+
+
+@pytest.mark.verification
+def test_a_move_that_inverts_at_every_split_stops_naming_step_time_and_remedies(monkeypatch):
     monkeypatch.setattr(recovery, "MAX_FOLD_CUTS", 0)
-    # (measured with the spectral r_f: at t = 0.156 s a triangle inverts and the free surface crosses itself)
-    with pytest.raises(SimulationError, match=r"step \d+, t = 0\.1\d+ s: \d+ triangles invert (and the free surface "
-                                              r"crosses itself \(\d+ pairs of segments\) )?within one move .* "
-                                              r"after splitting the move 0 times and cutting 0 boundary folds"):
-        CollapseSimulation(hard).run()
+    sim = CollapseSimulation(Scenario(**COARSE))
+    forced_inversion(monkeypatch, sim, step=10, full_step_only=False)
+    with pytest.raises(SimulationError, match=r"step 10, t = 0\.0200 s: 1 triangles invert within one move .* "
+                                              r"after splitting the move 3 times and cutting 0 boundary folds"):
+        sim.run()
 
 
 @pytest.mark.verification
