@@ -30,6 +30,7 @@ ENV = {**os.environ, "PYTHONPATH": ROOT, "USER": os.environ.get("USER", "root"),
        "SLURM_CONF": os.path.join(STATE, "slurm.conf"), "SLURM_LOCAL_DIR": STATE}
 SCENARIOS = ("eta1_theta0", "mu_i_theta0")
 KILLED = "eta1_theta0"                     # its simulation is cancelled midway
+KILLED_T_MAX = 0.6                         # s: its run to rest, about 600 steps of 1 ms
 TARGETS = ["results/metrics.csv", "results/metrics.nc"]
 RULES = ("mesh_column", "simulate_collapse", "metrics_table")
 DAEMONS = ("munged", "mariadbd", "slurmdbd", "slurmctld", "slurmd")
@@ -99,6 +100,9 @@ def workdir(path):
     with open(os.path.join(ROOT, "config", "quick.yaml")) as fh:
         config = yaml.safe_load(fh)
     config["scenarios"] = {name: config["scenarios"][name] for name in SCENARIOS}
+    # the cancelled run must outlive its first checkpoints: to 0.2 s it took 4 s on an idle machine and
+    # had ended (a resume at its last step, 200) when the cancel came
+    config["scenarios"][KILLED] = {**config["scenarios"][KILLED], "t_max": KILLED_T_MAX}
     for key in ("speed_vs_error", "hard_cases"):
         config.pop(key)
     assert config["checkpoint_every"] == 1
@@ -216,7 +220,8 @@ def test_a_cancelled_job_is_retried_and_resumes_from_its_checkpoint(slurm_run):
     assert others == ["COMPLETED"] * len(others)
     log = (slurm_run["work"] / f"logs/{KILLED}/simulate_collapse.log").read_text()
     step = int(re.search(r"resumed from \S+ at step (\d+)", log).group(1))
-    assert 0 < step < 200 and "1 restarts" in log
+    steps = int(re.search(r"(\d+) steps, \d+ ALG iterations", log).group(1))
+    assert 0 < step < steps and "1 restarts" in log
     assert not (slurm_run["work"] / f"results/{KILLED}/checkpoint.pkl").exists()
     print(f"cancelled SLURM job {slurm_run['cancelled']}, retried as {retried[0]}, resumed at step {step}")
 
