@@ -171,7 +171,7 @@ class Step1Operator:
         try:
             self.ksp.solve(self.b, self.x)
         except PETSc.Error as err:
-            # a factor that MUMPS flagged (singular or incomplete) without stopping the factorisation
+            # a failure of the solve phase itself (a failed factorisation is caught in _factorise)
             raise self._mumps_failure("solve with the step-1 factor", err) from None
         self.linear_algebra["back_substitutions"] += 1
         self.linear_algebra["back_substitution_seconds"] += time.perf_counter() - t0
