@@ -45,6 +45,7 @@ include: "workflow/rules/verification.smk"
 include: "workflow/rules/benchmarks.smk"
 include: "workflow/rules/speed_vs_error.smk"
 include: "workflow/rules/hard_cases.smk"
+include: "workflow/rules/validation.smk"
 
 
 # The archives are targets themselves: Snakemake rebuilds a missing file only when a target or a job
@@ -56,6 +57,7 @@ rule all:
         expand("results/{scenario}/collapse.nc", scenario=SCENARIOS),
         expand("results/speed_vs_error/{run}/collapse.nc", run=SWEEP_RUNS),
         expand("results/hard_cases/{hard_run}/collapse.nc", hard_run=HARD_RUNS),
+        expand("results/validation/{validation_run}/collapse.nc", validation_run=VALIDATION_RUNS),
         "results/metrics.csv",
         "results/metrics.nc",
         "paper_figures/deposits.png",
@@ -65,3 +67,4 @@ rule all:
         "results/verification/layers.csv",
         ["paper_figures/speed_vs_error.png", "results/speed_vs_error/table.nc"] if SWEEP_RUNS else [],
         ["paper_figures/hard_cases.png", "results/hard_cases/table.nc"] if HARD_RUNS else [],
+        ["paper_figures/validation.png", "results/validation/table.nc"] if VALIDATION_RUNS else [],

@@ -75,6 +75,30 @@ scenarios:
     mu_w: 0.477
     snapshot_times: *times_theta0
 
+# Validation against an independent reference (study/validation.py; `snakemake -j2 validation`): each case
+# on each of its meshes against the reference's free-surface profiles at t = k T (T = sqrt(h0/g)).
+# Lagree, Staron & Popinet (J. Fluid Mech. 686, 2011): aspect ratio 1.42 on a no-slip bed against the
+# symmetry axis (mu_w 0), no gate, their mu(I) (mu_s 0.32, mu_2 0.60, I0 0.4, k = d sqrt(rho), d = 5 mm)
+# and viscosity floor rho d sqrt(g d) = 1.71 Pa s; the reference is Staron's contact dynamics.
+validation:
+  lagree2011_a142:
+    reference: &lagree_cd config/reference/lagree2011/staron_cd_a1.42.dat
+    length_unit: 0.005      # the file's x and h are in grain diameters d (m)
+    peers: &lagree_peers config/reference/lagree2011/basilisk_fronts.csv
+    scenario: &lagree {law: mu_i, h0: 0.324, r0: 0.2282, mu_s: 0.32, mu_2: 0.60, I0: 0.4, k: 0.196, eta_min: 1.71,
+                       bed: adherence, mu_w: 0.0, gate: false, bed_length: 1.5, dt: 5.0e-4, dt_control: courant,
+                       t_max: 1.277}
+    meshes: &lagree_meshes
+      - {h_min: 0.01, h_max: 0.02}
+      - {h_min: 0.0065, h_max: 0.013}
+  # the same with Lagree et al.'s floor: the total effective viscosity mu(I) p / (2 ||D||) floored at eta_min
+  lagree2011_a142_total_floor:
+    reference: *lagree_cd
+    length_unit: 0.005
+    peers: *lagree_peers
+    scenario: {<<: *lagree, viscosity_floor: total}
+    meshes: *lagree_meshes
+
 figures:
   dpi: 150
 

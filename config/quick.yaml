@@ -64,3 +64,14 @@ hard_cases:
     theta25: {law: mu_i, theta: 25.0, bed_length: 2.0}
     tall_a4: {law: mu_i, r0: 0.07, h0: 0.28, h_min: 0.015, h_max: 0.03}
     no_gate_dt4ms: {law: mu_i, gate: false, dt: 0.004}
+
+validation:
+  lagree2011_a142:
+    reference: config/reference/lagree2011/staron_cd_a1.42.dat
+    length_unit: 0.005
+    peers: config/reference/lagree2011/basilisk_fronts.csv
+    scenario: {law: mu_i, h0: 0.324, r0: 0.2282, mu_s: 0.32, mu_2: 0.60, I0: 0.4, k: 0.196, eta_min: 1.71,
+               bed: adherence, mu_w: 0.0, gate: false, bed_length: 1.0, dt: 1.0e-3, dt_control: courant,
+               t_max: 0.37}
+    meshes:
+      - {h_min: 0.03, h_max: 0.06}

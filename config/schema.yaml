@@ -81,6 +81,21 @@ properties:
         additionalProperties: {$ref: "#/$defs/scenario"}
       base: {description: "settings shared by every hard-case run", $ref: "#/$defs/scenario"}
       refined: {description: "mesh settings of each case's refined run (h_min, h_max)", $ref: "#/$defs/scenario"}
+  validation:
+    description: "validation against independent references (study/validation.py): case name -> reference, scenario, meshes"
+    type: object
+    minProperties: 1
+    propertyNames: {$ref: "#/$defs/scenario_name"}
+    additionalProperties:
+      type: object
+      additionalProperties: false
+      required: [reference, length_unit, scenario, meshes]
+      properties:
+        reference: {type: string, description: "file of free-surface profiles h(x) at t = k T, k = 0, 1, ... (blocks separated by blank lines; x from the axis)"}
+        length_unit: {$ref: "#/$defs/positive", description: "the reference file's unit of length, m"}
+        peers: {type: string, description: "CSV of the front x_f / h0 of other codes at t = k T (column t_over_T, one per code)"}
+        scenario: {description: "the case's scenario settings", $ref: "#/$defs/scenario"}
+        meshes: {type: array, minItems: 1, items: {$ref: "#/$defs/scenario"}, description: "mesh settings (h_min, h_max) of each run, coarse to fine"}
 $defs:
   positive: {type: number, exclusiveMinimum: 0}
   scenario_name:
@@ -108,6 +123,7 @@ $defs:
       k: {type: number, exclusiveMinimum: 0, maximum: 10, default: 0.035, description: "d sqrt(rho_s), kg^1/2 m^-1/2"}
       eta: {type: number, exclusiveMinimum: 0, maximum: 1.0e+4, default: 1.0, description: "constant viscosity, Pa s"}
       eta_min: {type: number, exclusiveMinimum: 0, maximum: 1.0e+4, default: 0.1, description: "viscosity floor of mu(I), Pa s"}
+      viscosity_floor: {enum: [rate, total], default: rate, description: "what eta_min floors (mu_i): the rate-dependent viscosity, the yield stress added (the paper's), or the total effective viscosity mu(I) p / (2 ||D||) (Lagree et al. 2011)"}
       kappa0: {type: number, minimum: 0, maximum: 1.0e+6, default: 0.0, description: "cohesion, Pa"}
       rho: {type: number, exclusiveMinimum: 0, maximum: 2.0e+4, default: 1550.0, description: "bulk density, kg m-3"}
       g: {type: number, exclusiveMinimum: 0, maximum: 100, default: 9.81, description: "gravity, m s-2"}

@@ -120,6 +120,11 @@ RUN_EVENTS: Dict[str, Field] = {
     "touchdowns": Field("1", "remeshes of a moved domain whose free surface landed on the bed or the wall"),
     "closed_notches": Field("1", "free-surface vertices on the bed or the wall left out of a remeshed boundary "
                                  "(air notches under an overhang filled)"),
+    "landings": Field("1", "free-surface vertices of an overhang put on the bed, its gap to the bed below the "
+                           "mesh size (solver.mesh.landing)"),
+    "landing_area": Field("m2", "area the landings filled under the overhangs, per unit width"),
+    "area_given_back": Field("m2", "area given back to the free surface to keep the domain's at landings and "
+                                   "remeshes (pockets filled, notches, the thinned free surface), per unit width"),
     "restarts": Field("1", "continuations from a checkpoint"),
 }
 

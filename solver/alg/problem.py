@@ -321,8 +321,7 @@ class ViscoplasticProblem:
                 self._p_relaxed += s.pressure_relaxation * (self._p_nodes.x.array - self._p_relaxed)
             p = self._p_relaxed
             # step 2 (33) at the DG1 nodes, with eta and kappa at (||D(u)||, p_bar); step 3 for sigma'
-            eta = self.rheology.viscosity(law.tensor_norm(D), p)
-            kappa = self.rheology.yield_limit(p)
+            eta, kappa = self.rheology.local_law(law.tensor_norm(D), p)
             gamma_new = law.strain_rate_multiplier(sigma + r[:, None] * D, eta, kappa, r)
             gamma_change = gamma_new - gamma
             sigma += r[:, None] * (D - gamma_new)
@@ -338,7 +337,8 @@ class ViscoplasticProblem:
         if self.has_iterated:
             self.multipliers.remember_solved(self._p_relaxed)
         if n:
-            self.viscosity_nodes.x.array[:] = eta
+            # the local r (and the output) never below the floor (a total floor leaves eta of eq. 14 unfloored)
+            self.viscosity_nodes.x.array[:] = np.maximum(eta, self.rheology.floor_of_augmentation)
         self._multipliers_at_points(False)
         result = SolveResult(converged, n, monitor.arrays(), time.perf_counter() - t0,
                              mixing.restarts if mixing is not None else 0, self.acceleration_tolerance, s.stopping)

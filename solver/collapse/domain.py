@@ -17,12 +17,15 @@ parts of a time step (:mod:`solver.collapse.simulation`) it does 1, 3 and 4:
   first tried (:class:`TrialMove`): it is valid if no triangle inverts and
   the free surface does not cross itself.  An invalid one is a touchdown
   (:meth:`MaterialDomain.is_touchdown`) or a fold to cut
-  (:meth:`MaterialDomain.fold_cut`), see :mod:`solver.collapse.recovery`;
+  (:meth:`MaterialDomain.fold_cut`), see :mod:`solver.collapse.recovery`.
+  A valid move lands the front's overhangs below h_min on the bed
+  (:meth:`MaterialDomain.land_in_place`, :mod:`solver.mesh.landing`);
 - part 4, the remesh: the boundary polygon of the domain
-  (:meth:`MaterialDomain.remesh_polygon`: notches closed, straight parts
-  reduced to their ends, the free surface thinned) is triangulated by gmsh
-  with the size field of Section 3, and every state field is transferred
-  onto the new domain (:meth:`MaterialDomain.take_fields_from`).
+  (:meth:`MaterialDomain.remesh_polygon`: overhangs landed, notches closed,
+  straight parts reduced to their ends, the free surface thinned, the area
+  of the domain kept) is triangulated by gmsh with the size field of
+  Section 3, and every state field is transferred onto the new domain
+  (:meth:`MaterialDomain.take_fields_from`).
 """
 from __future__ import annotations
 
@@ -38,6 +41,7 @@ from petsc4py import PETSc
 
 from solver.alg.problem import ViscoplasticProblem
 from solver.mesh import generation, geometry, motion, transfer
+from solver.mesh.landing import keep_area, land_overhangs, slide_contact_points
 from solver.mesh.tags import BED, FREE_SURFACE, GATE, WALL
 from solver.physics.boundary import FrictionlessSlip
 from solver.physics.parameters import gravity_vector
@@ -114,12 +118,17 @@ class FoldCut(NamedTuple):
 
 class RemeshPolygon(NamedTuple):
     """The boundary a domain is remeshed from: vertices (counter-clockwise), segment kinds, the size field,
-    and how many vertices were dropped to close notches."""
+    how many vertices were dropped to close notches, the vertices landed and the area they filled
+    (:func:`~solver.mesh.landing.land_overhangs`), and the area given back to keep the domain's
+    (:func:`~solver.mesh.landing.keep_area`)."""
 
     points: np.ndarray
     kinds: np.ndarray
     size: generation.SizeField
     closed_notches: int
+    landed: int = 0
+    landing_area: float = 0.0
+    area_given_back: float = 0.0
 
     def source(self, label):
         """Triangulate with gmsh (:func:`~solver.mesh.generation.polygon_source`; ValueError if impossible)."""
@@ -361,7 +370,8 @@ class MaterialDomain:
     # ---------------------------------------------------------------- remesh
     def remesh_polygon(self, t, moved=None, drop=()) -> RemeshPolygon:
         """The boundary to remesh the domain from in the step from ``t``, with the adaptive size field of the
-        current pressure and speed.
+        current pressure and speed; its area is that of the boundary it is made from (overhangs landed,
+        notches closed, the free surface thinned, and the area change given back).
 
         ``moved`` (vertex positions after a move) gives the moved domain's
         boundary instead (used when the move flattens triangles: the fields
@@ -375,11 +385,34 @@ class MaterialDomain:
         size = size_field(self.scenario, points,
                           pressure=lambda pts: locator.evaluate(self.problem.p, pts)[:, 0],
                           speed=lambda pts: np.linalg.norm(locator.evaluate(self.problem.u, pts), axis=1))
-        points, kinds, closed = close_notches(points, self.segment_kinds(points, t), self.tolerance)
+        # the area kept: the current domain's (a move keeps it: the P2 flux through the boundary sums to zero)
+        area = geometry.polygon_area(self.mesh.geometry.x[loop, :2])
+        landing = land_overhangs(points, self.segment_kinds(points, t), self.scenario.h_min, self.tolerance)
+        points, kinds, closed = close_notches(landing.points, landing.kinds, self.tolerance)
         # straight parts keep their end points only; gmsh subdivides them
         # with the size field; the free surface keeps its vertices, thinned
         points, kinds = simplify_boundary(points, kinds, size)
-        return RemeshPolygon(points, kinds, size, closed)
+        given_back = area - geometry.polygon_area(points)
+        return RemeshPolygon(keep_area(points, kinds, area), kinds, size, closed, landing.landed,
+                             landing.filled_area, given_back)
+
+    def land_in_place(self, t):
+        """Land the overhangs of the current boundary on this mesh (:func:`~solver.mesh.landing.slide_contact_points`,
+        the area given back): the :class:`~solver.mesh.landing.Landing` (``landed`` 0: nothing to land), or None
+        if a landing needs a remesh (several vertices land, a pocket closes, or a triangle would invert)."""
+        loop = self.boundary_loop
+        points = self.mesh.geometry.x[loop, :2]
+        kinds = self.segment_kinds(points, t)
+        landing = slide_contact_points(points, kinds, self.scenario.h_min, self.tolerance)
+        if landing is None or not landing.landed:
+            return landing
+        x = self.mesh.geometry.x[:, :2].copy()
+        x[loop] = keep_area(landing.points, kinds, geometry.polygon_area(points))
+        if geometry.shape_quality(self.mesh, x).min() <= 0.0:
+            return None
+        self.mesh.geometry.x[:, :2] = x
+        self.operator_stale = True
+        return landing
 
     # ------------------------------------------------------------ checkpoints
     def saved(self) -> Optional[SavedDomain]:

@@ -29,9 +29,14 @@ can fail in two places, and each has its remedies, tried in this order
   (:meth:`~solver.collapse.domain.MaterialDomain.fold_cut`), at most
   :data:`MAX_FOLD_CUTS` times per move.
 
-Remeshing itself (part 4) fills the air notches under an overhang whose tip
-has landed on the bed or the wall; those vertices are counted too
-(``closed_notches``).
+Landing is not a remedy but part of every move (:mod:`solver.mesh.landing`):
+an overhang of the front whose gap to the bed is below h_min lands in the
+step it appears, on the mesh (the contact point slides to the foot of the
+landed vertex) or by a remesh; the landed vertices and the area of the
+pockets filled are counted (``landings``, ``landing_area``), and the area is
+given back to the free surface (``area_given_back``).  Remeshing (part 4)
+also fills the air notches under an overhang whose tip has landed on the
+wall; those vertices are counted too (``closed_notches``).
 
 :class:`RecoveryPolicy` decides which remedy comes next and counts those
 applied; the simulation applies them.  When none is left it raises
@@ -63,6 +68,7 @@ class Remedy(enum.Enum):
     SPLIT_MOVE = "split_moves"
     FOLD_CUT = "fold_cuts"
     CLOSED_NOTCH = "closed_notches"
+    LANDING = "landings"
 
 
 class StepFailure(Exception):
@@ -158,6 +164,19 @@ class RecoveryPolicy:
         """Count one fold cut that added ``area_change`` (m^2; negative: material cut off)."""
         self.applied(Remedy.FOLD_CUT)
         self.events["fold_cut_area"] += area_change
+
+    def remeshed(self, polygon):
+        """Count what the :class:`~solver.collapse.domain.RemeshPolygon` of a remesh did to the boundary."""
+        self.applied(Remedy.CLOSED_NOTCH, polygon.closed_notches)
+        self.applied(Remedy.LANDING, polygon.landed)
+        self.events["landing_area"] += polygon.landing_area
+        self.events["area_given_back"] += polygon.area_given_back
+
+    def landed(self, landing):
+        """Count a :class:`~solver.mesh.landing.Landing` made on the mesh (its area given back)."""
+        self.applied(Remedy.LANDING, landing.landed)
+        self.events["landing_area"] += landing.filled_area
+        self.events["area_given_back"] -= landing.filled_area
 
     def counts(self):
         """The counters as metrics: int for counts, float for areas."""

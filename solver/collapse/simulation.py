@@ -151,7 +151,7 @@ class CollapseSimulation:
         ``drop``: boundary nodes left out of the new boundary (a fold cut).
         """
         polygon = self.domain.remesh_polygon(self.t, moved, drop)
-        self.recovery.applied(Remedy.CLOSED_NOTCH, polygon.closed_notches)
+        self.recovery.remeshed(polygon)
         try:
             source = polygon.source(label=f"scenario '{self.scenario.name}', step {self.k}, t = {self.t:.4f} s, "
                                           "remesh")
@@ -298,7 +298,13 @@ class CollapseSimulation:
         move = self.domain.trial_move(dt, self.t)
         if move.valid:
             self.domain.accept(move)
-            if move.quality.min() < s.remesh_quality or (s.remesh_every and self.k % s.remesh_every == 0):
+            # an overhang whose gap to the bed is below h_min lands at once (solver.mesh.landing): on this
+            # mesh if it can, else by a remesh
+            landing = self.domain.land_in_place(self.t + dt)
+            if landing is not None:
+                self.recovery.landed(landing)
+            if (landing is None or move.quality.min() < s.remesh_quality
+                    or (s.remesh_every and self.k % s.remesh_every == 0)):
                 self.remesh()
                 return True
             return False

@@ -80,6 +80,22 @@ def mu_i_viscosity(strain_rate_norm, p, mu_s, mu_2, I0, k, eta_min):
     return np.maximum(eta, eta_min)
 
 
+def total_viscosity_floor(strain_rate_norm, eta, kappa, eta_min):
+    """The law with the *total* effective viscosity floored at ``eta_min`` (Lagrée, Staron & Popinet 2011).
+
+    The stress of the flowing law (7) has the norm ``kappa + 2 eta ||D||``
+    (``mu(I) p`` for eq. 14 without a floor); Lagrée et al. floor the total
+    viscosity ``(kappa + 2 eta ||D||) / (2 ||D||)`` at ``eta_min``, i.e. the
+    stress norm is ``max(kappa + 2 eta ||D||, 2 eta_min ||D||)``.  Where the
+    second is larger the material is Newtonian: returns ``(eta, kappa)``
+    with ``(eta_min, 0)`` there and the arguments elsewhere.  At ``||D|| = 0``
+    the yield limit holds (rigid) unless ``kappa = 0``.
+    """
+    D = np.asarray(strain_rate_norm, dtype=float)
+    newtonian = np.asarray(kappa) + 2.0 * np.asarray(eta) * D <= 2.0 * eta_min * D
+    return np.where(newtonian, eta_min, eta), np.where(newtonian, 0.0, kappa)
+
+
 def inertial_number(strain_rate_norm, p, k):
     """Inertial number, eq. (10): ``I = 2 ||D|| d / sqrt(p/rho_s) = 2 ||D|| k / sqrt(p)``.
 

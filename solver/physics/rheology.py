@@ -9,6 +9,9 @@ from solver.errors import require, require_field_types, require_non_negative, re
 from solver.physics.parameters import TABLE1
 
 LAWS = ("constant", "mu_i", "bingham")
+#: What eta_min floors (law "mu_i"): the rate-dependent viscosity of eq. (14), the yield stress added to it
+#: (the paper's), or the total effective viscosity (Lagrée, Staron & Popinet 2011, and Basilisk).
+VISCOSITY_FLOORS = ("rate", "total")
 
 
 @dataclass(frozen=True)
@@ -29,6 +32,12 @@ class RheologyParameters:
         k: ``d sqrt(rho_s)`` in kg^1/2 m^-1/2.
         eta: constant viscosity in Pa s (law ``"constant"``).
         eta_min: viscosity floor in Pa s (law ``"mu_i"``; Section 2.4).
+        viscosity_floor: what eta_min floors (law ``"mu_i"``): ``"rate"``, the
+            viscosity of eq. (14), with the yield stress kappa added (the
+            paper's: the stress norm is ``kappa + 2 max(eta, eta_min) ||D||``),
+            or ``"total"``, the total effective viscosity ``mu(I) p / (2 ||D||)``
+            (Lagrée et al. 2011: the norm is ``max(mu(I) p, 2 eta_min ||D||)``,
+            :func:`~solver.physics.constitutive.total_viscosity_floor`).
         kappa0: cohesion kappa_0 in Pa (0 for dry granular matter).
     """
 
@@ -39,11 +48,16 @@ class RheologyParameters:
     k: float = TABLE1["k"]
     eta: float = 1.0
     eta_min: float = TABLE1["eta_min"]
+    viscosity_floor: str = "rate"
     kappa0: float = 0.0
 
     def __post_init__(self):
         require_field_types(self)
         require(self.law in LAWS, "law", self.law, f"must be one of {LAWS}")
+        require(self.viscosity_floor in VISCOSITY_FLOORS, "viscosity_floor", self.viscosity_floor,
+                f"must be one of {VISCOSITY_FLOORS}")
+        require(self.viscosity_floor == "rate" or self.law == "mu_i", "viscosity_floor", self.viscosity_floor,
+                "only the mu(I) law (law: mu_i) has a viscosity floor")
         require_non_negative("mu_s", self.mu_s)
         require_non_negative("kappa0", self.kappa0)
         if self.law == "bingham":
@@ -79,6 +93,21 @@ class Rheology(RheologyParameters):
         return law.mu_i_viscosity(strain_rate_norm, p, self.mu_s, self.mu_2,
                                   self.I0, self.k, self.eta_min)
 
+    def local_law(self, strain_rate_norm, p):
+        """``(eta, kappa)`` of the local step (33) at ``(||D||, p)``: eta(||D||, p) and kappa(p), or with the
+        total viscosity floored (``viscosity_floor: total``)."""
+        kappa = self.yield_limit(p)
+        if self.law != "mu_i" or self.viscosity_floor == "rate":
+            return self.viscosity(strain_rate_norm, p), kappa
+        eta = law.mu_i_viscosity(strain_rate_norm, p, self.mu_s, self.mu_2, self.I0, self.k, 0.0)
+        return law.total_viscosity_floor(strain_rate_norm, eta, kappa, self.eta_min)
+
+    @property
+    def floor_of_augmentation(self):
+        """The smallest viscosity (Pa s) a local augmentation parameter is built from: eta_min under a total
+        floor, where eta of eq. (14) is not floored where the yield stress dominates; 0 otherwise."""
+        return self.eta_min if self.law == "mu_i" and self.viscosity_floor == "total" else 0.0
+
     @property
     def reference_viscosity(self):
         """A viscosity scale in Pa s for default augmentation parameters."""
@@ -98,7 +127,7 @@ class Rheology(RheologyParameters):
         I = law.inertial_number(D_norm, p, self.k)
         return dict(
             strain_rate_norm=D_norm,
-            viscosity=self.viscosity(D_norm, p),
+            viscosity=self.local_law(D_norm, p)[0],
             yield_limit=kappa,
             stress_norm=law.tensor_norm(sigma_dev),
             yield_function=law.yield_function(sigma_dev, kappa),

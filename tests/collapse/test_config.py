@@ -168,7 +168,8 @@ def test_scenario_names_that_are_not_folder_names_are_refused(name):
     ({"t_max": 1.0e9}, "['t_max'] = 1000000000.0: 1000000000.0 is greater than the maximum of 1000"),
     ({"dt": "1e-3x"}, "['dt'] = '1e-3x': '1e-3x' is not of type 'number'"),
     ({"etta": 1.0}, "['etta'] = 1.0: unknown key (did you mean 'eta'?)"),
-    ({"viscosity": 1.0}, "['viscosity'] = 1.0: unknown key; the keys and their limits are in config/schema.yaml"),
+    ({"viscosity": 1.0}, "['viscosity'] = 1.0: unknown key (did you mean 'viscosity_floor'?); the keys and their limits are in "
+                          "config/schema.yaml"),
     ({"law": "bingham"}, "'bingham' is not one of ['constant', 'mu_i']"),
     ({"h_min": 0.02, "h_max": 0.01}, "scenario 's': h_max = 0.01: must be >= h_min"),
 ])

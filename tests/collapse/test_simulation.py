@@ -124,37 +124,36 @@ def test_front_reaching_the_end_of_the_bed_stops_the_run():
         sim.run()
 
 
-def test_front_rolling_onto_an_adhering_bed_is_remeshed_not_fatal():
-    # No slip at the bed: the front advances by material rolling over it and
-    # landing on the bed, which flattens the triangles under it.  On this
-    # coarse mesh with 2 ms steps that happens within 0.25 s for mu(I) (one
-    # touchdown at 0.166 s with the secant step of the Coulomb threshold at the
-    # wall; at 0.340 s before it, 3 within 0.3 s with the paper's r / h_b; eta = 1
-    # lands within 0.2 s with the local step at the vertices); the moved domain is
-    # remeshed along the bed and the run goes on.  (Beyond 0.25 s the run now
-    # stops at 0.260 s: a fold of the free surface behind the front, 2-3 cm above
-    # the bed, whose solve on the fresh mesh of a split move sends one vertex at
-    # about 100 m/s; neither a split nor a cut mends it.  Before the secant step
-    # the run reached 0.4 s by the chance of round-off.  Landings and folds on a
-    # sticky bed are the landing issue's.)
+def test_a_front_rolling_over_an_adhering_bed_lands_ahead_of_its_contact_point_and_keeps_its_mass():
+    # No slip at the bed: the contact point cannot move with the material; the front advances by material
+    # overriding it and landing on the bed ahead of it (solver.mesh.landing): each overhang whose gap to the
+    # bed is below h_min lands in the step it appears.  Measured on this coarse mesh with 2 ms steps to 0.4 s:
+    # 136 vertices landed, 34 remeshes, mass drift +1e-6, the contact point from 0.200 to 0.439 m.  (Before the landing:
+    # the run stopped at 0.260 s on a fold of the free surface behind the front, a free-surface vertex that
+    # reached the bed stayed free until the next remesh, and the mass drift was -0.25 to -1.66 %.)
     landing = {**COARSE, "law": "mu_i", "dt": 2e-3}
-    sim = CollapseSimulation(Scenario(t_max=0.25, gate=False, bed="adherence", **landing))
+    sim = CollapseSimulation(Scenario(t_max=0.4, gate=False, bed="adherence", **landing))
+    contact, step = [], sim.step
+
+    def step_and_record_the_contact_point():
+        step()
+        x = sim.domain.mesh.geometry.x
+        contact.append(x[x[:, 1] <= sim.domain.tolerance, 0].max())
+
+    sim.step = step_and_record_the_contact_point
     result = sim.run()
-    assert sim.touchdowns >= 1
-    assert result.metrics["end_time"] == pytest.approx(0.25)
-    # Known defect (issue "numerical stability on hard cases"): a free-surface
-    # vertex that lands beside the front stays free until the next remesh and is
-    # clamped to the bed at every step, which removes area.  How much depends on
-    # where the front lands, which round-off decides: -0.25 % with the assembled
-    # right-hand side, -1.66 % with its matrix form (identical to 1e-15), the
-    # loss accruing in steps 90-98 between a touchdown and the next remesh.
-    assert abs(result.metrics["mass_drift"]) < 2e-2
+    assert result.metrics["end_time"] == pytest.approx(0.4)
+    assert result.metrics["landings"] >= 50
+    assert abs(result.metrics["mass_drift"]) < 1e-4
+    # the contact point only moves forward, by 0.2 m in all
+    assert np.all(np.diff(contact) >= -1e-9)
+    assert contact[-1] - contact[0] > 0.2
     assert np.all(np.isfinite(result.snapshots[-1].node_fields["speed"]))
-    # and the front stays behind that of the same run on a Coulomb bed (measured
-    # for mu(I): front 0.1579 against 0.1736 m at 0.25 s, ratio 0.91; for eta = 1 at paper
-    # resolution, to rest, 0.82)
-    sliding = CollapseSimulation(Scenario(t_max=0.25, gate=False, **landing)).run()
-    assert result.metrics["runout"] < 0.99 * sliding.metrics["runout"]
+    # and the front falls behind that of the same run on a Coulomb bed (measured at 0.4 s: 0.2388 against
+    # 0.2711 m, ratio 0.88; at 0.25 s the two are still within 0.5 %; for eta = 1 at paper resolution, to rest,
+    # 0.82 before the landing)
+    sliding = CollapseSimulation(Scenario(t_max=0.4, gate=False, **landing)).run()
+    assert result.metrics["runout"] < 0.95 * sliding.metrics["runout"]
 
 
 @pytest.mark.verification

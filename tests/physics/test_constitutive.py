@@ -138,3 +138,29 @@ def test_the_mu_i_law_at_zero_pressure_and_rest_is_finite(p, D):
     assert not np.isnan(I).any()
     mu = law.friction_coefficient_mu_i(I, rheology.mu_s, rheology.mu_2, rheology.I0)
     assert rheology.mu_s <= mu[0] <= rheology.mu_2
+
+
+def test_the_total_viscosity_floor_gives_the_stress_norm_max_of_mu_i_p_and_twice_eta_min_times_the_strain_rate():
+    """viscosity_floor "total" (Lagree et al. 2011): ||sigma'|| = max(mu(I) p, 2 eta_min ||D||) at every point,
+    against the paper's floor kappa + 2 max(eta, eta_min) ||D||; to round-off (1e-12 relative)."""
+    rng = np.random.default_rng(3)
+    D = 10.0 ** rng.uniform(-4, 3, 2000)
+    p = np.where(rng.random(2000) < 0.1, 0.0, 10.0 ** rng.uniform(-3, 4, 2000))
+    total = Rheology(law="mu_i", eta_min=1.71, viscosity_floor="total", mu_s=0.32, mu_2=0.6, I0=0.4, k=0.196)
+    eta, kappa = total.local_law(D, p)
+    I = law.inertial_number(D, p, total.k)
+    expected = np.maximum(law.friction_coefficient_mu_i(I, 0.32, 0.6, 0.4) * p, 2 * 1.71 * D)
+    assert np.allclose(kappa + 2 * eta * D, expected, rtol=1e-12, atol=0)
+    newtonian = 2 * 1.71 * D > expected * (1 - 1e-12)
+    assert 0.2 < newtonian.mean() < 0.9            # both branches are tested
+    # the paper's floor is larger wherever the two differ: the stress adds the yield limit to the floor
+    paper = Rheology(law="mu_i", eta_min=1.71, mu_s=0.32, mu_2=0.6, I0=0.4, k=0.196)
+    eta_p, kappa_p = paper.local_law(D, p)
+    assert np.all(kappa_p + 2 * eta_p * D >= expected * (1 - 1e-12))
+
+
+def test_a_total_viscosity_floor_is_refused_for_a_law_without_a_floor():
+    with pytest.raises(ParameterError, match="viscosity_floor"):
+        Rheology(law="constant", viscosity_floor="total")
+    with pytest.raises(ParameterError, match="viscosity_floor"):
+        Rheology(law="mu_i", viscosity_floor="plastic")

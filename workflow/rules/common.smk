@@ -38,6 +38,14 @@ try:
 except ParameterError as err:
     raise WorkflowError(f"invalid configuration, nothing was run: {err}")
 
+from study.validation import reference_paths, validation_runs  # noqa: E402
+
+try:
+    VALIDATION_RUNS, _ = validation_runs(config["validation"]) if "validation" in config else ({}, {})
+except ParameterError as err:
+    raise WorkflowError(f"invalid configuration, nothing was run: {err}")
+VALIDATION_REFERENCES = reference_paths(config.get("validation"))
+
 from study.figures import FIGURES, runs_of  # noqa: E402
 
 #: figure name -> {role: scenario}, for the figures whose runs are in the config (study/figures.py)
@@ -55,3 +63,4 @@ wildcard_constraints:
     scenario="|".join(SCENARIOS),
     run="|".join(SWEEP_RUNS) or "no_sweep_run",
     hard_run="|".join(HARD_RUNS) or "no_hard_run",
+    validation_run="|".join(VALIDATION_RUNS) or "no_validation_run",

@@ -55,7 +55,8 @@ rule reproduction_report:
         figures=expand("paper_figures/{figure}.png", figure=PAPER_FIGURES),
         deposits="paper_figures/deposits.png",
         sections=(["results/speed_vs_error/section.md"] if SWEEP_RUNS else [])
-        + (["results/hard_cases/section.md"] if HARD_RUNS else []),
+        + (["results/hard_cases/section.md"] if HARD_RUNS else [])
+        + (["results/validation/section.md"] if VALIDATION_RUNS else []),
     output:
         report="paper_figures/REPORT.md",
     params:

@@ -1,0 +1,53 @@
+# Validation against independent references (study/validation.py): each case of config["validation"]
+# on each of its meshes, then the comparison, the figure and the report section.
+
+
+rule simulate_validation:
+    """One validation run (meshed in the run; a failure is archived as a result, stop_reason 'failed: ...')."""
+    output:
+        nc="results/validation/{validation_run}/collapse.nc",
+    params:
+        scenario=lambda wildcards: json.dumps(VALIDATION_RUNS[wildcards.validation_run].as_dict(), sort_keys=True),
+        checkpoint="results/validation/{validation_run}/checkpoint.pkl",
+        checkpoint_every=CHECKPOINT_EVERY,
+    log:
+        "logs/validation/{validation_run}.log",
+    benchmark:
+        "logs/validation/{validation_run}.tsv"
+    conda:
+        "../envs/study.yaml"
+    threads: 1
+    resources:
+        mem_mb=6000,
+        runtime=120,
+    shell:
+        "OMP_NUM_THREADS={threads} python workflow/scripts/simulate_collapse.py --scenario-json {params.scenario:q} "
+        "--keep-failed --checkpoint {params.checkpoint} --checkpoint-every {params.checkpoint_every} --out {output.nc} > {log} 2>&1"
+
+
+rule validation:
+    """Every validation run against its reference: the table, the figure, the report section."""
+    input:
+        nc=expand("results/validation/{validation_run}/collapse.nc", validation_run=VALIDATION_RUNS),
+        references=VALIDATION_REFERENCES,
+    output:
+        csv="results/validation/table.csv",
+        nc="results/validation/table.nc",
+        png="paper_figures/validation.png",
+        section="results/validation/section.md",
+    params:
+        section=json.dumps(config.get("validation", {})),
+        dpi=DPI,
+    log:
+        "logs/validation.log",
+    benchmark:
+        "logs/validation.tsv"
+    conda:
+        "../envs/study.yaml"
+    threads: 1
+    resources:
+        mem_mb=3000,
+        runtime=10,
+    shell:
+        "python workflow/scripts/validation.py --section-json {params.section:q} --csv {output.csv} "
+        "--nc {output.nc} --figure {output.png} --section {output.section} --dpi {params.dpi} {input.nc} > {log} 2>&1"
