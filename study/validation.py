@@ -198,8 +198,8 @@ def figure(rows, datasets, cases, path, dpi=150):
         profile_ax.set_xlim(0, 1.15 * max(front(x, h, s.h0) for x, h in profiles) / s.h0)
         profile_ax.set_ylim(0, 1.1)
         profile_ax.set_aspect("equal", adjustable="box")
-        profile_ax.legend(ncol=4, fontsize="small")
-        profile_ax.set_title(f"{case}: h(x) (dots: reference; lines: this model, dashed coarser)")
+        profile_ax.legend(ncol=4, fontsize="small", loc="upper right")
+        profile_ax.set_title(f"{case}: h(x) at t = k T")
         k_ref = np.arange(len(profiles))
         front_ax.plot(k_ref, [front(x, h, s.h0) / s.h0 for x, h in profiles], "ko", ms=4, label="reference (CD)")
         if entry.get("peers"):
@@ -216,8 +216,10 @@ def figure(rows, datasets, cases, path, dpi=150):
         front_ax.set_xlabel("t / T")
         front_ax.set_ylabel("x_f / h0")
         front_ax.grid(True, alpha=0.3)
-        front_ax.legend(fontsize="small")
-        front_ax.set_title("front (x: h >= 0.01 h0)")
+        front_ax.legend(fontsize="small", loc="center right")
+        front_ax.set_title("front x_f: outermost h >= 0.01 h0")
+    fig.suptitle("Against contact dynamics (dots, circles) and Basilisk (squares, triangles); this model: lines "
+                 "(dashed: the coarser mesh), crosses at t = k T")
     fig.tight_layout()
     save(fig, path, dpi)
 
@@ -252,7 +254,7 @@ def report_section(rows, cases, figure_path=None):
             failed = [name for name in CHECKS if not r[0][name]]
             lines.append(table_row(f"`{run}`", f"{1e3 * r[0]['h_min']:g}", f"{r[0]['eta_min']:g}", r[0]["viscosity_floor"],
                                    f"{r[0]['end_time']:.3f}", f"{r[-1]['deposit_difference']:.3f}",
-                                   percent(r[0]["max_mass_deviation"], 2), str(r[0]["landings"]),
+                                   percent(r[0]["max_mass_deviation"], 3), str(r[0]["landings"]),
                                    f"{r[0]['wall_time']:.0f}", "PASS" if not failed else "FAIL: " + ", ".join(failed)))
         lines.append("")
     return "\n".join(lines) + "\n"

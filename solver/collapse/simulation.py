@@ -299,7 +299,7 @@ class CollapseSimulation:
         if move.valid:
             self.domain.accept(move)
             # an overhang whose gap to the bed is below h_min lands at once (solver.mesh.landing): on this
-            # mesh if it can, else by a remesh
+            # mesh if it can, else by a remesh (triangles a landing stretches are judged by the next move)
             landing = self.domain.land_in_place(self.t + dt)
             if landing is not None:
                 self.recovery.landed(landing)

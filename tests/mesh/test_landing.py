@@ -23,6 +23,13 @@ def column_with_front(front):
 OVERHANG = [[1.05, 0.004], [1.10, 0.006], [1.12, 0.02], [1.0, 0.05]]
 
 
+def assert_fills_the_pocket(landing, points, pocket):
+    """The landing filled the polygon ``pocket`` (its area, to round-off) and cut nothing off."""
+    area = polygon_area(np.array(pocket))
+    assert landing.filled_area == pytest.approx(area, rel=1e-12)
+    assert polygon_area(landing.points) - polygon_area(points) == pytest.approx(area, rel=1e-12)
+
+
 def test_an_overhang_within_the_mesh_size_of_the_bed_lands_and_the_contact_point_moves_forward():
     points, kinds = column_with_front(OVERHANG)
     landing = land_overhangs(points, kinds, H, TOLERANCE)
@@ -35,10 +42,8 @@ def test_an_overhang_within_the_mesh_size_of_the_bed_lands_and_the_contact_point
     # that vertex stays (a face 6 mm high above its foot); the one before it is inside the material
     assert np.min(np.linalg.norm(landing.points - [1.10, 0.006], axis=1)) < 1e-3
     assert np.min(np.linalg.norm(landing.points - [1.05, 0.004], axis=1)) > 1e-3
-    # the area filled: the pocket between the bed and the landed underside, nothing cut
-    pocket = polygon_area(np.array([[1.0, 0.0], [1.10, 0.0], [1.10, 0.006], [1.05, 0.004]]))
-    assert landing.filled_area == pytest.approx(pocket, rel=1e-12)
-    assert polygon_area(landing.points) - polygon_area(points) == pytest.approx(pocket, rel=1e-12)
+    # the area filled: the pocket between the bed and the landed underside
+    assert_fills_the_pocket(landing, points, [[1.0, 0.0], [1.10, 0.0], [1.10, 0.006], [1.05, 0.004]])
 
 
 def test_the_area_a_landing_filled_is_given_back_by_an_offset_far_below_the_mesh_size():
@@ -74,9 +79,7 @@ def test_an_air_pocket_the_overhang_closed_on_the_bed_lands_whatever_its_height(
     landing = land_overhangs(points, kinds, H, TOLERANCE)
     assert landing.landed == 3
     # the pocket: under (1.05, 0.015), (1.10, 0.025) down to (1.2, 0)
-    pocket = polygon_area(np.array([[1.0, 0.0], [1.2, 0.0], [1.10, 0.025], [1.05, 0.015]]))
-    assert landing.filled_area == pytest.approx(pocket, rel=1e-12)
-    assert polygon_area(landing.points) - polygon_area(points) == pytest.approx(pocket, rel=1e-12)
+    assert_fills_the_pocket(landing, points, [[1.0, 0.0], [1.2, 0.0], [1.10, 0.025], [1.05, 0.015]])
 
 
 def test_the_landing_does_not_depend_on_where_the_loop_starts():
