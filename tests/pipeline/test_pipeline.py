@@ -28,11 +28,13 @@ QUICK = ["--configfile", "config/quick.yaml"]
 # per step (Gauss points, r_f = r / h_b): 0.1081/0.1400, 0.0967/0.1400, 0.1509/0.1114, 0.1061/0.1400; with
 # the paper's vertices, 2026-12-13: 0.1169/0.1407, 0.1017/0.1399, 0.1513/0.1096, 0.1055/0.1398).
 # Tolerances allow for round-off differences between machines, not for changed physics.
+# With the landing of the front's overhangs and the area-keeping remesh (2026-12-15, later): 126-177
+# vertices landed per run; before it 0.1064/0.1400, 0.0968/0.1400, 0.1509/0.1113, 0.1064/0.1400.
 EXPECTED = {  # scenario: (x_f - r0 at 0.2 s in m, thickness at the wall in m)
-    "mu_i_theta0": (0.1064, 0.1400),
-    "eta1_theta0": (0.0968, 0.1400),
-    "eta1_theta16_nogate": (0.1509, 0.1113),
-    "eta1_theta0_nogate_adherence": (0.1064, 0.1400),
+    "mu_i_theta0": (0.1108, 0.1400),
+    "eta1_theta0": (0.0975, 0.1400),
+    "eta1_theta16_nogate": (0.1520, 0.1117),
+    "eta1_theta0_nogate_adherence": (0.1062, 0.1400),
 }
 STEPS = 200
 
@@ -113,7 +115,7 @@ def test_metrics_table_matches_pinned_values(workdir):
         row = table.loc[name]
         assert row["runout"] == pytest.approx(runout, rel=0.02), name
         assert row["final_height"] == pytest.approx(height, rel=0.01), name
-        assert abs(row["mass_drift"]) < 5e-3, name
+        assert abs(row["mass_drift"]) < 1e-4, name       # measured at most 3e-6 (landings and remeshes keep the area)
         assert row["steps"] == STEPS and row["stop_reason"].startswith("t_max")
         # iterations are an output of the residual stopping rule (measured 11.6-12.1 per step)
         assert 2 * STEPS <= row["total_iterations"] <= 100 * STEPS
