@@ -238,13 +238,13 @@ def report_section(rows, cases, figure_path=None):
         case_rows = [r for r in rows if r["case"] == case]
         runs = entry["runs"]
         lines += [f"### {case}", "",
-                  *header("t / T", "reference x_f / h0", *(f"Basilisk {code}" for code in peers),
+                  *header("t", "reference x_f / h0", *(f"Basilisk {code}" for code in peers),
                           *(f"h_min {1e3 * next(r['h_min'] for r in case_rows if r['run'] == run):g} mm: x_f / h0 (error)"
                             for run in runs))]
         for k in sorted({r["t_over_T"] for r in case_rows if np.isfinite(r["t_over_T"])}) + [float("nan")]:
             at = [next(r for r in case_rows if r["run"] == run and (r["t_over_T"] == k or (np.isnan(k) and
                                                                    np.isnan(r["t_over_T"])))) for run in runs]
-            lines.append(table_row("end" if np.isnan(k) else f"{k:g}", f"{at[0]['reference_x_f']:.2f}",
+            lines.append(table_row("end" if np.isnan(k) else f"{k:g} T", f"{at[0]['reference_x_f']:.2f}",
                                    *(f"{v.get(int(k), float('nan')):.2f}" if np.isfinite(k) else "" for v in peers.values()),
                                    *(f"{r['x_f']:.2f} ({percent(r['front_error'], 1)})" for r in at)))
         lines += ["", *header("run", "h_min (mm)", "eta_min (Pa s)", "floor", "end (s)", "final deposit difference (h0)",

@@ -300,7 +300,7 @@ class CollapseSimulation:
             self.domain.accept(move)
             # an overhang whose gap to the bed is below h_min lands at once (solver.mesh.landing): on this
             # mesh if it can, else by a remesh (triangles a landing stretches are judged by the next move)
-            landing = self.domain.land_in_place(self.t + dt)
+            landing = self.domain.land_in_place(self.t)
             if landing is not None:
                 self.recovery.landed(landing)
             if (landing is None or move.quality.min() < s.remesh_quality

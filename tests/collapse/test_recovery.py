@@ -4,8 +4,11 @@ import pytest
 
 from coarse_collapse import COARSE, assert_same_run
 from solver.collapse import recovery
+from solver.collapse import domain as material_domain
 from solver.collapse.domain import MaterialDomain
 from solver.mesh import geometry
+from solver.mesh.landing import Landing
+from solver.mesh.tags import FREE_SURFACE
 from solver.collapse.simulation import CollapseSimulation, SimulationError
 from solver.alg.operator import Step1Operator
 from solver.errors import ConvergenceError, FactorisationError
@@ -152,10 +155,21 @@ def test_a_move_that_inverts_at_every_split_stops_naming_step_time_and_remedies(
         sim.run()
 
 
+@pytest.fixture
+def without_landing(monkeypatch):
+    """Overhangs do not land (solver.mesh.landing): the folds of a front rolling over its stuck tip, which the
+    landing prevents, happen as they did before it, so that the fold cut is tested on real folds."""
+    monkeypatch.setattr(material_domain, "land_overhangs",
+                        lambda points, kinds, mesh_size, tolerance: Landing(points, kinds, 0, 0.0))
+    monkeypatch.setattr(material_domain, "slide_contact_points",
+                        lambda points, kinds, mesh_size, tolerance: Landing(points, kinds, 0, 0.0))
+
+
 @pytest.mark.verification
-def test_a_boundary_fold_below_the_mesh_size_is_cut_and_the_run_goes_on():
-    # mu(I) on an adhering bed, 6.6 mm: the flow rolls over its stuck front tip; at t = 0.212 s a tongue
-    # about 3 mm long folds back onto itself and its root triangle inverts even in a move of dt/8
+def test_a_boundary_fold_below_the_mesh_size_is_cut_and_the_run_goes_on(without_landing):
+    # mu(I) on an adhering bed, 6.6 mm, without the landing: the flow rolls over its stuck front tip; at
+    # t = 0.212 s a tongue about 3 mm long folds back onto itself and its root triangle inverts even in a
+    # move of dt/8 (with the landing the front does not fold: no fold cut in this run)
     hard = Scenario(law="mu_i", bed="adherence", h_min=0.0066, h_max=0.02, dt=0.001, t_max=0.22,
                     bed_length=2.0, snapshot_times=[], **PAPER_SCHEME)
     sim = CollapseSimulation(hard)
@@ -172,23 +186,40 @@ def test_a_boundary_fold_below_the_mesh_size_is_cut_and_the_run_goes_on():
 
 @pytest.mark.verification
 def test_a_free_surface_sliding_over_itself_is_cut_although_no_triangle_inverts(monkeypatch):
-    # the same case on the 1.32 cm mesh: a folded film 2-3 mm thick near the stuck front slides over
-    # itself; every triangle keeps its orientation, only the boundary crosses itself (measured: at 0.370 s
-    # and later with the local step at the vertices, once at 0.225 s at the Gauss points)
-    hard = Scenario(law="mu_i", bed="adherence", h_min=0.0132, h_max=0.04, dt=0.001, t_max=0.375,
-                    bed_length=2.0, snapshot_times=[], **PAPER_SCHEME)
+    """Two free-surface segments that meet while every triangle keeps its orientation (a film sliding over
+    itself: only the boundary shows it) get the fold cut once the splits are used up.
+
+    The event is forced (from step 100 of the coarse mu(I) collapse on an adhering bed, two segments of the
+    upper free surface two apart are reported crossing until a fold is cut): the real ones depended on
+    round-off (a folded film 2-3 mm thick near the stuck front on 1.32 cm, at 0.370 s with the local step at
+    the vertices, once at 0.225 s at the Gauss points) and the landing of the front no longer makes them."""
+    hard = Scenario(law="mu_i", bed="adherence", h_min=0.0132, h_max=0.04, dt=0.001, t_max=0.12,
+                    bed_length=2.0, snapshot_times=[])
+    sim = CollapseSimulation(hard)
     calls = []
-    real = MaterialDomain.fold_cut
+    real_trial, real_cut = MaterialDomain.trial_move, MaterialDomain.fold_cut
+
+    def trial(domain, dt, t):
+        move = real_trial(domain, dt, t)
+        if sim.k < 100 or calls:
+            return move
+        loop = domain.boundary_loop
+        x = move.positions[loop]
+        free = domain.segment_kinds(domain.mesh.geometry.x[loop, :2], t) == FREE_SURFACE
+        upper = np.flatnonzero(free & np.roll(free, -1) & np.roll(free, -2) & (x[:, 1] > 0.08) & (x[:, 0] > 0.05))
+        return move._replace(crossings=np.array([[upper[0], upper[0] + 2]]))
 
     def record(self, move, t):
         calls.append((t, float(move.quality.min()), len(move.crossings)))
-        return real(self, move, t)
+        return real_cut(self, move, t)
+    monkeypatch.setattr(MaterialDomain, "trial_move", trial)
     monkeypatch.setattr(MaterialDomain, "fold_cut", record)
-    sim = CollapseSimulation(hard)
     result = sim.run()
-    assert any(quality > 0 and crossed > 0 for _, quality, crossed in calls), calls
-    assert result.metrics["fold_cuts"] == len(calls) >= 1
-    assert abs(result.metrics["fold_cut_area"]) < 1e-6          # m^2, of 0.028 m^2
-    assert result.time_series["time"][-1] == pytest.approx(0.375, abs=1e-12)
+    assert len(calls) == 1 and calls[0][1] > 0 and calls[0][2] == 1, calls
+    assert result.metrics["fold_cuts"] == 1 and result.metrics["split_moves"] == recovery.MAX_MOVE_SPLITS
+    # one vertex of the upper surface left out (measured: -0.48 mm^2 of the 0.028 m^2 column; mass 2e-5)
+    assert abs(result.metrics["fold_cut_area"]) < 2e-6
+    assert abs(result.metrics["max_mass_deviation"]) < 1e-4
+    assert result.time_series["time"][-1] == pytest.approx(0.12, abs=1e-12)
     loop = sim.domain.boundary_loop
     assert len(geometry.crossing_segments(sim.mesh.geometry.x[loop, :2])) == 0

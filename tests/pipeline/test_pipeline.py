@@ -31,8 +31,8 @@ QUICK = ["--configfile", "config/quick.yaml"]
 # With the landing of the front's overhangs and the area-keeping remesh (2026-12-15, later): 126-177
 # vertices landed per run; before it 0.1064/0.1400, 0.0968/0.1400, 0.1509/0.1113, 0.1064/0.1400.
 EXPECTED = {  # scenario: (x_f - r0 at 0.2 s in m, thickness at the wall in m)
-    "mu_i_theta0": (0.1108, 0.1400),
-    "eta1_theta0": (0.0975, 0.1400),
+    "mu_i_theta0": (0.1104, 0.1400),
+    "eta1_theta0": (0.0970, 0.1400),
     "eta1_theta16_nogate": (0.1520, 0.1117),
     "eta1_theta0_nogate_adherence": (0.1062, 0.1400),
 }
