@@ -28,7 +28,9 @@ import numpy as np
 from solver.collapse.config import scenario_from_entries
 from solver.errors import ParameterError
 from solver.io.archive import scenario_of
-from study.markdown import cell, header, percent, row as table_row
+from study.markdown import header, percent, row as table_row
+from study.remedies import remedy_counts
+from study.sampling import nearest_state
 from study.summaries import figure_link
 
 #: The front x_f is the outermost x where h >= FRONT_THICKNESS h0 (the reference's definition).
@@ -56,7 +58,8 @@ def read_profiles(path, length_unit):
     (blocks separated by blank lines; block k at t = k T)."""
     blocks, current = [], []
     try:
-        lines = open(path).read().splitlines()
+        with open(path) as fh:
+            lines = fh.read().splitlines()
     except OSError as err:
         raise ParameterError("validation: reference", path, f"cannot be read ({err.strerror})") from None
     for number, line in enumerate(lines + [""], start=1):
@@ -81,7 +84,8 @@ def read_profiles(path, length_unit):
 
 def read_peers(path):
     """``{code: x_f / h0 per k}`` of a peers CSV (comment lines ``#``; a column ``t_over_T``, then one per code)."""
-    rows = [line.split(",") for line in open(path).read().splitlines() if line.strip() and not line.startswith("#")]
+    with open(path) as fh:
+        rows = [line.split(",") for line in fh.read().splitlines() if line.strip() and not line.startswith("#")]
     names, values = rows[0], np.array([[float(v) for v in r] for r in rows[1:]])
     k = values[:, names.index("t_over_T")]
     return {name: dict(zip(k.astype(int), values[:, j])) for j, name in enumerate(names) if name != "t_over_T"}
@@ -99,8 +103,8 @@ def time_unit(scenario):
 
 
 def validation_runs(section, source="config: validation"):
-    """``(runs, cases)``: ``{run name: Scenario}`` and ``{case: dict(runs=[names, coarse to fine], reference=...,
-    length_unit=..., peers=...)}``.  The snapshot times are set to t = k T of the reference's profiles."""
+    """``(runs, cases)``: ``{run name: Scenario}`` and ``{case: dict(runs=[names, coarse to fine], profiles=the
+    reference's (x, h) per k, peers=...)}``.  The snapshot times are set to t = k T of the reference's profiles."""
     if not isinstance(section, dict) or not section:
         raise ParameterError(source, section, "must be a non-empty mapping case -> reference, scenario, meshes")
     runs, cases = {}, {}
@@ -122,14 +126,12 @@ def validation_runs(section, source="config: validation"):
             times = [k * time_unit(draft) for k in range(1, len(profiles)) if k * time_unit(draft) <= draft.t_max]
             runs[name] = scenario_from_entries(where, name, {**entry["scenario"], **mesh, "snapshot_times": times})
             names.append(name)
-        cases[case] = dict(runs=names, reference=entry["reference"], length_unit=float(entry["length_unit"]),
-                           peers=entry.get("peers"))
+        cases[case] = dict(runs=names, profiles=profiles, peers=entry.get("peers"))
     return runs, cases
 
 
 def profile_at(ds, t):
     """``(x, h)`` of the stored state nearest ``t`` (the final one for a run at rest before ``t``)."""
-    from study.sampling import nearest_state
     times = ds["snapshot_time"].values
     return ds["x"].values, np.nan_to_num(ds["surface_height"].values[nearest_state(times, t)])
 
@@ -153,7 +155,7 @@ def run_rows(case, index, ds, profiles) -> List[Dict]:
                          eta_min=s.rheology.eta_min, viscosity_floor=s.rheology.viscosity_floor, t_over_T=float("nan") if k is None else float(k),
                          end_time=float(ds["end_time"]), x_f=x_f / s.h0, reference_x_f=x_f_ref / s.h0,
                          front_error=x_f / x_f_ref - 1.0, deposit_difference=deposit, max_mass_deviation=mass,
-                         landings=int(ds["landings"]) if "landings" in ds else 0,
+                         landings=remedy_counts(ds)["landings"],
                          wall_time=float(ds["wall_time"]), stop_reason=ds.attrs.get("stop_reason", "")))
     checked = [r for r in rows if not r["t_over_T"] < FIRST_CHECKED_TIME]
     verdict = dict(front=all(abs(r["front_error"]) <= FRONT_TOLERANCE for r in checked),
@@ -167,9 +169,8 @@ def run_rows(case, index, ds, profiles) -> List[Dict]:
 def summary_table(datasets, cases) -> List[Dict]:
     rows = []
     for case, entry in cases.items():
-        profiles = read_profiles(entry["reference"], entry["length_unit"])
         for index, name in enumerate(entry["runs"]):
-            rows += run_rows(case, index, datasets[name], profiles)
+            rows += run_rows(case, index, datasets[name], entry["profiles"])
     return rows
 
 
@@ -180,7 +181,7 @@ def figure(rows, datasets, cases, path, dpi=150):
     fig, axes = plt.subplots(len(cases), 2, figsize=(PAGE_WIDTH, 3.0 * len(cases) + 0.4), squeeze=False,
                              gridspec_kw=dict(width_ratios=[1.6, 1.0]))
     for (profile_ax, front_ax), (case, entry) in zip(axes, cases.items()):
-        profiles = read_profiles(entry["reference"], entry["length_unit"])
+        profiles = entry["profiles"]
         finest = datasets[entry["runs"][-1]]
         s = scenario_of(finest)
         T = time_unit(s)

@@ -168,15 +168,16 @@ class RecoveryPolicy:
     def remeshed(self, polygon):
         """Count what the :class:`~solver.collapse.domain.RemeshPolygon` of a remesh did to the boundary."""
         self.applied(Remedy.CLOSED_NOTCH, polygon.closed_notches)
-        self.applied(Remedy.LANDING, polygon.landed)
-        self.events["landing_area"] += polygon.landing_area
-        self.events["area_given_back"] += polygon.area_given_back
+        self._count_landing(polygon.landed, polygon.landing_area, polygon.area_given_back)
 
     def landed(self, landing):
-        """Count a :class:`~solver.mesh.landing.Landing` made on the mesh (its area given back)."""
-        self.applied(Remedy.LANDING, landing.landed)
-        self.events["landing_area"] += landing.filled_area
-        self.events["area_given_back"] -= landing.filled_area
+        """Count a :class:`~solver.mesh.landing.Landing` made on the mesh (its whole area given back)."""
+        self._count_landing(landing.landed, landing.filled_area, -landing.filled_area)
+
+    def _count_landing(self, vertices, filled_area, given_back):
+        self.applied(Remedy.LANDING, vertices)
+        self.events["landing_area"] += filled_area
+        self.events["area_given_back"] += given_back
 
     def counts(self):
         """The counters as metrics: int for counts, float for areas."""

@@ -46,27 +46,17 @@ class Landing(NamedTuple):
     filled_area: float
 
 
-def land_overhangs(points, kinds, mesh_size, tolerance) -> Landing:
-    """Land every overhang of the counter-clockwise polygon ``points`` (n, 2) with segment ``kinds`` (n,;
-    segment i from vertex i to i + 1) whose gap to the bed (y = 0) is at most ``mesh_size`` (m);
-    ``tolerance``: the distance within which a vertex is on the bed.
+def _contact_points(kinds):
+    """Loop positions of the contact points: a bed segment ends there and a free-surface segment leaves."""
+    return np.flatnonzero((np.roll(kinds, 1) == BED) & (kinds == FREE_SURFACE))
 
-    The pocket under the landed part of the underside is filled: the bed runs on from the contact point to the
-    foot of the last landed vertex, which stays where it is (on the bed if it was there); the underside
-    vertices before it are left out (inside the material now).  Nothing of the material is cut off.
-    """
-    points, kinds = np.array(points, dtype=float), np.array(kinds)
+
+def _overhangs(points, kinds, mesh_size, tolerance):
+    """``(left_out, feet)`` of the landing of a polygon that starts at a contact point: the underside vertices
+    inside the material after it, and ``{last landed vertex: its contact point}``."""
     n = len(points)
-    contacts = np.flatnonzero((np.roll(kinds, 1) == BED) & (kinds == FREE_SURFACE))
-    if not len(contacts):
-        return Landing(points, kinds, 0, 0.0)
-    given = points, kinds
-    # start the loop at a contact point: every underside then follows its contact point in the arrays
-    points, kinds = np.roll(points, -contacts[0], axis=0), np.roll(kinds, -contacts[0])
-    area_before = polygon_area(points)
-    # underside vertex -> the contact point it lands from; landed vertices other than the last are left out
     left_out, feet = set(), {}
-    for contact in contacts - contacts[0]:
+    for contact in _contact_points(kinds):
         underside = []
         j = (contact + 1) % n
         while kinds[(j - 1) % n] == FREE_SURFACE and points[j, 0] > points[(j - 1) % n, 0] and len(underside) < n:
@@ -80,25 +70,52 @@ def land_overhangs(points, kinds, mesh_size, tolerance) -> Landing:
         if reach:
             left_out.update(underside[:reach - 1])
             feet[underside[reach - 1]] = contact
+    return left_out, feet
+
+
+def _from_a_contact_point(points, kinds):
+    """The polygon rolled to start at its first contact point (every underside then follows its contact
+    point in the arrays), and that shift; None if it has no contact point."""
+    contacts = _contact_points(kinds)
+    if not len(contacts):
+        return None
+    return np.roll(points, -contacts[0], axis=0), np.roll(kinds, -contacts[0]), contacts[0]
+
+
+def land_overhangs(points, kinds, mesh_size, tolerance) -> Landing:
+    """Land every overhang of the counter-clockwise polygon ``points`` (n, 2) with segment ``kinds`` (n,;
+    segment i from vertex i to i + 1) whose gap to the bed (y = 0) is at most ``mesh_size`` (m);
+    ``tolerance``: the distance within which a vertex is on the bed.
+
+    The pocket under the landed part of the underside is filled: the bed runs on from the contact point to the
+    foot of the last landed vertex, which stays where it is (on the bed if it was there); the underside
+    vertices before it are left out (inside the material now).  Nothing of the material is cut off.
+    """
+    points, kinds = np.array(points, dtype=float), np.array(kinds)
+    rolled = _from_a_contact_point(points, kinds)
+    if rolled is None:
+        return Landing(points, kinds, 0, 0.0)
+    points_0, kinds_0, _ = rolled
+    left_out, feet = _overhangs(points_0, kinds_0, mesh_size, tolerance)
     if not feet:
-        return Landing(*given, 0, 0.0)
+        return Landing(points, kinds, 0, 0.0)
     out_points, out_kinds = [], []
-    for i in range(n):
+    for i in range(len(points_0)):
         if i in left_out:
             continue
+        point = points_0[i].copy()
         if i in feet:
-            if points[i, 1] <= tolerance:               # the tip of an enclosed pocket: it is the new contact
-                points[i, 1] = 0.0
-                out_kinds[-1] = BED
+            out_kinds[-1] = BED
+            if point[1] <= tolerance:                    # the tip of an enclosed pocket: it is the new contact
+                point[1] = 0.0
             else:                                        # its foot on the bed is the new contact point
-                out_kinds[-1] = BED
-                out_points.append([points[i, 0], 0.0])
+                out_points.append([point[0], 0.0])
                 out_kinds.append(FREE_SURFACE)
-        out_points.append(points[i])
-        out_kinds.append(kinds[i])
+        out_points.append(point)
+        out_kinds.append(kinds_0[i])
     landed_points, landed_kinds = np.array(out_points), np.array(out_kinds)
     return Landing(landed_points, landed_kinds, len(left_out) + len(feet),
-                   float(polygon_area(landed_points) - area_before))
+                   float(polygon_area(landed_points) - polygon_area(points_0)))
 
 
 def slide_contact_points(points, kinds, mesh_size, tolerance):
@@ -109,25 +126,18 @@ def slide_contact_points(points, kinds, mesh_size, tolerance):
     the same vertices, so a mesh can land without a remesh.  None if some overhang lands more than one
     vertex, or closes a pocket on the bed.  Returns a :class:`Landing` (its points: the given vertices).
     """
-    landing = land_overhangs(points, kinds, mesh_size, tolerance)
-    if not landing.landed:
-        return landing
-    n = len(points)
-    contacts = np.flatnonzero((np.roll(kinds, 1) == BED) & (kinds == FREE_SURFACE))
-    slid = np.array(points, dtype=float)
-    for contact in contacts:
-        nxt = (contact + 1) % n
-        if kinds[contact] == FREE_SURFACE and points[nxt, 0] > points[contact, 0] and points[nxt, 1] <= mesh_size:
-            beyond = (nxt + 1) % n
-            if points[beyond, 0] > points[nxt, 0] and points[beyond, 1] <= mesh_size:
-                return None                                   # two underside vertices land
-            if points[nxt, 1] <= tolerance:
-                return None                                   # a pocket closes on the bed
-            slid[contact] = [points[nxt, 0], 0.0]
-    filled = polygon_area(slid) - polygon_area(points)
-    if not np.isclose(filled, landing.filled_area, rtol=1e-9, atol=1e-15):
+    points, kinds = np.array(points, dtype=float), np.array(kinds)
+    rolled = _from_a_contact_point(points, kinds)
+    if rolled is None:
+        return Landing(points, kinds, 0, 0.0)
+    points_0, kinds_0, shift = rolled
+    left_out, feet = _overhangs(points_0, kinds_0, mesh_size, tolerance)
+    if left_out or any(points_0[foot, 1] <= tolerance for foot in feet):
         return None
-    return Landing(slid, np.array(kinds), landing.landed, float(filled))
+    slid = points.copy()
+    for foot, contact in feet.items():
+        slid[(contact + shift) % len(points)] = [points_0[foot, 0], 0.0]
+    return Landing(slid, kinds, len(feet), float(polygon_area(slid) - polygon_area(points)))
 
 
 def keep_area(points, kinds, area, sweeps=2):
