@@ -52,11 +52,16 @@ def _contact_points(kinds):
 
 
 def _overhangs(points, kinds, mesh_size, tolerance):
-    """``(left_out, feet)`` of the landing of a polygon that starts at a contact point: the underside vertices
-    inside the material after it, and ``{last landed vertex: its contact point}``."""
-    n = len(points)
+    """``(shift, left_out, feet)`` of the landing of a polygon: its positions counted from its first contact
+    point (``np.roll(points, -shift)``; every underside then follows its contact point in the arrays), the
+    underside vertices inside the material after the landing, and ``{last landed vertex: its contact point}``."""
+    contacts = _contact_points(kinds)
+    if not len(contacts):
+        return 0, set(), {}
+    shift, n = contacts[0], len(points)
+    points, kinds = np.roll(points, -shift, axis=0), np.roll(kinds, -shift)
     left_out, feet = set(), {}
-    for contact in _contact_points(kinds):
+    for contact in contacts - shift:
         underside = []
         j = (contact + 1) % n
         while kinds[(j - 1) % n] == FREE_SURFACE and points[j, 0] > points[(j - 1) % n, 0] and len(underside) < n:
@@ -70,16 +75,7 @@ def _overhangs(points, kinds, mesh_size, tolerance):
         if reach:
             left_out.update(underside[:reach - 1])
             feet[underside[reach - 1]] = contact
-    return left_out, feet
-
-
-def _from_a_contact_point(points, kinds):
-    """The polygon rolled to start at its first contact point (every underside then follows its contact
-    point in the arrays), and that shift; None if it has no contact point."""
-    contacts = _contact_points(kinds)
-    if not len(contacts):
-        return None
-    return np.roll(points, -contacts[0], axis=0), np.roll(kinds, -contacts[0]), contacts[0]
+    return shift, left_out, feet
 
 
 def land_overhangs(points, kinds, mesh_size, tolerance) -> Landing:
@@ -92,13 +88,10 @@ def land_overhangs(points, kinds, mesh_size, tolerance) -> Landing:
     vertices before it are left out (inside the material now).  Nothing of the material is cut off.
     """
     points, kinds = np.array(points, dtype=float), np.array(kinds)
-    rolled = _from_a_contact_point(points, kinds)
-    if rolled is None:
-        return Landing(points, kinds, 0, 0.0)
-    points_0, kinds_0, _ = rolled
-    left_out, feet = _overhangs(points_0, kinds_0, mesh_size, tolerance)
+    shift, left_out, feet = _overhangs(points, kinds, mesh_size, tolerance)
     if not feet:
         return Landing(points, kinds, 0, 0.0)
+    points_0, kinds_0 = np.roll(points, -shift, axis=0), np.roll(kinds, -shift)
     out_points, out_kinds = [], []
     for i in range(len(points_0)):
         if i in left_out:
@@ -127,16 +120,13 @@ def slide_contact_points(points, kinds, mesh_size, tolerance):
     vertex, or closes a pocket on the bed.  Returns a :class:`Landing` (its points: the given vertices).
     """
     points, kinds = np.array(points, dtype=float), np.array(kinds)
-    rolled = _from_a_contact_point(points, kinds)
-    if rolled is None:
-        return Landing(points, kinds, 0, 0.0)
-    points_0, kinds_0, shift = rolled
-    left_out, feet = _overhangs(points_0, kinds_0, mesh_size, tolerance)
-    if left_out or any(points_0[foot, 1] <= tolerance for foot in feet):
+    shift, left_out, feet = _overhangs(points, kinds, mesh_size, tolerance)
+    n = len(points)
+    if left_out or any(points[(foot + shift) % n, 1] <= tolerance for foot in feet):
         return None
     slid = points.copy()
     for foot, contact in feet.items():
-        slid[(contact + shift) % len(points)] = [points_0[foot, 0], 0.0]
+        slid[(contact + shift) % n] = [points[(foot + shift) % n, 0], 0.0]
     return Landing(slid, kinds, len(feet), float(polygon_area(slid) - polygon_area(points)))
 
 
