@@ -3,11 +3,14 @@
 theta = 0, constant eta = 1 Pa s (or --law mu_i), gate at 2.3 m/s, mu_b = 0.48,
 mu_w = 0.18, h_min = 3.3 mm, h_max = 1 cm, dt = 1 ms, run from release to
 rest on one core.  Writes the metrics and the wall time as JSON and prints
-them next to the paper's statements (Section 3.1).  Goal: under 3 minutes
-for constant eta = 1 (a benchmark, never a test).
+them next to the paper's statements (Section 3.1).  Goal (issue 17): 30 s for
+constant eta = 1, mu(I) at most 1.5 times that (a benchmark, never a test).
 
-Usage: python benchmarks/collapse_paper.py [--law constant|mu_i] [--theta 0] [--min-iterations 60]
+Usage: python benchmarks/collapse_paper.py [--law constant|mu_i] [--theta 0] [--min-iterations N]
        [--warm-start previous|extrapolated] [--dt-control fixed|courant] [--out FILE.json]
+
+The numerics are the collapse's defaults (:class:`~solver.collapse.scenario.Scenario`) unless an option
+sets one.
 """
 import argparse
 import json
@@ -30,14 +33,15 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--law", default="constant", choices=["constant", "mu_i"])
     parser.add_argument("--theta", type=float, default=0.0)
-    parser.add_argument("--min-iterations", type=int, default=60)
-    parser.add_argument("--warm-start", default="previous", choices=["previous", "extrapolated"])
-    parser.add_argument("--dt-control", default="fixed", choices=["fixed", "courant"])
+    # the collapse's own defaults unless given (the numerics the study runs with)
+    parser.add_argument("--min-iterations", type=int, default=None)
+    parser.add_argument("--warm-start", default=None, choices=["previous", "extrapolated"])
+    parser.add_argument("--dt-control", default=None, choices=["fixed", "courant"])
     parser.add_argument("--out", default="results/benchmarks/collapse_paper.json")
     args = parser.parse_args(argv)
+    chosen = dict(min_iterations=args.min_iterations, warm_start=args.warm_start, dt_control=args.dt_control)
     scenario = Scenario(name=f"paper_{args.law}_theta{args.theta:g}", law=args.law, eta=1.0,
-                        theta=args.theta, snapshot_times=(), min_iterations=args.min_iterations,
-                        warm_start=args.warm_start, dt_control=args.dt_control)
+                        theta=args.theta, snapshot_times=(), **{k: v for k, v in chosen.items() if v is not None})
     result = run_collapse(scenario, progress=Progress(scenario, every=10.0))
     m = dict(result.metrics, stop_reason=result.stop_reason)
     out = dict(scenario=scenario.as_dict(), metrics=m)

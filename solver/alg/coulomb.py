@@ -253,7 +253,7 @@ class CoulombBoundary:
         # step 3: sigma_T <- sigma_T - r_f (u_T - delta)
         gap = u_T - delta
         change = -self.r_f * gap
-        # the terms of the equilibrium residual (:meth:`residual_forces`)
+        # the terms of the residuals (:meth:`slip_residual_force`, :meth:`threshold_residual_force`)
         self._delta_change = delta - self.delta
         self._threshold_error = mu * np.abs(normal_stress - self.sigma_n)
         self.set_multipliers(self.sigma_T + change, delta)
@@ -276,18 +276,23 @@ class CoulombBoundary:
             self.sigma_n, reaction_stress, self._last_normal_iterate, omega)
         return sigma_n
 
-    def residual_forces(self, size):
-        """The part's forces (N/m, W vectors) in the last iteration's residuals, from V arrays of ``size``:
-        the dual residual ``int r_f (delta^n - delta^{n-1}) v_T ds`` (with the operator's r_f(x) when r_f is
-        set cell by cell) and the threshold error ``int mu_C |R_n - sigma_n| v_T ds`` of a relaxed normal
-        stress (:mod:`solver.alg.residuals`)."""
-        dual, threshold = np.zeros(size), np.zeros(size)
-        threshold[self.tangent_v_dofs] = self._threshold_error
+    def slip_residual_force(self, size):
+        """The part's dual residual (N/m, a W vector) from V arrays of ``size``: ``int r_f (delta^n -
+        delta^{n-1}) v_T ds`` (with the operator's r_f(x) when r_f is set cell by cell), a term of the
+        equilibrium residual of :mod:`solver.alg.residuals`."""
+        dual = np.zeros(size)
         if self.weighted_slip_matrix is None:
             dual[self.tangent_v_dofs] = self.r_f * self._delta_change
-            return self.slip_matrix @ dual, self.slip_matrix @ threshold
+            return self.slip_matrix @ dual
         dual[self.tangent_v_dofs] = self._delta_change
-        return self.weighted_slip_matrix @ dual, self.slip_matrix @ threshold
+        return self.weighted_slip_matrix @ dual
+
+    def threshold_residual_force(self, size):
+        """The part's threshold error (N/m, a W vector) from V arrays of ``size``: ``int mu_C |R_n -
+        sigma_n| v_T ds`` of a relaxed normal stress (:mod:`solver.alg.residuals`)."""
+        threshold = np.zeros(size)
+        threshold[self.tangent_v_dofs] = self._threshold_error
+        return self.slip_matrix @ threshold
 
     def set_multipliers(self, sigma_T, delta):
         """Set sigma_T (Pa) and delta (m/s) at the nodes, and the rhs function ``r_f delta + sigma_T``."""

@@ -330,8 +330,8 @@ class ViscoplasticProblem:
             friction = self._friction_step(relax)
             if z is not None:
                 self.multipliers.set(mixing.update(z, self.multipliers.vector(self._p_relaxed)), self._p_relaxed)
-            if monitor.record(D=D, gamma=gamma, gamma_change=gamma_change, sigma=sigma, eta=eta,
-                              p=self._p_nodes.x.array, p_bar=p, friction=friction, u=self.u.x.array, u_prev=u_prev):
+            if monitor.record(D=D, gamma=gamma, gamma_change=gamma_change, sigma=sigma, eta=eta, p=self._p_nodes.x.array,
+                              p_bar=p, friction=friction, u=self.u.x.array, u_prev=u_prev, last=n == s.max_iterations):
                 converged = True
                 break
         if self.has_iterated:

@@ -59,6 +59,8 @@ from solver.physics import constitutive as law
 OPTIMALITY_RESIDUALS = ("equilibrium", "yield_limit", "friction_threshold", "strain_rate_gap", "slip_gap")
 #: The residual forces per unit mass (m/s^2) and the compatibility gaps (m/s) among them.
 FORCE_RESIDUALS, GAP_RESIDUALS = OPTIMALITY_RESIDUALS[:3], OPTIMALITY_RESIDUALS[3:]
+#: The order in which :meth:`ConvergenceMonitor.record` tests the residuals: the cheapest first.
+DECISION_ORDER = ("slip_gap", "strain_rate_gap", "equilibrium", "friction_threshold", "yield_limit")
 #: The paper's relative increments (dimensionless, L2 norms), ``stopping="increments"``.
 INCREMENTS = ("strain_rate", "stress", "velocity", "slip", "pressure")
 
@@ -88,60 +90,116 @@ class ConvergenceMonitor:
         self.history = {name: [] for name in OPTIMALITY_RESIDUALS + INCREMENTS}
         self._omega = np.sqrt(dg1.weights.sum())
 
-    def record(self, *, D, gamma, gamma_change, sigma, eta, p, p_bar, friction, u, u_prev):
-        """Append the residuals of one iteration; return whether the solve has converged.
+    def record(self, *, D, gamma, gamma_change, sigma, eta, p, p_bar, friction, u, u_prev, last=False):
+        """Append the measures of one iteration; return whether the solve has converged.
 
         ``D``, ``gamma``, ``gamma_change``, ``sigma`` (n, 3) and ``eta``, ``p``,
         ``p_bar`` (n,) at the DG1 nodes; ``friction`` the
         :class:`~solver.alg.coulomb.FrictionResiduals` summed over the
         Coulomb parts; ``u``, ``u_prev`` the velocity dofs of this and the
-        previous iteration.
-        """
-        add, S = self._append, self.dg1.stress_matrix
-        gap, change = law.tensor_norm(D - gamma), law.tensor_norm(gamma_change)
-        dual = S @ (self.augmentation.tensor * gamma_change.ravel())
-        kappa_error = self.mu_s * np.abs(p - p_bar)
-        sigma_norm = law.tensor_norm(sigma)
-        direction = np.divide(sigma, sigma_norm[:, None], out=np.zeros_like(sigma), where=sigma_norm[:, None] > 0)
-        yield_force = S @ (kappa_error[:, None] * direction).ravel()
-        threshold_force = np.zeros_like(dual)
-        for part in self.parts:
-            slip_force, threshold = part.residual_forces(len(u))
-            dual += slip_force
-            threshold_force += threshold
-        per_mass = self._per_unit_mass
-        add("equilibrium", per_mass(dual))
-        add("yield_limit", per_mass(yield_force))
-        add("friction_threshold", per_mass(threshold_force))
-        add("strain_rate_gap", (self.dg1.node_heights * gap).max(initial=0.0))
-        add("slip_gap", friction.slip_gap)
+        previous iteration; ``last``: the solve's last allowed iteration.
 
-        w, omega = self.dg1.weights, self._omega
-        l2 = self.dg1.l2_norm
-        add("strain_rate", np.sqrt(w @ gap ** 2) / (l2(D) + self.strain_rate_scale * omega))
-        add("stress", np.sqrt(w @ (self.augmentation.nodes * change) ** 2) / (l2(sigma) + self.stress_scale * omega))
-        add("velocity", np.abs(u - u_prev).max(initial=0.0) / (np.abs(u).max(initial=0.0) + self.velocity_scale))
-        add("slip", np.sqrt(friction.change2) / (np.sqrt(friction.norm2) + self.stress_scale * np.sqrt(friction.length))
-            if friction.length > 0 else 0.0)
-        add("pressure", np.sqrt(w @ (p - p_bar) ** 2) / (np.sqrt(w @ p_bar ** 2) + self.stress_scale * omega))
-        return self.converged()
+        The measures that decide (those of ``settings.stopping``) are taken in
+        order, the cheapest first, and the first one above its bound ends the
+        test: the others cannot change the decision and are NaN in the history
+        (most iterations of a solve are decided by one measure).  An iteration
+        that converges, and the last allowed one, has every measure: they are
+        the solve's final residuals.
+        """
+        measures = _Measures(self, D=D, gamma=gamma, gamma_change=gamma_change, sigma=sigma, p=p, p_bar=p_bar,
+                             friction=friction, u=u, u_prev=u_prev)
+        s = self.settings
+        decisive = INCREMENTS if s.stopping == "increments" else DECISION_ORDER
+        can_converge = len(self.history["equilibrium"]) + 1 >= s.min_iterations
+        converged = can_converge and all(measures.value(name) <= self._bound(name) for name in decisive)
+        for name in self.history:
+            self.history[name].append(measures.value(name) if converged or last else measures.known(name))
+        return converged
+
+    def _bound(self, name):
+        """The bound of a deciding measure (:meth:`converged`)."""
+        if name in FORCE_RESIDUALS:
+            return self.acceleration_tolerance
+        if name in GAP_RESIDUALS:
+            return self.velocity_tolerance
+        return self.settings.tol
 
     def _per_unit_mass(self, force):
         """max |F_i| / (rho M_ii) over the free velocity dofs (m/s^2)."""
         return (np.abs(force[self.free_dofs]) / self.free_mass).max(initial=0.0)
 
-    def _append(self, name, value):
-        self.history[name].append(float(value))
-
-    def converged(self):
-        """The stopping rule of ``settings.stopping`` on the last iteration (and ``min_iterations``)."""
-        s = self.settings
-        if len(self.history["equilibrium"]) < s.min_iterations:
-            return False
-        if s.stopping == "increments":
-            return max(self.history[name][-1] for name in INCREMENTS) <= s.tol
-        return (max(self.history[name][-1] for name in FORCE_RESIDUALS) <= self.acceleration_tolerance
-                and max(self.history[name][-1] for name in GAP_RESIDUALS) <= self.velocity_tolerance)
-
     def arrays(self):
         return {name: np.asarray(values) for name, values in self.history.items()}
+
+
+class _Measures:
+    """The measures of one iteration of :class:`ConvergenceMonitor`, each computed at its first use."""
+
+    def __init__(self, monitor, **arrays):
+        self.monitor, self.arrays, self._values = monitor, arrays, {}
+
+    def known(self, name):
+        """The measure if it was computed, else NaN."""
+        return self._values.get(name, float("nan"))
+
+    def value(self, name):
+        if name not in self._values:
+            self._values[name] = float(getattr(self, name)())
+        return self._values[name]
+
+    # the optimality residuals (m/s^2; the gaps in m/s)
+    def strain_rate_gap(self):
+        a = self.arrays
+        return (self.monitor.dg1.node_heights * law.tensor_norm(a["D"] - a["gamma"])).max(initial=0.0)
+
+    def slip_gap(self):
+        return self.arrays["friction"].slip_gap
+
+    def equilibrium(self):
+        m, a = self.monitor, self.arrays
+        dual = m.dg1.stress_matrix @ (m.augmentation.tensor * a["gamma_change"].ravel())
+        for part in m.parts:
+            dual += part.slip_residual_force(len(a["u"]))
+        return m._per_unit_mass(dual)
+
+    def yield_limit(self):
+        m, a = self.monitor, self.arrays
+        kappa_error = m.mu_s * np.abs(a["p"] - a["p_bar"])
+        sigma = a["sigma"]
+        sigma_norm = law.tensor_norm(sigma)
+        # the unit direction, 0 where sigma' = 0 (sigma / 1 there: the same values as a masked division, faster)
+        direction = sigma / np.where(sigma_norm > 0, sigma_norm, 1.0)[:, None]
+        return m._per_unit_mass(m.dg1.stress_matrix @ (kappa_error[:, None] * direction).ravel())
+
+    def friction_threshold(self):
+        m, size = self.monitor, len(self.arrays["u"])
+        if not m.parts:
+            return 0.0
+        return m._per_unit_mass(sum(part.threshold_residual_force(size) for part in m.parts))
+
+    # the paper's relative increments (dimensionless)
+    def strain_rate(self):
+        m, a = self.monitor, self.arrays
+        gap = law.tensor_norm(a["D"] - a["gamma"])
+        return np.sqrt(m.dg1.weights @ gap ** 2) / (m.dg1.l2_norm(a["D"]) + m.strain_rate_scale * m._omega)
+
+    def stress(self):
+        m, a = self.monitor, self.arrays
+        change = law.tensor_norm(a["gamma_change"])
+        return (np.sqrt(m.dg1.weights @ (m.augmentation.nodes * change) ** 2)
+                / (m.dg1.l2_norm(a["sigma"]) + m.stress_scale * m._omega))
+
+    def velocity(self):
+        m, a = self.monitor, self.arrays
+        u = a["u"]
+        return np.abs(u - a["u_prev"]).max(initial=0.0) / (np.abs(u).max(initial=0.0) + m.velocity_scale)
+
+    def slip(self):
+        m, f = self.monitor, self.arrays["friction"]
+        return (np.sqrt(f.change2) / (np.sqrt(f.norm2) + m.stress_scale * np.sqrt(f.length))
+                if f.length > 0 else 0.0)
+
+    def pressure(self):
+        m, a = self.monitor, self.arrays
+        w, p, p_bar = m.dg1.weights, a["p"], a["p_bar"]
+        return np.sqrt(w @ (p - p_bar) ** 2) / (np.sqrt(w @ p_bar ** 2) + m.stress_scale * m._omega)

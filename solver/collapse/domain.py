@@ -52,11 +52,11 @@ def boundary_tolerance(scenario):
     return 1e-7 * scenario.h0
 
 
-def size_field(scenario, points, pressure, speed):
-    """The size field of Section 3 over the bounding box of ``points``, from callables ``pressure`` and
-    ``speed`` on points (N, 2)."""
+def size_field(scenario, points, fields):
+    """The size field of Section 3 over the bounding box of ``points``, from a callable ``fields`` on
+    points (N, 2) that returns their pressure (Pa) and speed (m/s)."""
     s = scenario
-    return generation.SizeField.from_fields(pressure, speed, s.h_min, s.h_max, s.pressure_scale, s.size_speed,
+    return generation.SizeField.from_fields(fields, s.h_min, s.h_max, s.pressure_scale, s.size_speed,
                                             (points.min(axis=0), points.max(axis=0)), s.h_min / 2)
 
 
@@ -70,8 +70,7 @@ def initial_column_source(scenario, polygon=None, msh_path=None):
         points, kinds = np.asarray(polygon[0], dtype=float), np.asarray(polygon[1])
     top = points[:, 1].max()
     cos = math.cos(math.radians(s.theta))
-    size = size_field(s, points, pressure=lambda p: s.rho * s.g * cos * np.clip(top - p[:, 1], 0, None),
-                      speed=lambda p: np.zeros(len(p)))
+    size = size_field(s, points, lambda p: (s.rho * s.g * cos * np.clip(top - p[:, 1], 0, None), np.zeros(len(p))))
     return generation.polygon_source(points, kinds, size, msh_path=msh_path)
 
 
@@ -382,9 +381,7 @@ class MaterialDomain:
         loop = loop[~np.isin(loop, np.asarray(drop, dtype=loop.dtype))]
         points = (self.mesh.geometry.x[loop, :2] if moved is None else moved[loop]).copy()
         locator = transfer.PointLocator(self.mesh)
-        size = size_field(self.scenario, points,
-                          pressure=lambda pts: locator.evaluate(self.problem.p, pts)[:, 0],
-                          speed=lambda pts: np.linalg.norm(locator.evaluate(self.problem.u, pts), axis=1))
+        size = size_field(self.scenario, points, lambda pts: self._pressure_and_speed(locator, pts))
         # the area kept: the current domain's (a move keeps it: the P2 flux through the boundary sums to zero)
         area = geometry.polygon_area(self.mesh.geometry.x[loop, :2])
         landing = land_overhangs(points, self.segment_kinds(points, t), self.scenario.h_min, self.tolerance)
@@ -395,6 +392,12 @@ class MaterialDomain:
         given_back = area - geometry.polygon_area(points)
         return RemeshPolygon(keep_area(points, kinds, area), kinds, size, closed, landing.landed,
                              landing.filled_area, given_back)
+
+    def _pressure_and_speed(self, locator, points):
+        """The pressure (Pa) and the speed (m/s) at points (N, 2), in the closest cell outside the domain."""
+        cells = locator.cells(points)
+        return (locator.evaluate(self.problem.p, points, cells)[:, 0],
+                np.linalg.norm(locator.evaluate(self.problem.u, points, cells), axis=1))
 
     def land_in_place(self, t):
         """Land the overhangs of the current boundary on this mesh (:func:`~solver.mesh.landing.slide_contact_points`,

@@ -33,24 +33,36 @@ class SizeField:
     def __init__(self, x_grid, y_grid, values):
         self.x_grid, self.y_grid, self.values = x_grid, y_grid, values
         self.dx, self.dy = x_grid[1] - x_grid[0], y_grid[1] - y_grid[0]
+        # gmsh asks for the size at every point it inserts (tens of thousands per mesh): its callback
+        # works on Python floats and lists, the same arithmetic as :meth:`at` without numpy's per-call cost
+        self._origin = (float(x_grid[0]), float(y_grid[0]))
+        self._spacing = (float(self.dx), float(self.dy))
+        self._last = (len(x_grid) - 1, len(y_grid) - 1)
+        self._rows = np.asarray(values, dtype=float).tolist()
 
     @classmethod
-    def from_fields(cls, pressure, speed, h_min, h_max, p_ref, u_ref, bounds, spacing):
-        """``pressure`` and ``speed`` are callables on points (N, 2) -> (N,)."""
+    def from_fields(cls, fields, h_min, h_max, p_ref, u_ref, bounds, spacing):
+        """``fields`` is a callable on points (N, 2) -> ``(pressure, speed)``, two arrays (N,) in Pa and m/s."""
         (x0, y0), (x1, y1) = bounds
         x_grid = np.arange(x0 - spacing, x1 + 2 * spacing, spacing)
         y_grid = np.arange(y0 - spacing, y1 + 2 * spacing, spacing)
         X, Y = np.meshgrid(x_grid, y_grid, indexing="ij")
         pts = np.column_stack([X.ravel(), Y.ravel()])
-        deep = np.clip(pressure(pts) / p_ref, 0.0, 1.0)
-        still = 1.0 - np.clip(speed(pts) / u_ref, 0.0, 1.0)
+        pressure, speed = fields(pts)
+        deep = np.clip(pressure / p_ref, 0.0, 1.0)
+        still = 1.0 - np.clip(speed / u_ref, 0.0, 1.0)
         h = h_min + (h_max - h_min) * deep * still
         return cls(x_grid, y_grid, h.reshape(X.shape))
 
     def __call__(self, x, y):
-        i = min(max(int(round((x - self.x_grid[0]) / self.dx)), 0), len(self.x_grid) - 1)
-        j = min(max(int(round((y - self.y_grid[0]) / self.dy)), 0), len(self.y_grid) - 1)
-        return float(self.values[i, j])
+        """h (m) at the grid node nearest to ``(x, y)`` (the edge nodes outside the grid)."""
+        (x0, y0), (dx, dy), (last_i, last_j) = self._origin, self._spacing, self._last
+        i, j = round((x - x0) / dx), round((y - y0) / dy)
+        return self._rows[min(max(i, 0), last_i)][min(max(j, 0), last_j)]
+
+    def gmsh_size(self, dim, tag, x, y, z, lc):
+        """:meth:`__call__` with the arguments of gmsh's size callback."""
+        return self(x, y)
 
     def at(self, points):
         i = np.clip(np.rint((points[:, 0] - self.x_grid[0]) / self.dx).astype(int), 0, len(self.x_grid) - 1)
@@ -214,7 +226,7 @@ def polygon_source(points, kinds, size, algorithm=6, msh_path=None, label="gmsh"
         gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 0)
         gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 0)
         gmsh.option.setNumber("Mesh.Algorithm", algorithm)
-        gmsh.model.mesh.setSizeCallback(lambda dim, tag, x, y, z, lc: size(x, y))
+        gmsh.model.mesh.setSizeCallback(size.gmsh_size)
         with watchdog(GMSH_TIMEOUT, f"{label}: gmsh did not triangulate the boundary ({len(points)} vertices)"):
             gmsh.model.mesh.generate(2)
         if msh_path is not None:

@@ -10,6 +10,7 @@ polynomial, so fields the new mesh can represent are transferred exactly.
 """
 from __future__ import annotations
 
+import dolfinx.mesh
 import numpy as np
 from dolfinx import geometry
 
@@ -17,8 +18,8 @@ from dolfinx import geometry
 class PointLocator:
     """The cells of one (fixed) mesh that contain given points, with a closest-cell fallback.
 
-    Built once per mesh (a bounding-box tree of the cells and one of their
-    midpoints), then asked for any number of point sets.  Points are arrays
+    Built once per mesh (a bounding-box tree of the cells; those of the
+    closest-cell search at its first use), then asked for any number of point sets.  Points are arrays
     (N, 2) or (N, 3) of coordinates in m.  :meth:`containing_cells` finds the
     cell containing each point (DOLFINx's collision test, which accepts
     points on a cell's boundary up to round-off), or -1; :meth:`cells` puts
@@ -31,8 +32,7 @@ class PointLocator:
         self.mesh = mesh
         tdim = mesh.topology.dim
         self.tree = geometry.BoundingBoxTree(mesh, tdim)
-        ncells = mesh.topology.index_map(tdim).size_local
-        self.midpoint_tree = geometry.create_midpoint_tree(mesh, tdim, np.arange(ncells, dtype=np.int32))
+        self._boundary_trees = None    # (tree, midpoint tree) of the boundary cells, at the first miss
 
     def containing_cells(self, points):
         """One cell index per point (N, 2 or 3): the first cell containing it, -1 if none does."""
@@ -51,9 +51,27 @@ class PointLocator:
         cells = self.containing_cells(pts)
         if np.any(cells < 0):
             missing = np.flatnonzero(cells < 0)
-            cells[missing] = geometry.compute_closest_entity(self.tree, self.midpoint_tree, self.mesh,
-                                                             pts[missing])
+            tree, midpoint_tree = self._closest_cell_trees()
+            cells[missing] = geometry.compute_closest_entity(tree, midpoint_tree, self.mesh, pts[missing])
         return cells
+
+    def _closest_cell_trees(self):
+        """The trees of the closest-cell search: the cells with a vertex on the boundary only.
+
+        A point outside the domain is closest to a point of its boundary, and every cell at that distance
+        has a vertex on the boundary, so the search among these cells finds what a search among all finds,
+        at a fraction of the cost (the size field asks for thousands of points outside the domain).
+        """
+        if self._boundary_trees is None:
+            mesh, tdim = self.mesh, self.mesh.topology.dim
+            mesh.topology.create_connectivity(tdim - 1, tdim)
+            mesh.topology.create_connectivity(0, tdim)
+            facets = dolfinx.mesh.exterior_facet_indices(mesh.topology)
+            vertices = dolfinx.mesh.compute_incident_entities(mesh, facets, tdim - 1, 0)
+            cells = np.unique(dolfinx.mesh.compute_incident_entities(mesh, vertices, 0, tdim)).astype(np.int32)
+            self._boundary_trees = (geometry.BoundingBoxTree(mesh, tdim, cells),
+                                    geometry.create_midpoint_tree(mesh, tdim, cells))
+        return self._boundary_trees
 
     def evaluate(self, function, points, cells=None):
         """Values (N, value size) of a DOLFINx function at points."""

@@ -111,6 +111,31 @@ def test_rigid_block_slides_or_sticks(theta_deg, omega_n):
         assert np.abs(u).max() < 1e-7                       # m/s, vs 8e-3 when sliding
 
 
+def test_each_iteration_is_decided_by_its_first_residual_above_the_bound_and_the_last_has_them_all():
+    """The sliding block of test 4 (30 deg, a Coulomb bed), stopping on the residuals: in every iteration
+    the measures of DECISION_ORDER are computed up to the first above its bound (NaN after it), and the
+    converged iteration has every measure (the solve's final residuals), all below the bounds."""
+    from solver.alg.residuals import DECISION_ORDER, FORCE_RESIDUALS, INCREMENTS, OPTIMALITY_RESIDUALS
+    msh, tags = meshes.rectangle(0.5, 0.02, 25, 2)
+    problem = ViscoplasticProblem(
+        msh, tags, Rheology(law="constant", eta=1.0, mu_s=0.0, kappa0=1e5),
+        {meshes.BOTTOM: CoulombFriction(mu=0.48)}, density=RHO, gravity=gravity_vector(30.0, G), dt=0.01,
+        settings=AlgorithmSettings(r=100.0, tol=1e-6, stopping="residuals"))
+    result = problem.solve()
+    history = result.residuals
+    bound = {name: problem.acceleration_tolerance if name in FORCE_RESIDUALS else problem.velocity_tolerance
+             for name in OPTIMALITY_RESIDUALS}
+    assert result.converged and result.iterations >= 5
+    for i in range(result.iterations - 1):
+        values = [history[name][i] for name in DECISION_ORDER]
+        first_above = next(k for k, (name, v) in enumerate(zip(DECISION_ORDER, values)) if v > bound[name])
+        assert np.all(np.isfinite(values[:first_above + 1])) and np.all(np.isnan(values[first_above + 1:]))
+        assert all(np.isnan(history[name][i]) for name in INCREMENTS)
+    final = result.final_residuals
+    assert all(np.isfinite(final[name]) for name in OPTIMALITY_RESIDUALS + INCREMENTS)
+    assert all(final[name] <= bound[name] for name in OPTIMALITY_RESIDUALS)
+
+
 def test_resting_column_is_hydrostatic():
     """Test 5: mu(I) column between Coulomb walls on a Coulomb bed stays at rest."""
     H, L = 0.14, 0.2

@@ -167,10 +167,11 @@ def without_landing(monkeypatch):
 
 @pytest.mark.verification
 def test_a_boundary_fold_below_the_mesh_size_is_cut_and_the_run_goes_on(without_landing):
-    # mu(I) on an adhering bed, 6.6 mm, without the landing: the flow rolls over its stuck front tip; at
-    # t = 0.212 s a tongue about 3 mm long folds back onto itself and its root triangle inverts even in a
-    # move of dt/8 (with the landing the front does not fold: no fold cut in this run)
-    hard = Scenario(law="mu_i", bed="adherence", h_min=0.0066, h_max=0.02, dt=0.001, t_max=0.22,
+    # mu(I) on an adhering bed, 6.6 mm, without the landing: the flow rolls over its stuck front tip; in
+    # the step to t = 0.228 s a tongue folds back onto itself and its root triangle inverts even in a move
+    # of dt/8 (with the landing the front does not fold: no fold cut in this run).  The time is set at
+    # round-off: 0.212 s before the closest-cell search of the remeshing's size field was made exact.
+    hard = Scenario(law="mu_i", bed="adherence", h_min=0.0066, h_max=0.02, dt=0.001, t_max=0.23,
                     bed_length=2.0, snapshot_times=[], **PAPER_SCHEME)
     sim = CollapseSimulation(hard)
     result = sim.run()
@@ -180,7 +181,7 @@ def test_a_boundary_fold_below_the_mesh_size_is_cut_and_the_run_goes_on(without_
     # +0.0066 mm^2 with LDL^T and OpenBLAS): at most 10 mm^2 of the 0.028 m^2 column (0.036 %)
     assert abs(result.metrics["fold_cut_area"]) < 1e-5
     assert abs(result.metrics["max_mass_deviation"]) < 2e-3
-    assert result.time_series["time"][-1] == pytest.approx(0.22, abs=1e-12)
+    assert result.time_series["time"][-1] == pytest.approx(0.23, abs=1e-12)
     assert len(geometry.crossing_segments(sim.mesh.geometry.x[sim.domain.boundary_loop, :2])) == 0
 
 

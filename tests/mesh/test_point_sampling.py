@@ -84,3 +84,27 @@ def test_a_locator_of_another_mesh_and_a_short_line_are_refused(p2_quadratic):
         sample(p2_quadratic, [[0.1, 0.1]], locator=other)
     with pytest.raises(ParameterError, match="n = 1: must be an integer >= 2"):
         sample_line(p2_quadratic, (0.0, 0.0), (1.0, 0.0), 1)
+
+
+def test_the_closest_cell_of_a_point_outside_is_at_the_smallest_distance_of_any_cell():
+    # a mesh of 3 x 5 cell rows with its boundary vertices moved in and out, so that cells of very
+    # different sizes meet the boundary (the closest cell is then not the one of the nearest midpoint)
+    from dolfinx import geometry
+    mesh = meshes.rectangle(1.0, 1.0, 5, 3)[0]
+    x = mesh.geometry.x
+    rng = np.random.default_rng(7)
+    x[:, :2] += 0.06 * rng.uniform(-1.0, 1.0, (len(x), 2))
+    X, Y = np.meshgrid(np.linspace(-0.4, 1.4, 37), np.linspace(-0.4, 1.4, 37), indexing="ij")
+    points = np.column_stack([X.ravel(), Y.ravel(), np.zeros(X.size)])
+    locator = PointLocator(mesh)
+    outside = locator.containing_cells(points) < 0
+    cells = locator.cells(points)
+
+    def distance(cell, point):
+        return np.linalg.norm(geometry.compute_distance_gjk(x[mesh.geometry.dofmap.links(cell)], point))
+
+    all_cells = range(mesh.topology.index_map(2).size_local)
+    excess = [distance(cell, p) - min(distance(c, p) for c in all_cells)
+              for cell, p in zip(cells[outside], points[outside])]
+    assert outside.sum() > 600
+    assert max(excess) <= 1e-12
