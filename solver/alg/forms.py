@@ -189,6 +189,97 @@ class TransferMatrix:
             self._petsc = None
 
 
+class StressMatrix:
+    r"""The stress matrix ``S: tau -> -int T(tau):D(v) dx`` (W rows, DG1 tensor columns) built cell by cell in numpy.
+
+    ``T(tau) = [[tau_xx, tau_xy], [tau_xy, tau_yy]]`` for the DG1 3-vector ``tau``
+    and ``v`` the P2 velocity of the mixed space.  On an affine triangle the
+    integrand is a product of linear functions, so every entry is
+    ``-|det J| sum_m (J^{-1})_{mk} M_{abm}`` with the reference integrals
+    ``M_{abm} = int psi_a d_m phi_b`` of the DG1 basis ``psi_a`` and the
+    derivatives of the P2 basis ``phi_b`` (degree-2 Gauss rule, exact), ``k``
+    the derivative that component ``c`` of ``tau`` and ``d`` of ``v`` pair:
+    ``xx`` with ``d_x v_x``, ``yy`` with ``d_y v_y``, ``xy`` with ``d_y v_x`` and
+    ``d_x v_y`` (``T:D`` counts it twice).  A DG1 column belongs to one cell,
+    so every entry is one cell's term: the pattern is fixed by the topology and
+    an update of the geometry computes the values only, for ``S``, its
+    transpose and ``S (L (x) I_3)`` for a per-cell 3x3 map ``L`` of the DG1
+    nodes, each into a fixed CSR pattern.  A test compares them with DOLFINx's
+    assembly of the form to round-off; on the mesh of the eta = 1 collapse at
+    t = 0.1 s (2 950 cells) the DG1 geometry update takes 5.7-6.4 ms instead
+    of 14.7-16.3 ms with that assembly and scipy's product and transpose.
+
+    Args:
+        W: the mixed P2-P1 space; V, V2W: its collapsed velocity space and the W index of each V dof.
+        Q: the DG1 tensor space (3 components per node).
+        node_map: ``L`` (3x3, vertex values from the values at the points), or ``None``.
+    """
+
+    #: (component of tau, component of v, derivative) of the entries that are not zero
+    PAIRS = ((0, 0, 0), (1, 1, 1), (2, 0, 1), (2, 1, 0))
+
+    def __init__(self, W, V, V2W, Q, node_map=None):
+        import basix
+        mesh = W.mesh
+        points, weights = basix.make_quadrature(basix.CellType.triangle, 2)
+        p2 = basix.create_element(basix.ElementFamily.P, basix.CellType.triangle, 2, basix.LagrangeVariant.gll_warped)
+        p1 = basix.create_element(basix.ElementFamily.P, basix.CellType.triangle, 1, basix.LagrangeVariant.gll_warped)
+        derivatives = p2.tabulate(1, points)[1:3, :, :, 0]          # (m, q, b)
+        values = p1.tabulate(0, points)[0, :, :, 0]                  # (q, a)
+        self._reference = np.einsum("q,qa,mqb->abm", weights, values, derivatives)
+        self._node_map = None if node_map is None else np.asarray(node_map, dtype=float)
+        self._geometry = mesh.geometry.dofmap.array.reshape(-1, 3)
+        self._x = mesh.geometry.x
+        v_cells = V.dofmap.list.array.reshape(-1, 6)
+        q_cells = Q.dofmap.list.array.reshape(-1, 3)
+        V2W = np.asarray(V2W)
+        # rows and columns of the entries in the order (cell, pair, a, b)
+        c, d, _ = np.array(self.PAIRS).T
+        rows = V2W[2 * v_cells[:, None, None, :] + d[None, :, None, None]]
+        cols = 3 * q_cells[:, None, :, None] + c[None, :, None, None]
+        rows, cols = np.broadcast_arrays(rows, cols)
+        shape = (W.dofmap.index_map.size_local * W.dofmap.index_map_bs, 3 * Q.dofmap.index_map.size_local)
+        self._S = self._pattern(rows.ravel(), cols.ravel(), shape)
+        self._ST = self._pattern(cols.ravel(), rows.ravel(), shape[::-1])
+
+    @staticmethod
+    def _pattern(rows, cols, shape):
+        """A CSR matrix of the entries (each position once) and the entry order of its data."""
+        order = np.arange(1, len(rows) + 1, dtype=float)
+        matrix = sparse.csr_matrix((order, (rows, cols)), shape=shape)
+        matrix.has_sorted_indices = True
+        return matrix, matrix.data.astype(np.int64) - 1
+
+    def _entries(self):
+        """The entries (cell, pair, a, b) on the current geometry."""
+        x = self._x[self._geometry, :2]                              # (cells, 3 vertices, 2)
+        J = np.stack([x[:, 1] - x[:, 0], x[:, 2] - x[:, 0]], axis=2)  # columns: the edges from vertex 0
+        det = J[:, 0, 0] * J[:, 1, 1] - J[:, 0, 1] * J[:, 1, 0]
+        inverse = np.empty_like(J)
+        inverse[:, 0, 0], inverse[:, 1, 1] = J[:, 1, 1] / det, J[:, 0, 0] / det
+        inverse[:, 0, 1], inverse[:, 1, 0] = -J[:, 0, 1] / det, -J[:, 1, 0] / det
+        # grad phi_b . e_k = sum_m (J^{-1})_{mk} d_m phi_b, for the derivative k of each pair
+        k = np.array([pair[2] for pair in self.PAIRS])
+        rows = inverse[:, :, k].transpose(0, 2, 1).reshape(-1, 2)   # (cells * pairs, m)
+        E = (rows @ self._reference.reshape(-1, 2).T).reshape(len(J), len(k), 3, 6)
+        return E * -np.abs(det)[:, None, None, None]                 # (cells, pair, a, b)
+
+    def matrices(self):
+        """``(S, S^T, S (L (x) I_3))`` on the current geometry (the last is ``S`` without a node map)."""
+        E = self._entries()
+        S, order = self._S
+        ST, order_T = self._ST
+        data = E.ravel()
+        S, ST = S.copy(), ST.copy()
+        S.data, ST.data = data[order], data[order_T]
+        if self._node_map is None:
+            return S, ST, S
+        mapped = S.copy()
+        # (S L)[row, node j] = sum_i S[row, node i] L[i, j] over the cell's three nodes
+        mapped.data = np.matmul(self._node_map.T, E).ravel()[order]
+        return S, ST, mapped
+
+
 #: Values of a linear function at the points ``(2/3, 1/6, 1/6)`` (and permutations) from its vertex values.
 _VERTEX_TO_GAUSS = 0.5 * np.eye(3) + np.ones((3, 3)) / 6.0
 #: Its inverse: vertex values from the values at the three points.
@@ -248,17 +339,16 @@ class DG1Projection:
         Q: the DG1 tensor space ``(xx, yy, xy)``.
         Qs: the DG1 scalar space (same dof numbering as ``Q``, one dof per node).
         points: :data:`MULTIPLIER_POINTS`.
+        velocity: ``(V, V2W)``, the collapsed P2 velocity space and the W index of each of its dofs.
 
     Arrays "at the points" have one row per DG1 dof (the point of that dof's
     vertex's corner of the cell).  Call :meth:`update_geometry` before use
     and after every mesh motion.
     """
 
-    def __init__(self, W, P, Q, Qs, points="gauss"):
+    def __init__(self, W, P, Q, Qs, points, velocity):
         self._mesh = W.mesh
-        v, _ = ufl.TestFunctions(W)
-        self._stress = TransferMatrix(
-            -ufl.inner(tensor_from_components(ufl.TrialFunction(Q)), strain_rate(v)) * ufl.dx)
+        self._stress = StressMatrix(W, *velocity, Q, _GAUSS_TO_VERTEX if points == "gauss" else None)
         self._mass_form = fem.form(ufl.TestFunction(Qs) * ufl.dx)
         self.points = points
         cells = Qs.dofmap.list.array.reshape(-1, 3)
@@ -290,10 +380,8 @@ class DG1Projection:
         """Re-assemble what depends on the node positions: ``weights``, ``S``, ``S^T``, areas and heights."""
         #: A_c/3 per point: the weights of the rule (and of the lumped vertex quadrature) for nodal L2 norms
         self.weights = fem.assemble_vector(self._mass_form).array.copy()
-        S = self._stress.assemble()
         #: the stress matrix on arrays at the points: tau -> -int T(tau):D(v) dx, W rows
-        self.stress_matrix = (S @ self._to_vertices_tensor).tocsr() if self.points == "gauss" else S
-        self._stress_matrix_T = S.T.tocsr()
+        _, self._stress_matrix_T, self.stress_matrix = self._stress.matrices()
         area = np.abs(geometry.signed_areas(self._mesh))
         self._inverse_area = np.repeat(1.0 / area[self.cell_of_node], 3)
         #: the smallest altitude of each cell, and of each point's cell (m)
@@ -328,7 +416,7 @@ class DG1Projection:
         return float(np.sqrt(self.weights @ law.tensor_norm_squared(A)))
 
     def destroy(self):
-        self._stress.destroy()
+        """Nothing to free: the matrices are scipy's (kept for the owners that destroy every part)."""
 
 
 def _cellwise(cells, local, n):

@@ -158,7 +158,7 @@ class ViscoplasticProblem:
         g = float(np.linalg.norm(gravity))
         s = self.settings
         self.r = s.r if s.r is not None else rheology.reference_viscosity
-        self.dg1 = DG1Projection(self.W, self.P, self.Q, self.Qs, s.multiplier_points)
+        self.dg1 = DG1Projection(self.W, self.P, self.Q, self.Qs, s.multiplier_points, (self.V, self._V2W))
         self.augmentation = Augmentation(mesh, self.dg1.cells, self.dg1.cell_of_node, uniform=self.r, local=s.augmentation == "local",
                                          density=self.density)
         #: eta at the DG1 nodes after the last solve (Pa s): sets the local augmentation of the next step

@@ -47,3 +47,37 @@ def test_the_points_of_the_local_step_hold_a_linear_field_exactly():
     # the rule (weights 1/3 of the area) integrates every quadratic exactly on the unit triangle
     for f, exact in ((lambda x, y: x * x, 1 / 12), (lambda x, y: x * y, 1 / 24), (lambda x, y: 1.0 + y, 2 / 3)):
         assert np.mean([f(*q) for q in points]) * 0.5 == pytest.approx(exact, rel=1e-14)
+
+
+@pytest.mark.unit
+@pytest.mark.parametrize("node_map", [None, "gauss"])
+def test_the_stress_matrix_built_cell_by_cell_equals_dolfinx_assembly_of_its_form(node_map):
+    """S = -int T(tau):D(v) dx from the reference integrals and each cell's Jacobian, its transpose and
+    S (L (x) I_3), against DOLFINx's assembly of the form on a mesh of distorted triangles of both
+    orientations: equal to round-off."""
+    import ufl
+    from scipy import sparse
+    from solver.alg.forms import _GAUSS_TO_VERTEX, StressMatrix, TransferMatrix, strain_rate, tensor_from_components
+    from solver.mesh import simple as meshes
+    mesh = meshes.rectangle(1.0, 0.5, 5, 3)[0]
+    mesh.geometry.x[:, :2] += 0.03 * np.random.default_rng(3).uniform(-1.0, 1.0, (len(mesh.geometry.x), 2))
+    cell = mesh.ufl_cell()
+    W = fem.FunctionSpace(mesh, ufl.MixedElement([ufl.VectorElement("Lagrange", cell, 2),
+                                                  ufl.FiniteElement("Lagrange", cell, 1)]))
+    V, V2W = W.sub(0).collapse()
+    Q = fem.VectorFunctionSpace(mesh, ("DG", 1), dim=3)
+    L = None if node_map is None else _GAUSS_TO_VERTEX
+    S, ST, mapped = StressMatrix(W, V, V2W, Q, L).matrices()
+    v = ufl.TestFunctions(W)[0]
+    reference = TransferMatrix(-ufl.inner(tensor_from_components(ufl.TrialFunction(Q)), strain_rate(v)) * ufl.dx)
+    R = reference.assemble()
+    scale = abs(R).max()
+    assert abs(S - R).max() <= 1e-14 * scale and abs(ST - R.T).max() <= 1e-14 * scale
+    if L is not None:
+        cells = Q.dofmap.list.array.reshape(-1, 3)
+        n = len(cells) * 3
+        rows = np.repeat(cells[:, :, None], 3, axis=2).ravel()
+        cols = np.repeat(cells[:, None, :], 3, axis=1).ravel()
+        local = sparse.csr_matrix((np.broadcast_to(L, (len(cells), 3, 3)).ravel(), (rows, cols)), shape=(n, n))
+        R = R @ sparse.kron(local, sparse.identity(3))
+    assert abs(mapped - R).max() <= 1e-14 * scale

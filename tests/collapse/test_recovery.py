@@ -4,10 +4,8 @@ import pytest
 
 from coarse_collapse import COARSE, assert_same_run
 from solver.collapse import recovery
-from solver.collapse import domain as material_domain
 from solver.collapse.domain import MaterialDomain
 from solver.mesh import geometry
-from solver.mesh.landing import Landing
 from solver.mesh.tags import FREE_SURFACE
 from solver.collapse.simulation import CollapseSimulation, SimulationError
 from solver.alg.operator import Step1Operator
@@ -155,33 +153,50 @@ def test_a_move_that_inverts_at_every_split_stops_naming_step_time_and_remedies(
         sim.run()
 
 
-@pytest.fixture
-def without_landing(monkeypatch):
-    """Overhangs do not land (solver.mesh.landing): the folds of a front rolling over its stuck tip, which the
-    landing prevents, happen as they did before it, so that the fold cut is tested on real folds."""
-    monkeypatch.setattr(material_domain, "land_overhangs",
-                        lambda points, kinds, mesh_size, tolerance: Landing(points, kinds, 0, 0.0))
-    monkeypatch.setattr(material_domain, "slide_contact_points",
-                        lambda points, kinds, mesh_size, tolerance: Landing(points, kinds, 0, 0.0))
-
-
 @pytest.mark.verification
-def test_a_boundary_fold_below_the_mesh_size_is_cut_and_the_run_goes_on(without_landing):
-    # mu(I) on an adhering bed, 6.6 mm, without the landing: the flow rolls over its stuck front tip; in
-    # the step to t = 0.228 s a tongue folds back onto itself and its root triangle inverts even in a move
-    # of dt/8 (with the landing the front does not fold: no fold cut in this run).  The time is set at
-    # round-off: 0.212 s before the closest-cell search of the remeshing's size field was made exact.
-    hard = Scenario(law="mu_i", bed="adherence", h_min=0.0066, h_max=0.02, dt=0.001, t_max=0.23,
-                    bed_length=2.0, snapshot_times=[], **PAPER_SCHEME)
-    sim = CollapseSimulation(hard)
+def test_a_boundary_fold_below_the_mesh_size_is_cut_and_the_run_goes_on(monkeypatch):
+    """A triangle whose three vertices are on the boundary and that inverts at every split of the move is
+    a fold: its free-surface corner is left out (the cut that changes the area least), the domain is
+    remeshed and the run goes on.
+
+    The event is forced (in the first step from step 10 of the coarse mu(I) collapse, run to 0.2 s, with
+    a triangle of three boundary vertices, one of them between two free-surface segments and at most one
+    on the bed or the wall: that triangle reported inverted until a fold is cut): the real ones depended on round-off.  Without the landing,
+    mu(I) on an adhering bed on 6.6 mm folded a tongue at its stuck front in the step to t = 0.213 s, or
+    0.228 s, and with a change of round-off only it crashed at 0.197 s instead (the boundary polygon not
+    simple); with the landing the front does not fold."""
+    longer = dict(COARSE, t_max=0.2)
+    sim = CollapseSimulation(Scenario(**longer))
+    real = MaterialDomain.trial_move
+    forced = []
+
+    def trial(domain, dt, t):
+        move = real(domain, dt, t)
+        if sim.k < 10 or sim.run_events()["fold_cuts"] > 0:
+            return move
+        loop = domain.boundary_loop
+        free = domain.segment_kinds(domain.mesh.geometry.x[loop, :2], t) == FREE_SURFACE
+        droppable = set(loop[free & np.roll(free, 1)].tolist())
+        nodes = geometry.cell_nodes(domain.mesh)
+        x = domain.mesh.geometry.x
+        on_contact = (x[:, 1] <= domain.tolerance) | (x[:, 0] <= domain.tolerance)
+        # three boundary vertices, one of them droppable, and not a touchdown (two on the bed or the wall)
+        corner = [c for c in np.flatnonzero(np.isin(nodes, loop).all(axis=1))
+                  if droppable & set(nodes[c].tolist()) and on_contact[nodes[c]].sum() < 2]
+        if not corner:
+            return move
+        quality = move.quality.copy()
+        quality[corner[0]] = -1.0
+        forced.append(sim.k)
+        return move._replace(quality=quality)
+    monkeypatch.setattr(MaterialDomain, "trial_move", trial)
     result = sim.run()
-    assert result.metrics["fold_cuts"] == 1 and result.metrics["split_moves"] >= 3
-    # the cut leaves out the free-surface vertices whose removal changes the area least; which ones is
-    # decided at round-off (measured: -3.2 mm^2 with LU and the reference BLAS, the tongue cut off;
-    # +0.0066 mm^2 with LDL^T and OpenBLAS): at most 10 mm^2 of the 0.028 m^2 column (0.036 %)
-    assert abs(result.metrics["fold_cut_area"]) < 1e-5
+    assert result.metrics["fold_cuts"] == 1 and result.metrics["split_moves"] == recovery.MAX_MOVE_SPLITS
+    assert len(set(forced)) == 1      # one step (measured: step 49, the first with such a triangle)
+    # the cut changes the area by the triangle of the corner it leaves out
+    assert 0 < abs(result.metrics["fold_cut_area"]) < 1e-4
     assert abs(result.metrics["max_mass_deviation"]) < 2e-3
-    assert result.time_series["time"][-1] == pytest.approx(0.23, abs=1e-12)
+    assert result.time_series["time"][-1] == pytest.approx(longer["t_max"], abs=1e-12)
     assert len(geometry.crossing_segments(sim.mesh.geometry.x[sim.domain.boundary_loop, :2])) == 0
 
 
