@@ -12,6 +12,7 @@ exactly with fixed sparse matrices instead of an interpolation per iteration.
 """
 from __future__ import annotations
 
+import basix
 import numpy as np
 import ufl
 from dolfinx import fem
@@ -204,7 +205,7 @@ class StressMatrix:
     so every entry is one cell's term: the pattern is fixed by the topology and
     an update of the geometry computes the values only, for ``S``, its
     transpose and ``S (L (x) I_3)`` for a per-cell 3x3 map ``L`` of the DG1
-    nodes, each into a fixed CSR pattern.  A test compares them with DOLFINx's
+    nodes, each into a fixed CSR pattern (``S`` and its map share one).  A test compares them with DOLFINx's
     assembly of the form to round-off; on the mesh of the eta = 1 collapse at
     t = 0.1 s (2 950 cells) the DG1 geometry update takes 5.7-6.4 ms instead
     of 14.7-16.3 ms with that assembly and scipy's product and transpose.
@@ -219,7 +220,6 @@ class StressMatrix:
     PAIRS = ((0, 0, 0), (1, 1, 1), (2, 0, 1), (2, 1, 0))
 
     def __init__(self, W, V, V2W, Q, node_map=None):
-        import basix
         mesh = W.mesh
         points, weights = basix.make_quadrature(basix.CellType.triangle, 2)
         p2 = basix.create_element(basix.ElementFamily.P, basix.CellType.triangle, 2, basix.LagrangeVariant.gll_warped)
@@ -265,19 +265,15 @@ class StressMatrix:
         return E * -np.abs(det)[:, None, None, None]                 # (cells, pair, a, b)
 
     def matrices(self):
-        """``(S, S^T, S (L (x) I_3))`` on the current geometry (the last is ``S`` without a node map)."""
+        """``(S^T, S (L (x) I_3))`` on the current geometry (``S`` itself in place of the second without a node
+        map); the index arrays of the fixed patterns are shared, only the values are new."""
         E = self._entries()
-        S, order = self._S
         ST, order_T = self._ST
-        data = E.ravel()
-        S, ST = S.copy(), ST.copy()
-        S.data, ST.data = data[order], data[order_T]
-        if self._node_map is None:
-            return S, ST, S
-        mapped = S.copy()
+        S, order = self._S
+        transpose = sparse.csr_matrix((E.ravel()[order_T], ST.indices, ST.indptr), shape=ST.shape)
         # (S L)[row, node j] = sum_i S[row, node i] L[i, j] over the cell's three nodes
-        mapped.data = np.matmul(self._node_map.T, E).ravel()[order]
-        return S, ST, mapped
+        mapped = E if self._node_map is None else np.matmul(self._node_map.T, E)
+        return transpose, sparse.csr_matrix((mapped.ravel()[order], S.indices, S.indptr), shape=S.shape)
 
 
 #: Values of a linear function at the points ``(2/3, 1/6, 1/6)`` (and permutations) from its vertex values.
@@ -381,7 +377,7 @@ class DG1Projection:
         #: A_c/3 per point: the weights of the rule (and of the lumped vertex quadrature) for nodal L2 norms
         self.weights = fem.assemble_vector(self._mass_form).array.copy()
         #: the stress matrix on arrays at the points: tau -> -int T(tau):D(v) dx, W rows
-        _, self._stress_matrix_T, self.stress_matrix = self._stress.matrices()
+        self._stress_matrix_T, self.stress_matrix = self._stress.matrices()
         area = np.abs(geometry.signed_areas(self._mesh))
         self._inverse_area = np.repeat(1.0 / area[self.cell_of_node], 3)
         #: the smallest altitude of each cell, and of each point's cell (m)

@@ -51,6 +51,8 @@ changes of the previous implementation, for comparison.
 """
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from solver.physics import constitutive as law
@@ -117,7 +119,7 @@ class ConvergenceMonitor:
         return converged
 
     def _bound(self, name):
-        """The bound of a deciding measure (:meth:`converged`)."""
+        """The bound of a deciding measure: ``tol`` times the acceleration or velocity scale, or ``tol``."""
         if name in FORCE_RESIDUALS:
             return self.acceleration_tolerance
         if name in GAP_RESIDUALS:
@@ -147,10 +149,14 @@ class _Measures:
             self._values[name] = float(getattr(self, name)())
         return self._values[name]
 
+    @functools.cached_property
+    def _gap(self):
+        """||D(u) - gamma|| at the DG1 nodes (1/s), shared by the strain-rate gap and increment."""
+        return law.tensor_norm(self.arrays["D"] - self.arrays["gamma"])
+
     # the optimality residuals (m/s^2; the gaps in m/s)
     def strain_rate_gap(self):
-        a = self.arrays
-        return (self.monitor.dg1.node_heights * law.tensor_norm(a["D"] - a["gamma"])).max(initial=0.0)
+        return (self.monitor.dg1.node_heights * self._gap).max(initial=0.0)
 
     def slip_gap(self):
         return self.arrays["friction"].slip_gap
@@ -180,8 +186,7 @@ class _Measures:
     # the paper's relative increments (dimensionless)
     def strain_rate(self):
         m, a = self.monitor, self.arrays
-        gap = law.tensor_norm(a["D"] - a["gamma"])
-        return np.sqrt(m.dg1.weights @ gap ** 2) / (m.dg1.l2_norm(a["D"]) + m.strain_rate_scale * m._omega)
+        return np.sqrt(m.dg1.weights @ self._gap ** 2) / (m.dg1.l2_norm(a["D"]) + m.strain_rate_scale * m._omega)
 
     def stress(self):
         m, a = self.monitor, self.arrays

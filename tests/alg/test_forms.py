@@ -52,8 +52,8 @@ def test_the_points_of_the_local_step_hold_a_linear_field_exactly():
 @pytest.mark.unit
 @pytest.mark.parametrize("node_map", [None, "gauss"])
 def test_the_stress_matrix_built_cell_by_cell_equals_dolfinx_assembly_of_its_form(node_map):
-    """S = -int T(tau):D(v) dx from the reference integrals and each cell's Jacobian, its transpose and
-    S (L (x) I_3), against DOLFINx's assembly of the form on a mesh of distorted triangles of both
+    """S = -int T(tau):D(v) dx from the reference integrals and each cell's Jacobian: its transpose and
+    S (L (x) I_3) (S itself without L), against DOLFINx's assembly of the form on a mesh of distorted triangles of both
     orientations: equal to round-off."""
     import ufl
     from scipy import sparse
@@ -67,12 +67,12 @@ def test_the_stress_matrix_built_cell_by_cell_equals_dolfinx_assembly_of_its_for
     V, V2W = W.sub(0).collapse()
     Q = fem.VectorFunctionSpace(mesh, ("DG", 1), dim=3)
     L = None if node_map is None else _GAUSS_TO_VERTEX
-    S, ST, mapped = StressMatrix(W, V, V2W, Q, L).matrices()
+    ST, mapped = StressMatrix(W, V, V2W, Q, L).matrices()
     v = ufl.TestFunctions(W)[0]
     reference = TransferMatrix(-ufl.inner(tensor_from_components(ufl.TrialFunction(Q)), strain_rate(v)) * ufl.dx)
     R = reference.assemble()
     scale = abs(R).max()
-    assert abs(S - R).max() <= 1e-14 * scale and abs(ST - R.T).max() <= 1e-14 * scale
+    assert abs(ST - R.T).max() <= 1e-14 * scale
     if L is not None:
         cells = Q.dofmap.list.array.reshape(-1, 3)
         n = len(cells) * 3
