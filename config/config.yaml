@@ -116,7 +116,8 @@ speed_vs_error:
   cases:
     eta1_theta0: {law: constant, eta: 1.0}
     mu_i_theta0: {law: mu_i}
-  base: {h_min: 0.0066, h_max: 0.02, dt: 0.001, min_iterations: 60, t_max: 1.5, bed_length: 2.0}
+  # the fixed time step of the paper, so that the time_step sweep sets the step (dt_control courant is a sweep)
+  base: {h_min: 0.0066, h_max: 0.02, dt: 0.001, dt_control: fixed, min_iterations: 60, t_max: 1.5, bed_length: 2.0}
   reference: mesh
   sweeps:
     mesh:
@@ -160,7 +161,7 @@ speed_vs_error:
       - {h_min: 0.0033, h_max: 0.01, min_iterations: 20, warm_start: extrapolated, dt_control: courant}
 
 # Numerical stability on hard cases (study/hard_cases.py; `snakemake -j2 hard_cases`): every case
-# on the base mesh (1.32-4 cm) and on the refined one (6.6 mm-2 cm), 1 ms steps, the default numerics;
+# on the base mesh (1.32-4 cm) and on the refined one (6.6 mm-2 cm), the default numerics (steps of 1-4 ms);
 # a case that sets its own mesh runs once. Checks: ended at rest or t_max, no NaN/inf, mass within
 # 0.8 %, kinetic energy below the potential energy released; the change under refinement is reported.
 hard_cases:

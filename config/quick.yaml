@@ -40,7 +40,7 @@ benchmark:
 speed_vs_error:
   cases:
     eta1_theta0: {law: constant, eta: 1.0}
-  base: {h_min: 0.02, h_max: 0.04, dt: 0.002, min_iterations: 20, t_max: 0.1}
+  base: {h_min: 0.02, h_max: 0.04, dt: 0.002, dt_control: fixed, min_iterations: 20, t_max: 0.1}
   reference: mesh
   sweeps:
     mesh:

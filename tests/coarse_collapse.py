@@ -8,8 +8,9 @@ import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SIMULATE = os.path.join(ROOT, "workflow", "scripts", "simulate_collapse.py")
-#: a coarse mu(I) collapse: 60 steps of 2 ms, three remeshes, about 2 s
-COARSE = dict(law="mu_i", h_min=0.02, h_max=0.04, dt=0.002, min_iterations=20, t_max=0.12, snapshot_times=[0.05])
+#: a coarse mu(I) collapse: 60 fixed steps of 2 ms (the mechanics tests count steps), three remeshes, about 2 s
+COARSE = dict(law="mu_i", h_min=0.02, h_max=0.04, dt=0.002, dt_control="fixed", min_iterations=20, t_max=0.12,
+              snapshot_times=[0.05])
 #: quantities that differ between identical runs (wall-clock time and the restart count)
 NOT_COMPARED = {"wall_time", "factorisation_time", "back_substitution_time", "cost_floor_ratio", "restarts"}
 

@@ -124,17 +124,21 @@ def run_metrics(scenario, state, current_costs, wall_time, events):
 def front_stop_time(times, front, threshold, window=FRONT_SPEED_WINDOW):
     """t_f (s): from this time on, the front's mean speed over every ``window`` (s) stays below ``threshold`` (m/s).
 
-    The speed of window ``[t_i, t_i + window]`` is a forward difference; t_f
-    is the start of the first window after the last one faster than the
+    The speed of window ``[t_i, t_i + window]`` is a forward difference to
+    the first sample at or after its end (steps may vary in length); a
+    window that would end after the last sample is not measured.  t_f is
+    the start of the first window after the last one faster than the
     threshold.
     """
-    times, front = np.asarray(times), np.asarray(front)
+    times, front = np.asarray(times, float), np.asarray(front, float)
     if len(times) < 2:
         return float(times[-1]) if len(times) else 0.0
-    lag = max(1, int(round(window / max(np.diff(times).mean(), 1e-12))))
-    lag = min(lag, len(times) - 1)
-    speed = (front[lag:] - front[:-lag]) / (times[lag:] - times[:-lag])
-    moving = np.flatnonzero(speed > threshold)
+    # 1e-6 of the window: a sample that ends a window up to round-off of the times ends it
+    reach = times + window * (1.0 - 1e-6)
+    ends = np.minimum(np.searchsorted(times, reach), len(times) - 1)
+    measured = times[ends] >= reach
+    span = np.where(measured, times[ends] - times, 1.0)
+    moving = np.flatnonzero(measured & ((front[ends] - front) / span > threshold))
     return float(times[moving[-1] + 1]) if len(moving) else float(times[0])
 
 

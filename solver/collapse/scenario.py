@@ -93,11 +93,15 @@ class Scenario(RheologyParameters):
     on the steady layer; in the collapse it keeps the mu(I) front from stopping
     at 20 iterations per step).
 
-    Time-step control (``dt_control``; default ``"fixed"``, the paper's):
-    ``"courant"`` takes steps of ``2^j dt`` up to ``dt_max`` such that
-    ``2^j dt U <= courant h_min``, with ``U`` the largest speed of the last
-    step (at least the gate speed while the gate is down); a step at most
-    doubles the previous one and ends on the grid of ``dt``.
+    Time-step control (``dt_control``; default ``"courant"``; the paper's
+    is ``"fixed"``): ``"courant"`` takes steps of ``2^j dt`` up to ``dt_max``
+    such that ``2^j dt U <= courant h_min``, with ``U`` the largest speed of
+    the last step (at least the gate speed while the gate is down); a step
+    at most doubles the previous one, ends on the grid of ``dt`` and ends
+    at each snapshot time.  At paper resolution (h_min 3.3 mm) and
+    ``courant = 0.5`` it takes 2 ms steps while the mass flows and 4 ms
+    while it stops: 48 % fewer steps than ``"fixed"`` at 1 ms for a runout
+    within 0.25 % of it (README, The cost of a step).
     """
 
     name: str = "collapse"
@@ -126,8 +130,8 @@ class Scenario(RheologyParameters):
     size_speed: float = 0.2         # u_ref of the size field, m/s
     # time (s)
     dt: float = 1e-3                # the time step ("fixed"), or the smallest one ("courant")
-    dt_control: str = "fixed"       # "fixed", or "courant": dt = 2^j dt <= dt_max with 2^j dt U <= courant h_min
-    courant: float = 0.25           # Courant number of the "courant" control (U: max |u|, or the gate speed)
+    dt_control: str = "courant"     # "courant": dt = 2^j dt <= dt_max with 2^j dt U <= courant h_min; or "fixed"
+    courant: float = 0.5            # Courant number of the "courant" control (U: max |u|, or the gate speed)
     dt_max: float = 0.004           # largest step of the "courant" control
     t_max: float = 2.0
     snapshot_times: tuple = (0.06, 0.18, 0.3, 0.5, 0.76)

@@ -225,12 +225,14 @@ class CollapseSimulation:
             self.problem.settings, normal_stress_relaxation=self.recovery.normal_stress_relaxation)
 
     def _next_step_multiple(self, n):
-        """m of the next step m dt (:func:`next_step_multiple`), U the last max |u| or the gate's speed."""
+        """m of the next step m dt (:func:`next_step_multiple`), U the last max |u| or the gate's speed; the
+        step ends by the next snapshot time (on the grid of dt: at it)."""
         s = self.scenario
         speed = self.series["max_speed"][-1] if self.series["max_speed"] else 0.0
         if self.gate.active(self.t + s.dt):
             speed = max(speed, s.gate_speed)
-        return next_step_multiple(s, n, speed, self.state.step_multiple)
+        pending = self.state.pending_snapshots
+        return next_step_multiple(s, n, speed, self.state.step_multiple, until=pending[0] if pending else None)
 
     def _advance(self, t_end, dt, cuts_left, step_end):
         """Advance from ``t_end - dt`` to ``t_end``; on a failed solve, retry on a fresh mesh with the normal
@@ -402,14 +404,16 @@ class CollapseSimulation:
         return run
 
 
-def next_step_multiple(scenario, n, speed, last_multiple):
+def next_step_multiple(scenario, n, speed, last_multiple, until=None):
     """m of the step m dt from time n dt: 1 for a fixed dt; else the largest power of two with m dt <= dt_max,
-    m dt ``speed`` <= courant h_min, m at most twice ``last_multiple`` and the step ending by t_max."""
+    m dt ``speed`` <= courant h_min, m at most twice ``last_multiple`` and the step ending by t_max and by
+    ``until`` (s; both rounded to the grid of dt)."""
     s = scenario
     if s.dt_control == "fixed":
         return 1
     limit = min(s.dt_max, s.courant * s.h_min / speed if speed > 0 else s.dt_max, 2 * last_multiple * s.dt)
-    remaining = max(1, int(round(s.t_max / s.dt)) - n)
+    end = s.t_max if until is None else min(until, s.t_max)
+    remaining = max(1, int(round(end / s.dt)) - n)
     m = 1
     while 2 * m * s.dt <= limit * (1 + 1e-12) and 2 * m <= remaining:
         m *= 2

@@ -209,7 +209,7 @@ def test_a_free_surface_sliding_over_itself_is_cut_although_no_triangle_inverts(
     upper free surface two apart are reported crossing until a fold is cut): the real ones depended on
     round-off (a folded film 2-3 mm thick near the stuck front on 1.32 cm, at 0.370 s with the local step at
     the vertices, once at 0.225 s at the Gauss points) and the landing of the front no longer makes them."""
-    hard = Scenario(law="mu_i", bed="adherence", h_min=0.0132, h_max=0.04, dt=0.001, t_max=0.12,
+    hard = Scenario(law="mu_i", bed="adherence", h_min=0.0132, h_max=0.04, dt=0.001, dt_control="fixed", t_max=0.12,
                     bed_length=2.0, snapshot_times=[])
     sim = CollapseSimulation(hard)
     calls = []

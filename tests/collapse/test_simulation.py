@@ -98,8 +98,9 @@ def test_collapse_runs_to_rest_with_small_mass_drift(deposit):
 
 
 def test_resting_deposit_stays_at_rest(deposit):
-    """Once at rest, the deposit stays: 20 more steps move the front by less than 0.1 mm, each solved in
-    at most 20 iterations (the residual rule; measured 8 per step).
+    """Once at rest, the deposit stays: over 20 more steps the front moves slower than 2.5 mm/s (0.1 mm
+    in 20 steps of 2 ms; the Courant control takes 4 ms steps here), each step solved in at most 20
+    iterations (the residual rule; measured 8 per step).
 
     What remains is a creep of a few mm/s near the free surface, where
     p -> 0 and the P2/P1/DG1 discretisation holds a cohesionless slope only
@@ -107,14 +108,14 @@ def test_resting_deposit_stays_at_rest(deposit):
     for h = 2 / 1 / 0.5 cm, vanishing under refinement.
     """
     sim, _ = deposit
-    front = sim.series["front_position"][-1]
+    front, start = sim.series["front_position"][-1], sim.t
     peak_energy = max(sim.series["kinetic_energy"])
     for _ in range(20):
         values = sim.step()
         assert values["max_speed"] < 2 * sim.scenario.rest_speed
         assert values["kinetic_energy"] < 1e-4 * peak_energy
         assert values["iterations"] <= 20
-    assert abs(sim.series["front_position"][-1] - front) < 1e-4     # m
+    assert abs(sim.series["front_position"][-1] - front) / (sim.t - start) < 2.5e-3     # m/s
     assert abs(sim.series["area"][-1] / sim.series["area"][-21] - 1) < 1e-5
 
 
@@ -227,7 +228,8 @@ def test_courant_control_takes_doubling_steps_on_the_grid_of_dt():
     assert np.all(ts["dt"][1:][bigger] * speed[bigger] <= s.courant * s.h_min * (1 + 1e-9))
     assert ts["dt"][0] == pytest.approx(2e-3)        # the gate speed limits the first step: 0.25 x 2 cm / 2.3 m/s
     assert result.metrics["steps"] == len(ts["time"]) < 0.5 * s.t_max / s.dt
-    assert [snap.time for snap in result.snapshots][:2] == pytest.approx([0.05, 0.25], abs=4e-3)
+    # a step ends at each snapshot time (on the grid of dt), not up to a step after it
+    assert [snap.time for snap in result.snapshots][:2] == pytest.approx([0.05, 0.25], abs=1e-9)
     with pytest.raises(ParameterError, match=r"dt_max = 0.0005: must be >= dt = 0.001 s"):
         Scenario(dt_control="courant", dt_max=5e-4)
     with pytest.raises(ParameterError, match=r"dt_control = 'cfl': must be one of \('fixed', 'courant'\)"):

@@ -19,7 +19,7 @@ README = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.ab
 
 @pytest.fixture(scope="module")
 def archived(tmp_path_factory):
-    scenario = Scenario(name="tiny", law="mu_i", h_min=0.01, h_max=0.02, dt=2e-3, t_max=0.03,
+    scenario = Scenario(name="tiny", law="mu_i", h_min=0.01, h_max=0.02, dt=2e-3, dt_control="fixed", t_max=0.03,
                         remesh_every=5, snapshot_times=(0.01, 0.02))
     result = run_collapse(scenario)
     path = str(tmp_path_factory.mktemp("archive") / "tiny.nc")

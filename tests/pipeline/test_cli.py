@@ -9,7 +9,7 @@ import pytest
 pytestmark = pytest.mark.verification
 
 CONFIG = """
-defaults: {law: constant, eta: 1.0, h_min: 0.01, h_max: 0.02, dt: 2.0e-3, t_max: 0.02, snapshot_times: []}
+defaults: {law: constant, eta: 1.0, h_min: 0.01, h_max: 0.02, dt: 2.0e-3, dt_control: fixed, t_max: 0.02, snapshot_times: []}
 scenarios:
   with_gate: {}
   no_gate: {gate: false}
