@@ -144,7 +144,7 @@ $defs:
       # time
       dt: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.001, description: "time step (the smallest one with dt_control courant), s"}
       dt_control: {type: string, enum: [fixed, courant], default: courant, description: "steps of 2^j dt <= dt_max with 2^j dt U <= courant h_min (U: max |u| of the last step, at least the gate speed while it is down), or a fixed dt (the paper)"}
-      courant: {type: number, exclusiveMinimum: 0, maximum: 100, default: 0.5, description: "Courant number of dt_control courant"}
+      courant: {type: number, exclusiveMinimum: 0, maximum: 100, default: 0.25, description: "Courant number of dt_control courant"}
       dt_max: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.004, description: "largest step of dt_control courant, s"}
       t_max: {type: number, exclusiveMinimum: 0, maximum: 1000, default: 2.0, description: "end time if not at rest before, s"}
       snapshot_times:

@@ -98,10 +98,12 @@ class Scenario(RheologyParameters):
     such that ``2^j dt U <= courant h_min``, with ``U`` the largest speed of
     the last step (at least the gate speed while the gate is down); a step
     at most doubles the previous one, ends on the grid of ``dt`` and ends
-    at each snapshot time.  At paper resolution (h_min 3.3 mm) and
-    ``courant = 0.5`` it takes 2 ms steps while the mass flows and 4 ms
-    while it stops: 48 % fewer steps than ``"fixed"`` at 1 ms for a runout
-    within 0.25 % of it (README, The cost of a step).
+    at each snapshot time.  At paper resolution (h_min 3.3 mm) it takes
+    1 ms steps while the mass is fast and 2-4 ms while it spreads and
+    stops: 26-29 % fewer steps than ``"fixed"`` for a runout within 0.2 %
+    of it.  ``courant = 0.5`` halves the steps for 0.25 % of runout, but the
+    refined mu_b = 4.8 hard case blows up with it at 0.2 s (README, The cost
+    of a step).
     """
 
     name: str = "collapse"
@@ -131,7 +133,7 @@ class Scenario(RheologyParameters):
     # time (s)
     dt: float = 1e-3                # the time step ("fixed"), or the smallest one ("courant")
     dt_control: str = "courant"     # "courant": dt = 2^j dt <= dt_max with 2^j dt U <= courant h_min; or "fixed"
-    courant: float = 0.5            # Courant number of the "courant" control (U: max |u|, or the gate speed)
+    courant: float = 0.25           # Courant number of the "courant" control (U: max |u|, or the gate speed)
     dt_max: float = 0.004           # largest step of the "courant" control
     t_max: float = 2.0
     snapshot_times: tuple = (0.06, 0.18, 0.3, 0.5, 0.76)
