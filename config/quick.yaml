@@ -1,12 +1,15 @@
 # Coarse settings that exercise every rule in a few minutes (used by the tests): the
-# paper's 11 scenarios (as in config.yaml) on a 1.5-3 cm mesh with 1 ms steps, stopped at
-# t = 0.2 s, so that every figure and every claim of the report is drawn from real runs
-# (coarse and short: the verdicts of this report say nothing about the paper).
+# paper's 11 scenarios (as in config.yaml) on a 1.5-3 cm mesh with fixed 1 ms steps (the
+# paper's; on this mesh the default Courant control would take 2-4 ms steps, and the pinned
+# values of tests/pipeline were measured with 1 ms), stopped at t = 0.2 s, so that every figure
+# and every claim of the report is drawn from real runs (coarse and short: the verdicts of this
+# report say nothing about the paper).
 # (With 2 ms steps on a 1 cm mesh the adherence case inverts a triangle at its front at 0.12 s.)
 defaults:
   h_min: 0.015
   h_max: 0.03
   dt: 0.001
+  dt_control: fixed
   t_max: 0.2
   snapshot_times: [0.06, 0.12, 0.18]
 
