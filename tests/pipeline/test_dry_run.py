@@ -58,7 +58,7 @@ def finished(tmp_path_factory):
 
 @pytest.mark.parametrize("archive, producer", [
     ("results/mu_i_theta0/collapse.nc", "simulate_collapse"),
-    ("results/speed_vs_error/eta1_theta0_h20mm-40mm_dt2ms_it10/collapse.nc", "simulate_sweep_run"),
+    ("results/speed_vs_error/eta1_theta0_h20mm-40mm_dt2ms_it10_fixed/collapse.nc", "simulate_sweep_run"),
     ("results/hard_cases/hard_adherence/collapse.nc", "simulate_hard_case"),
 ])
 def test_a_deleted_archive_under_newer_tables_is_simulated_again(finished, archive, producer):
