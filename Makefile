@@ -4,7 +4,7 @@ export OMP_NUM_THREADS := 1
 export OPENBLAS_NUM_THREADS := 1
 export MKL_NUM_THREADS := 1
 
-.PHONY: setup test figures benchmark lint
+.PHONY: setup test figures paper benchmark lint
 
 setup:
 	bash tools/setup.sh
@@ -16,6 +16,10 @@ test: setup
 ## figures: regenerate every figure with the Snakemake pipeline
 figures: setup
 	.venv/bin/snakemake -j2
+
+## paper: the paper's scenarios, Figures 1-21 and the report only (no sweep, hard cases or validation)
+paper: setup
+	.venv/bin/snakemake -j2 --config paper_only=True
 
 ## benchmark: timings of the solver core (not a test)
 benchmark: setup

@@ -110,55 +110,40 @@ benchmark:
   ny: 34
 
 # Speed against error (study/speed_vs_error.py; `snakemake -j2 speed_vs_error`): each sweep changes
-# one setting of the base run, levels coarse to fine; errors are against the finest level of
-# the `reference` sweep (its own error: Richardson extrapolation over its last three levels).
+# one setting of the base run, levels coarse to fine; errors are against the finest level of the
+# `reference` sweep, the paper's mesh at a tolerance ten times tighter than the default (the tolerance
+# sweep shows it converged). A sweep that divides one setting (h_min, dt, courant or tol) by a fixed
+# ratio gets an observed order of convergence from its last three levels (Richardson); the base run
+# is the default numerics (Courant steps, C = 0.25) on a mesh twice the paper's, at tol 1e-3.
 speed_vs_error:
   cases:
     eta1_theta0: {law: constant, eta: 1.0}
     mu_i_theta0: {law: mu_i}
-  # the fixed time step of the paper, so that the time_step sweep sets the step (dt_control courant is a sweep)
-  base: {h_min: 0.0066, h_max: 0.02, dt: 0.001, dt_control: fixed, min_iterations: 60, t_max: 1.5, bed_length: 2.0}
+  base: {h_min: 0.0066, h_max: 0.02, tol: 0.001, t_max: 1.5, bed_length: 2.0}
   reference: mesh
   sweeps:
     mesh:
       - {h_min: 0.0132, h_max: 0.04}
       - {h_min: 0.0066, h_max: 0.02}
       - {h_min: 0.0033, h_max: 0.01}
+    # the paper's fixed steps
     time_step:
-      - {dt: 0.004}
-      - {dt: 0.002}
-      - {dt: 0.001}
-      - {dt: 0.0005}
-    iterations:
-      - {min_iterations: 10}
-      - {min_iterations: 20}
-      - {min_iterations: 40}
-      - {min_iterations: 60}
-      - {min_iterations: 120}
-    # Anderson mixing at 20 iterations per step (on the same time steps, with a
-    # tolerance instead of an iteration count: benchmarks/nonlinear_solvers.py)
-    anderson:
-      - {accelerator: anderson, min_iterations: 20}
-      - {accelerator: anderson, min_iterations: 60}
-    extrapolated_start:
-      - {warm_start: extrapolated, min_iterations: 10}
-      - {warm_start: extrapolated, min_iterations: 20}
-      - {warm_start: extrapolated, min_iterations: 60}
-    remesh_only_on_quality:
-      - {remesh_every: 0}
-    # the size field's coarsening where the mass is deep and still (h_max 2 cm), against none
-    uniform_mesh:
-      - {h_max: 0.0066}
+      - {dt_control: fixed, dt: 0.004}
+      - {dt_control: fixed, dt: 0.002}
+      - {dt_control: fixed, dt: 0.001}
     # steps of 1, 2 or 4 ms from the Courant number U dt / h_min (solver/collapse/simulation.py)
-    courant_dt:
-      - {dt_control: courant, courant: 0.5}
-      - {dt_control: courant, courant: 0.25}
-    # the cheaper settings on the paper's mesh (h 3.3 mm - 1 cm)
-    paper_mesh_cheaper:
-      - {h_min: 0.0033, h_max: 0.01, dt: 0.002, min_iterations: 20, warm_start: extrapolated}
-      - {h_min: 0.0033, h_max: 0.01, dt: 0.002}
-      - {h_min: 0.0033, h_max: 0.01, min_iterations: 20, warm_start: extrapolated}
-      - {h_min: 0.0033, h_max: 0.01, min_iterations: 20, warm_start: extrapolated, dt_control: courant}
+    # (no observed order: below C = 0.25 most steps are the smallest, dt = 1 ms)
+    courant:
+      - {courant: 0.5}
+      - {courant: 0.25}
+    # the residual bound of every ALG step (forces per unit mass in units of g, gaps)
+    tolerance:
+      - {tol: 0.1}
+      - {tol: 0.01}
+      - {tol: 0.001}
+    # the study's default numerics on the paper's mesh (h 3.3 mm - 1 cm, tol 1e-2): the paper set's settings
+    paper_mesh_default:
+      - {h_min: 0.0033, h_max: 0.01, tol: 0.01}
 
 # Numerical stability on hard cases (study/hard_cases.py; `snakemake -j2 hard_cases`): every case
 # on the base mesh (1.32-4 cm) and on the refined one (6.6 mm-2 cm), the default numerics (steps of 1-4 ms);
@@ -174,8 +159,9 @@ hard_cases:
     mu_i_eta_min0p05: {law: mu_i, eta_min: 0.05}
     mu_b4p8: {law: mu_i, mu_b: 4.8}
     adherence: {law: mu_i, bed: adherence}
-    theta22: {law: mu_i, theta: 22.0, bed_length: 5.0, t_max: 2.0}
-    theta25: {law: mu_i, theta: 25.0, bed_length: 5.0, t_max: 2.0}
+    # the first second of the flow down slopes near the friction angle (atan 0.48 = 25.6 deg)
+    theta22: {law: mu_i, theta: 22.0, bed_length: 3.0, t_max: 1.0}
+    theta25: {law: mu_i, theta: 25.0, bed_length: 3.0, t_max: 1.0}
     tall_a2: {law: mu_i, r0: 0.1, h0: 0.2}
     tall_a4: {law: mu_i, r0: 0.07, h0: 0.28}
     no_gate: {law: mu_i, gate: false}

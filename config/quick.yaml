@@ -55,6 +55,11 @@ speed_vs_error:
       - {min_iterations: 20}
     anderson:
       - {accelerator: anderson, min_iterations: 10}
+    # three levels of one setting divided by a fixed ratio: an observed order in the report
+    tolerance:
+      - {tol: 0.1}
+      - {tol: 0.01}
+      - {tol: 0.001}
 
 # Coarse versions of the hard cases (short: the checks run, the numbers say nothing about stability at paper resolution).
 hard_cases:

@@ -40,6 +40,10 @@ properties:
     properties:
       nx: {type: integer, minimum: 1, maximum: 256}
       ny: {type: integer, minimum: 1, maximum: 512}
+  paper_only:
+    description: "true: the paper's scenarios, figures and report only (no speed-against-error sweep, hard cases or validation; the report without their sections): `make paper`, or `snakemake -j2 --config paper_only=True` (Snakemake reads True and False as booleans)"
+    type: boolean
+    default: false
   checkpoint_every:
     description: "seconds of wall time between checkpoints of a simulation; a job interrupted (SIGKILL, lost machine) resumes from its last checkpoint when rerun"
     type: number

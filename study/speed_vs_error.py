@@ -89,15 +89,18 @@ def sweep_runs(section, source="config: speed_vs_error"):
     return runs, membership
 
 
-def reference_runs(section, membership):
-    """``{case: [run names of the reference sweep, coarse to fine]}``."""
-    sweep = section["reference"]
+def sweep_levels(membership):
+    """``{(case, sweep): [run names, coarse to fine]}``."""
     out = {}
     for name, roles in membership.items():
-        for case, s, index in roles:
-            if s == sweep:
-                out.setdefault(case, []).append((index, name))
-    return {case: [name for _, name in sorted(levels)] for case, levels in out.items()}
+        for case, sweep, index in roles:
+            out.setdefault((case, sweep), []).append((index, name))
+    return {key: [name for _, name in sorted(levels)] for key, levels in out.items()}
+
+
+def reference_runs(section, membership):
+    """``{case: [run names of the reference sweep, coarse to fine]}``."""
+    return {case: names for (case, sweep), names in sweep_levels(membership).items() if sweep == section["reference"]}
 
 
 def richardson(values, ratio):
@@ -129,7 +132,8 @@ def error_table(datasets, section, membership) -> List[Dict]:
                     continue
                 s = scenario_of(ds)
                 row = dict(case=case, sweep=sweep, level=index, run=name, h_min=s.h_min, h_max=s.h_max, dt=s.dt,
-                           min_iterations=s.min_iterations, tol=s.tol, accelerator=s.accelerator,
+                           min_iterations=s.min_iterations, tol=s.tol, courant=s.courant, dt_control=s.dt_control,
+                           accelerator=s.accelerator,
                            wall_time=float(ds["wall_time"]), steps=int(ds["steps"]),
                            total_iterations=int(ds["total_iterations"]),
                            iterations_per_step=float(ds["total_iterations"]) / max(int(ds["steps"]), 1),
@@ -151,20 +155,55 @@ def error_table(datasets, section, membership) -> List[Dict]:
     return rows
 
 
-def reference_estimates(datasets, section, membership):
-    """``{case: {metric: (order, extrapolated, relative error estimate)}}`` of each case's reference."""
+#: The settings a sweep can refine, each level finer than the last by one ratio: attribute -> what it is.
+#: A sweep that refines exactly one of them gets an observed order of convergence from its last three levels.
+REFINED_SETTINGS = {"h_min": "mesh size h_min", "dt": "fixed time step dt", "courant": "Courant number C",
+                    "tol": "ALG tolerance tol"}
+
+
+def refined_setting(scenarios):
+    """``(attribute, ratio)`` of the one setting of :data:`REFINED_SETTINGS` that every level of a sweep
+    divides by the same ratio > 1 (``scenarios`` coarse to fine), or None (fewer than three levels, no such
+    setting, or more than one of them changing)."""
+    if len(scenarios) < 3:
+        return None
+    changing = [key for key in REFINED_SETTINGS if len({getattr(s, key) for s in scenarios}) > 1]
+    if len(changing) != 1:
+        return None
+    values = [getattr(s, changing[0]) for s in scenarios]
+    ratios = [coarse / fine for coarse, fine in zip(values, values[1:])]
+    if min(ratios) <= 1.0 or not math.isclose(min(ratios), max(ratios), rel_tol=1e-6):
+        return None
+    return changing[0], ratios[0]
+
+
+def observed_orders(datasets, membership, metrics=("runout", "final_height", "front_stop_time")):
+    """Self-convergence of every sweep that refines one setting (:func:`refined_setting`): ``{(case, sweep):
+    dict(setting, ratio, values={metric: [coarse .. fine]}, estimates={metric: (order, extrapolated,
+    relative error estimate of the finest level)})}``, by :func:`richardson` over the last three levels.
+    A sweep with a failed level has no estimates."""
     out = {}
-    for case, levels in reference_runs(section, membership).items():
-        if len(levels) < 3:
+    for (case, sweep), names in sweep_levels(membership).items():
+        refined = refined_setting([scenario_of(datasets[name]) for name in names])
+        if refined is None:
             continue
-        h = [scenario_of(datasets[name]).h_min for name in levels]
-        ratio = h[-2] / h[-1]
-        out[case] = {}
-        for metric in ("runout", "final_height", "front_stop_time"):
-            values = [float(datasets[name][metric]) for name in levels]
-            order, extrapolated, error = richardson(values, ratio)
-            out[case][metric] = (order, extrapolated, error / abs(values[-1]))
+        failed = any(datasets[name].attrs.get("stop_reason", "").startswith("failed") for name in names)
+        values = {metric: [float(datasets[name][metric]) for name in names] for metric in metrics}
+        estimates = {}
+        for metric, series in values.items():
+            if failed:
+                continue
+            order, extrapolated, error = richardson(series, refined[1])
+            estimates[metric] = (order, extrapolated, error / abs(series[-1]))
+        out[(case, sweep)] = dict(setting=refined[0], ratio=refined[1], values=values, estimates=estimates)
     return out
+
+
+def reference_estimates(datasets, section, membership):
+    """``{case: {metric: (order, extrapolated, relative error estimate)}}`` of each case's reference: the
+    observed order of its ``reference`` sweep (:func:`observed_orders`)."""
+    return {case: orders["estimates"] for (case, sweep), orders in observed_orders(datasets, membership).items()
+            if sweep == section["reference"] and orders["estimates"]}
 
 
 def pareto_front(rows, error="runout_error"):
@@ -237,12 +276,19 @@ def _error(value):
     return percent(value, 2, signed=False)
 
 
-def report_section(rows, estimates, figure_path=None):
+def _order(estimate):
+    """An observed order (two digits), 'none' without monotone convergence, '-' without an estimate."""
+    if not estimate:
+        return "-"
+    return f"{estimate[0]:.2f}" if np.isfinite(estimate[0]) else "none"
+
+
+def report_section(rows, estimates, figure_path=None, orders=None):
     """Markdown section of the reproduction report."""
     lines = ["## Speed against error", "",
              "Each run changes one setting of the base run (sweeps: coarse to fine); errors are against the finest "
-             "level of the mesh sweep of each case, whose own error is estimated by Richardson extrapolation from "
-             "the three finest mesh levels. Wall times on one core of the study machine (noisy: shared cores).", ""]
+             "level of the reference sweep of each case, whose own error is estimated by Richardson extrapolation "
+             "from its three finest levels. Wall times on one core of the study machine (noisy: shared cores).", ""]
     if figure_path:
         lines += [f"![speed against error]({figure_path})", ""]
     for case in sorted({row["case"] for row in rows}):
@@ -261,13 +307,23 @@ def report_section(rows, estimates, figure_path=None):
         lines.append("Least costly run with the runout within 1 % of the reference (other than the reference): " + (
             f"`{best['run']}` ({best['wall_time']:.3g} s, runout error {_error(best['runout_error'])}, "
             f"deposit error {_error(best['profile_error'])})." if best else "none."))
-        paper = [r for r in case_rows if math.isclose(r["h_min"], 0.0033) and math.isclose(r["h_max"], 0.01)
-                 and math.isclose(r["dt"], 1e-3) and r["accelerator"] == "none" and r["min_iterations"] == 60]
-        if paper:
-            p = paper[0]
-            lines.append(f"The paper's settings (h 3.3 mm-1 cm, dt 1 ms; 60 ALG iterations per step): "
-                         f"{p['wall_time']:.0f} s, {p['steps']} steps, {p['iterations_per_step']:.0f} iterations "
-                         f"per step, wall / (steps x (factorisation + solve)) = {p['cost_floor_ratio']:.1f}.")
+        case_orders = {sweep: o for (c, sweep), o in (orders or {}).items() if c == case}
+        if case_orders:
+            lines += ["", "Observed orders of convergence of the sweeps that refine one setting by a fixed ratio "
+                      "(Richardson over their last three levels, each sweep against itself; "
+                      "'none' where the differences do not shrink monotonically):", ""]
+            lines += header("sweep", "setting refined", "levels", "r_f at the levels (m)", "order (r_f)",
+                            "r_f extrapolated (m)", "error of the finest level (r_f)", "order (h_f)")
+            for sweep, o in case_orders.items():
+                levels = [row[o["setting"]] for row in sorted((r for r in case_rows if r["sweep"] == sweep),
+                                                               key=lambda r: r["level"])]
+                runout = o["estimates"].get("runout")
+                height = o["estimates"].get("final_height")
+                lines.append(table_row(
+                    sweep, REFINED_SETTINGS[o["setting"]], " / ".join(f"{v:g}" for v in levels),
+                    " / ".join(f"{v:.4f}" for v in o["values"]["runout"]),
+                    _order(runout), f"{runout[1]:.4f}" if runout else "-", _error(runout[2]) if runout else "-",
+                    _order(height)))
         lines += [""] + header("sweep", "run", "wall (s)", "steps", "its/step", "floor ratio", "r_f (m)", "r_f error",
                                "h_f error", "t_f error", "deposit error", "stop")
         for r in sorted(case_rows, key=lambda r: (r["sweep"], r["level"])):
@@ -287,8 +343,9 @@ def summarise(args, section, membership, datasets):
     """The summary of the sweep (:func:`study.summaries.summary_main`): the table, the figure at ``args.figure``,
     the report section, the table's title and its column attributes."""
     rows = error_table(datasets, section, membership)
+    orders = observed_orders(datasets, membership)
     estimates = reference_estimates(datasets, section, membership)
     figure(rows, estimates, args.figure, args.dpi)
     attrs = {column: dict(long_name=long_name, units=units) for column, long_name, units in ERRORS.values()}
-    return (rows, report_section(rows, estimates, figure_link(args)),
+    return (rows, report_section(rows, estimates, figure_link(args), orders),
             "Speed against error of the collapse solver (study/speed_vs_error.py)", attrs)

@@ -76,6 +76,19 @@ def test_a_deleted_archive_under_newer_tables_is_simulated_again(finished, archi
     assert "mesh_column" not in counts                         # its mesh is still there
 
 
+def test_paper_only_plans_the_papers_scenarios_figures_and_report_alone(tmp_path):
+    """`make paper` (config paper_only): the 11 scenarios, 21 figures and the report; no other part of the study."""
+    work = copy_tree(tmp_path)
+    counts = {plan: job_counts((lambda r: r.stdout + r.stderr)(snakemake(work, "-n", *QUICK, *extra)))
+              for plan, extra in (("paper", ("--config", "paper_only=True")), ("all", ()))}
+    assert counts["paper"]["simulate_collapse"] == 11 and counts["paper"]["paper_figure"] == 21
+    assert counts["paper"]["reproduction_report"] == 1
+    others = ("simulate_sweep_run", "simulate_hard_case", "simulate_validation", "speed_vs_error", "hard_cases",
+              "validation")
+    assert [rule for rule in others if rule in counts["paper"]] == []
+    assert all(counts["all"][rule] >= 1 for rule in others)                  # the whole study has them
+
+
 def test_a_syntax_error_in_the_default_config_names_the_file_line_and_column(tmp_path):
     work = copy_tree(tmp_path)
     (work / "config" / "config.yaml").write_text(BROKEN)

@@ -165,7 +165,7 @@ def test_speed_against_error_table_figure_and_report_section(workdir):
     sweep = quick_scenarios()["speed_vs_error"]
     table = pd.read_csv(workdir / "results/speed_vs_error/table.csv")
     assert len(table) == sum(len(levels) for levels in sweep["sweeps"].values())
-    assert table["run"].nunique() == 5                      # the base level is shared by two sweeps
+    assert table["run"].nunique() == 7                      # the base level is shared by three sweeps
     reference = table[table["reference"]]
     assert set(reference["sweep"]) == {"mesh"} and (reference["runout_error"] == 0).all()
     assert (reference["h_min"] == sweep["sweeps"]["mesh"][-1]["h_min"]).all()
@@ -179,6 +179,7 @@ def test_speed_against_error_table_figure_and_report_section(workdir):
     text = (workdir / "paper_figures/REPORT.md").read_text()
     assert "## Speed against error" in text and "](speed_vs_error.png)" in text
     assert "Least costly run with the runout within 1 % of the reference (other than the reference)" in text
+    assert "| tolerance | ALG tolerance tol | 0.1 / 0.01 / 0.001 |" in text     # its observed order
 
 
 def test_hard_cases_table_figure_and_report_section(workdir):

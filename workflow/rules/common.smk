@@ -24,27 +24,36 @@ def scenario_json(wildcards):
     return json.dumps(SCENARIOS[wildcards.scenario].as_dict(), sort_keys=True)
 
 
+#: config paper_only: the paper's scenarios, figures and report only (`make paper`): no sweep, hard cases or validation
+PAPER_ONLY = bool(config.get("paper_only", False))
+
+
+def study_part(key):
+    """The config section of one part of the study beyond the paper's scenarios, or None (absent, or paper_only)."""
+    return None if PAPER_ONLY else config.get(key)
+
+
 from study.speed_vs_error import sweep_runs  # noqa: E402
 
 try:
-    SWEEP_RUNS, _ = sweep_runs(config["speed_vs_error"]) if "speed_vs_error" in config else ({}, {})
+    SWEEP_RUNS, _ = sweep_runs(study_part("speed_vs_error")) if study_part("speed_vs_error") is not None else ({}, {})
 except ParameterError as err:
     raise WorkflowError(f"invalid configuration, nothing was run: {err}")
 
 from study.hard_cases import hard_case_runs  # noqa: E402
 
 try:
-    HARD_RUNS, _ = hard_case_runs(config["hard_cases"]) if "hard_cases" in config else ({}, {})
+    HARD_RUNS, _ = hard_case_runs(study_part("hard_cases")) if study_part("hard_cases") is not None else ({}, {})
 except ParameterError as err:
     raise WorkflowError(f"invalid configuration, nothing was run: {err}")
 
 from study.validation import reference_paths, validation_runs  # noqa: E402
 
 try:
-    VALIDATION_RUNS, _ = validation_runs(config["validation"]) if "validation" in config else ({}, {})
+    VALIDATION_RUNS, _ = validation_runs(study_part("validation")) if study_part("validation") is not None else ({}, {})
 except ParameterError as err:
     raise WorkflowError(f"invalid configuration, nothing was run: {err}")
-VALIDATION_REFERENCES = reference_paths(config.get("validation"))
+VALIDATION_REFERENCES = reference_paths(study_part("validation"))
 
 from study.figures import FIGURES, runs_of  # noqa: E402
 

@@ -1,0 +1,36 @@
+"""benchmarks/study_cost.py: the cost of a study run part by part, from Snakemake's benchmark records."""
+import importlib.util
+import os
+
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+SPEC = importlib.util.spec_from_file_location("study_cost", os.path.join(ROOT, "benchmarks", "study_cost.py"))
+study_cost = importlib.util.module_from_spec(SPEC)
+SPEC.loader.exec_module(study_cost)
+
+HEADER = "s\th:m:s\tmax_rss\tmax_vms\tmax_uss\tmax_pss\tio_in\tio_out\tmean_load\tcpu_time\n"
+
+
+def _record(logs, path, wall, cpu, end):
+    full = logs / path
+    full.parent.mkdir(parents=True, exist_ok=True)
+    full.write_text(HEADER + f"{wall}\t0:00:00\t100.0\t200.0\t1\t1\t0\t0\t90\t{cpu}\n")
+    os.utime(full, (end, end))
+
+
+@pytest.mark.unit
+def test_records_are_summed_by_part_with_the_span_of_each(tmp_path):
+    logs = tmp_path / "logs"
+    _record(logs, "mu_i_theta0/simulate_collapse.tsv", 100.0, 95.0, end=1100.0)       # 1000 -> 1100
+    _record(logs, "paper_figure_fig02_mu_i_speed_theta0.tsv", 5.0, 4.0, end=1200.0)    # 1195 -> 1200
+    _record(logs, "speed_vs_error/eta1_h6p6mm.tsv", 50.0, 48.0, end=1050.0)           # 1000 -> 1050
+    _record(logs, "speed_vs_error.tsv", 2.0, 2.0, end=1300.0)
+    _record(logs, "hard_cases/hard_mu_i.tsv", 30.0, 29.0, end=1400.0)
+    rows = {row["part"]: row for row in study_cost.summary(study_cost.read_records(logs))}
+    assert sorted(rows) == ["all", "hard_cases", "paper", "speed_vs_error"]
+    assert rows["paper"]["jobs"] == 2 and rows["paper"]["wall_sum"] == pytest.approx(105.0)
+    assert rows["paper"]["cpu_sum"] == pytest.approx(99.0) and rows["paper"]["span"] == pytest.approx(200.0)
+    assert rows["speed_vs_error"]["wall_sum"] == pytest.approx(52.0) and rows["speed_vs_error"]["span"] == 300.0
+    assert rows["all"]["jobs"] == 5 and rows["all"]["span"] == pytest.approx(400.0)      # 1000 -> 1400
+    assert rows["all"]["longest_job"] == os.path.join("mu_i_theta0", "simulate_collapse.tsv")
