@@ -13,8 +13,9 @@ from solver.collapse.config import check_config
 from solver.yamlfile import load_yaml
 
 # A config given with --configfile replaces this one (it is not merged into it,
-# so a small config does not inherit the full study's scenarios).
-if not config:
+# so a small config does not inherit the full study's scenarios); values given with --config
+# (`--config paper_only=True`) are applied over either.
+if not workflow.configfiles:
     # read by solver.yamlfile first: a syntax error is then reported with the file, the line and the
     # column (Snakemake's own message names neither). A --configfile is parsed by Snakemake before
     # this file runs, so its syntax errors get Snakemake's message (README: The study pipeline).

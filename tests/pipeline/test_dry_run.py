@@ -79,8 +79,12 @@ def test_a_deleted_archive_under_newer_tables_is_simulated_again(finished, archi
 def test_paper_only_plans_the_papers_scenarios_figures_and_report_alone(tmp_path):
     """`make paper` (config paper_only): the 11 scenarios, 21 figures and the report; no other part of the study."""
     work = copy_tree(tmp_path)
-    counts = {plan: job_counts((lambda r: r.stdout + r.stderr)(snakemake(work, "-n", *QUICK, *extra)))
-              for plan, extra in (("paper", ("--config", "paper_only=True")), ("all", ()))}
+    plans = {plan: snakemake(work, "-n", *extra) for plan, extra in (
+        ("paper", ("--config", "paper_only=True")),                       # `make paper`: over config/config.yaml
+        ("quick paper", (*QUICK, "--config", "paper_only=True")), ("all", QUICK))}
+    assert all(plan.returncode == 0 for plan in plans.values()), {k: p.stderr[-800:] for k, p in plans.items()}
+    counts = {name: job_counts(plan.stdout + plan.stderr) for name, plan in plans.items()}
+    assert counts["quick paper"] == counts["paper"]                        # the same 11 scenarios, other meshes
     assert counts["paper"]["simulate_collapse"] == 11 and counts["paper"]["paper_figure"] == 21
     assert counts["paper"]["reproduction_report"] == 1
     others = ("simulate_sweep_run", "simulate_hard_case", "simulate_validation", "speed_vs_error", "hard_cases",
