@@ -35,6 +35,7 @@ class Claim:
     measure: Callable               # (datasets) -> (value, text)
     passes: Callable                # value -> bool
     tolerance: str                 # the pass rule in words
+    departure: str = ""            # what our measurements say of a failure (the report shows it when it fails)
 
 
 # ------------------------------------------------------------------ measures
@@ -245,19 +246,29 @@ def _estimate(_):
     return v, f"eq. (14) with p = {p:.0f} Pa, ||D|| = {D:g} 1/s: eta = {v:.2f} Pa s"
 
 
-def _ratio_claim(key, section, statement, other, lo, hi, reference=None):
+def _ratio_claim(key, section, statement, other, lo, hi, reference=None, departure=""):
     return Claim(key, section, statement, {"reference": reference or {}, "other": other}, runout_ratio,
-                 lambda v: lo <= v <= hi, f"r_f ratio - 1 in [{percent(lo)}, {percent(hi)}]")
+                 lambda v: lo <= v <= hi, f"r_f ratio - 1 in [{percent(lo)}, {percent(hi)}]", departure)
 
 
 CLAIMS = [
     Claim("equilibrium_time", "3.1", "mu(I), theta = 0: the mass reaches equilibrium at t_f = 1.02 s",
-          {"run": {}}, _equilibrium, lambda v: abs(v - 1.02) <= 0.15, "at rest within 1.02 +- 0.15 s"),
+          {"run": {}}, _equilibrium, lambda v: abs(v - 1.02) <= 0.15, "at rest within 1.02 +- 0.15 s",
+          departure=("Our column comes to rest earlier than the paper's. The paper's scheme (multipliers at the "
+                     "vertices, stopping on relative increments) does not hold a resting layer at rest: in "
+                     "tests/alg/test_rest.py a 2 cm layer creeps at 3.6e-2 m/s after 300 steps with the vertex "
+                     "multipliers and stays below 1e-8 m/s with ours, and a creeping deposit reaches equilibrium "
+                     "later. That this is the paper's 1.02 s is our reading, not a measurement of the paper's code.")),
     Claim("slow_at_076", "3.1", "mu(I), theta = 0: max |u| < 0.03 m/s at t = 0.76 s",
-          {"run": {}}, _speed_076, lambda v: v < 0.03, "max |u| < 0.03 m/s"),
+          {"run": {}}, _speed_076, lambda v: v < 0.03, "max |u| < 0.03 m/s",
+          departure=("Not explained by a measurement yet: the front has stopped by then (t_f, claim 1); the speed is "
+                     "that of the mass settling behind it.")),
     Claim("height_loss", "3.1", "mu(I), theta = 0: the final maximum thickness h_f is about 10 % smaller than in the "
           "experiments (where the thickness at the wall stays h0)", {"run": {}}, _height_loss,
-          lambda v: -0.15 <= v <= -0.05, "h_f / h0 - 1 in [-15 %, -5 %]"),
+          lambda v: -0.15 <= v <= -0.05, "h_f / h0 - 1 in [-15 %, -5 %]",
+          departure=("h_f is the height at the upper wall, where the column's corner stays at rest with the "
+                     "stable-rest numerics (README: Rest and the thin front); the paper's 10 % loss is that of its "
+                     "simulations, which creep (claim 1), not of the experiments, where the wall thickness stays h0.")),
     Claim("viscosity_range", "3.1", "mu(I): the viscosity varies from 0.1 Pa s (the floor) at the free surface to "
           "about 1.5 Pa s at the base", {"run": {}}, _viscosity_range,
           lambda v: v[0] <= 0.11 and 1.0 <= v[1] <= 2.25, "min <= 0.11 Pa s and max in [1.0, 2.25] Pa s"),
@@ -280,7 +291,9 @@ CLAIMS = [
     Claim("friction_front", "3.1", "mu(I): mu(I) exceeds 0.6 at the very front",
           {"run": {}}, _mu_front, lambda v: v > 0.6, "max within 2 cm of the front > 0.6"),
     _ratio_claim("eta1_runout", "3.1", "eta = 1 Pa s: the final runout is 5 % smaller than with mu(I)", ETA1,
-                 -0.10, 0.0),
+                 -0.10, 0.0,
+          departure=("A property of the model as discretised, not of convergence: the difference is the same with the"
+                     " paper's stopping on increments and under mesh refinement (README: Rest and the thin front).")),
     _ratio_claim("eta0p1_runout", "3.1", "eta = 0.1 Pa s: the final runout is about 5 % larger than with mu(I)",
                  dict(law="constant", eta=0.1), 0.0, 0.10),
     Claim("eta10_different", "3.1", "eta = 10 Pa s: viscous effects strongly change the flow",
@@ -291,7 +304,8 @@ CLAIMS = [
           "r_f ratio - 1 < 0"),
     Claim("flowing_thickness", "3.2", "The maximum flowing thickness is about 0.1 m at theta = 16 deg and about "
           "0.05 m at theta = 0", {"theta16": {"theta": 16.0}, "theta0": {}}, _thickness_ratio,
-          lambda v: 1.4 <= v <= 2.8, "ratio 16 deg / 0 deg in [1.4, 2.8]"),
+          lambda v: 1.4 <= v <= 2.8, "ratio 16 deg / 0 deg in [1.4, 2.8]",
+          departure=("Not explained by a measurement yet.")),
     Claim("viscosity_flowing_theta16", "3.2", "theta = 16 deg: within the flowing region 0.1 < eta < 0.7 Pa s",
           {"run": {"theta": 16.0}}, lambda d: _flowing_fraction_within(d, "viscosity", 0.09, 0.77, 0.3),
           lambda v: v >= 0.9, ">= 90 % of the flowing cells at t = 0.3 s in [0.09, 0.77] Pa s"),
@@ -315,12 +329,21 @@ CLAIMS = [
           "|r_f| and |h_f| differences <= 3 %"),
     Claim("adherence_height", "4.2", "Adherence at the bed (no gate): h_f about 4 % higher than with mu_b = 0.48",
           {"reference": dict(ETA1, gate=False), "other": dict(ETA1, gate=False, bed="adherence")},
-          _adherence_height, lambda v: 0.01 <= v <= 0.08, "h_f ratio - 1 in [+1 %, +8 %]"),
+          _adherence_height, lambda v: 0.01 <= v <= 0.08, "h_f ratio - 1 in [+1 %, +8 %]",
+          departure=("As claim 3: h_f is the height at the upper wall, which stays h0 in both runs with the "
+                     "stable-rest numerics.")),
     _ratio_claim("adherence_runout", "4.2", "Adherence at the bed (no gate): the runout is reduced by 10 %",
-                 dict(ETA1, gate=False, bed="adherence"), -0.15, -0.05, reference=dict(ETA1, gate=False)),
+                 dict(ETA1, gate=False, bed="adherence"), -0.15, -0.05, reference=dict(ETA1, gate=False),
+          departure=("Fronts on a no-slip bed stop short in this model: against contact dynamics the front stops "
+                     "short by more than the tolerance of the validation, converged in mesh, tolerance and time step "
+                     "(the validation section; README: Fronts on a no-slip bed). A larger shortening by adherence is "
+                     "consistent with that.")),
     Claim("high_friction_between", "4.2", "mu_b = 4.8: runout in between adherence and mu_b = 0.48",
           {"adherence": dict(ETA1, gate=False, bed="adherence"), "high": dict(ETA1, mu_b=4.8), "friction": ETA1},
-          _between, lambda v: bool(v), "r_f(adherence) <= r_f(4.8) <= r_f(0.48)"),
+          _between, lambda v: bool(v), "r_f(adherence) <= r_f(4.8) <= r_f(0.48)",
+          departure=("The claim compares the adherence run without the gate with the mu_b = 4.8 run with the gate: "
+                     "the gate alone shortens the eta = 1 runout by more than these two runs differ (claim "
+                     "gate_same_deposit_theta0 gives its size).")),
     Claim("basal_sliding", "5.1", "eta = 1: the mass slips at the bed near the front (e.g. t = 0.22 s, x = 30 cm)",
           {"run": ETA1}, _basal_sliding, lambda v: v > 0.01, "u_x at the bed > 0.01 m/s"),
     Claim("deep_start", "5.1", "eta = 1, t = 0.06 s: the maximum horizontal velocity is at depth, close to the bottom",
@@ -328,7 +351,9 @@ CLAIMS = [
     Claim("uy_down", "5.1", "eta = 1: the maximum downward vertical velocity is about 0.6 m/s",
           {"run": ETA1}, lambda d: _uy(d, "min"), lambda v: -0.9 <= v <= -0.4, "min u_y in [-0.9, -0.4] m/s"),
     Claim("uy_up", "5.1", "eta = 1: the maximum upward vertical velocity is about 0.06 m/s",
-          {"run": ETA1}, lambda d: _uy(d, "max"), lambda v: 0.03 <= v <= 0.12, "max u_y in [0.03, 0.12] m/s"),
+          {"run": ETA1}, lambda d: _uy(d, "max"), lambda v: 0.03 <= v <= 0.12, "max u_y in [0.03, 0.12] m/s",
+          departure=("Not explained by a measurement yet: the value is the largest over the stored states (the "
+                     "snapshot times) only; whether a larger upward speed occurs between them is not measured.")),
 ]
 
 #: The mass-balance claim covers every run of the config.

@@ -92,6 +92,12 @@ def build_report(datasets, figure_dir, report_path, config_name="config", extra_
     for i, (claim, verdict, text) in enumerate(rows, 1):
         mark = {"pass": "PASS", "fail": "**FAIL**", "not run": "not run"}[verdict]
         lines.append(row(i, claim.section, cell(claim.statement), cell(text), cell(claim.tolerance), mark))
+    failing = [(i, claim) for i, (claim, verdict, _) in enumerate(rows, 1) if verdict == "fail"]
+    if failing:
+        lines += ["", "### Why the failing claims fail", "",
+                  "What our measurements say of each failure (`study/claims.py`, each claim's `departure`):", ""]
+        lines += [f"- claim {i} (`{claim.key}`): {claim.departure or 'not explained by a measurement yet.'}"
+                  for i, claim in failing]
     lines += ["", "## Metrics of every run", ""]
     lines += _metrics_table(datasets, sorted(datasets))
     scenarios = {name: scenario_of(ds) for name, ds in datasets.items()}

@@ -118,12 +118,21 @@ def richardson(values, ratio):
     return order, extrapolated, abs(extrapolated - f3)
 
 
+def _failed(ds):
+    """Whether an archived run failed (archived with ``--keep-failed``: stop_reason 'failed: ...')."""
+    return ds.attrs.get("stop_reason", "").startswith("failed")
+
+
 def error_table(datasets, section, membership) -> List[Dict]:
-    """One row per (run, sweep membership) with its cost and its errors against the case's reference."""
+    """One row per (run, sweep membership) with its cost and its errors against the case's reference.
+
+    A failed run has no errors (NaN); nor has any run of a case whose reference failed (errors against a
+    run that stopped part-way would measure the failure, not the settings)."""
     references = reference_runs(section, membership)
     rows = []
     for case, levels in references.items():
         ref = datasets[levels[-1]]
+        reference_failed = _failed(ref)
         x, h_ref = final_surface(ref)
         area = float(np.trapz(h_ref, x))
         for name, ds in datasets.items():
@@ -141,15 +150,16 @@ def error_table(datasets, section, membership) -> List[Dict]:
                            runout=float(ds["runout"]), final_height=float(ds["final_height"]),
                            front_stop_time=float(ds["front_stop_time"]), end_time=float(ds["end_time"]),
                            stop_reason=ds.attrs.get("stop_reason", ""), reference=name == levels[-1])
-                row["failed"] = row["stop_reason"].startswith("failed")
+                row["failed"] = _failed(ds)
+                no_error = row["failed"] or reference_failed
                 for metric in ("runout", "final_height", "front_stop_time"):
                     column = ERRORS[metric][0]
                     reference_value = float(ref[metric])
-                    row[column] = (float("nan") if row["failed"] else
+                    row[column] = (float("nan") if no_error else
                                    abs(row[metric] - reference_value) / abs(reference_value))
                 x_run, h_run = final_surface(ds)
                 h_run = np.interp(x, x_run, h_run)
-                row["profile_error"] = (float("nan") if row["failed"] else
+                row["profile_error"] = (float("nan") if no_error else
                                         float(np.trapz(np.abs(h_run - h_ref), x)) / area)
                 rows.append(row)
     return rows
@@ -187,7 +197,7 @@ def observed_orders(datasets, membership, metrics=("runout", "final_height", "fr
         refined = refined_setting([scenario_of(datasets[name]) for name in names])
         if refined is None:
             continue
-        failed = any(datasets[name].attrs.get("stop_reason", "").startswith("failed") for name in names)
+        failed = any(_failed(datasets[name]) for name in names)
         values = {metric: [float(datasets[name][metric]) for name in names] for metric in metrics}
         estimates = {}
         for metric, series in values.items():
@@ -302,11 +312,15 @@ def report_section(rows, estimates, figure_path=None, orders=None):
                      for metric, (order, _, err) in estimates[case].items()]
             lines.append(f"Reference `{ref['run']}`: r_f = {ref['runout']:.4f} m, wall {ref['wall_time']:.0f} s; "
                          "its estimated error: " + ", ".join(parts) + ".")
-        best = cheapest_within(case_rows)
-        lines.append("")
-        lines.append("Least costly run with the runout within 1 % of the reference (other than the reference): " + (
-            f"`{best['run']}` ({best['wall_time']:.3g} s, runout error {_error(best['runout_error'])}, "
-            f"deposit error {_error(best['profile_error'])})." if best else "none."))
+        if ref["failed"]:
+            lines.append(f"**The reference `{ref['run']}` failed** at t = {ref['end_time']:.4f} s "
+                         f"({cell(ref['stop_reason'])}): no run of this case has an error against it. The observed "
+                         "orders below compare each sweep with itself.")
+        else:
+            best = cheapest_within(case_rows)
+            lines += ["", "Least costly run with the runout within 1 % of the reference (other than the reference): " + (
+                f"`{best['run']}` ({best['wall_time']:.3g} s, runout error {_error(best['runout_error'])}, "
+                f"deposit error {_error(best['profile_error'])})." if best else "none.")]
         case_orders = {sweep: o for (c, sweep), o in (orders or {}).items() if c == case}
         if case_orders:
             lines += ["", "Observed orders of convergence of the sweeps that refine one setting by a fixed ratio "

@@ -156,6 +156,8 @@ def test_report_gives_every_claim_a_verdict(workdir):
     assert "not run |" not in text           # the quick config has every scenario a claim needs
     passed = sum(row.endswith("| PASS |") for row in rows)
     assert f"**{passed} of {len(rows)} claims pass" in text
+    failed = sum(row.endswith("| **FAIL** |") for row in rows)      # each failure has its line of why
+    assert len(re.findall(r"^- claim \d+ \(`\w+`\): \S", text, re.M)) == failed
     for figure in FIGURES:
         assert f"]({figure.name}.png)" in text
 

@@ -107,3 +107,28 @@ def test_observed_orders_of_every_sweep_that_refines_one_setting():
     assert list(reference) == ["eta1"] and reference["eta1"]["runout"] == (order, extrapolated, error)
     datasets[next(n for n in runs if "dt2ms" in n and "fixed" in n)].attrs["stop_reason"] = "failed: x"
     assert speed_vs_error.observed_orders(datasets, membership)[("eta1", "dt")]["estimates"] == {}
+
+
+@pytest.mark.unit
+def test_no_errors_against_a_failed_reference():
+    """A reference that failed part-way gives every run of its case NaN errors, and the section says why."""
+    import json
+    import xarray as xr
+
+    runs, membership = speed_vs_error.sweep_runs(SECTION)
+    x = np.linspace(0.0, 0.3, 31)
+    datasets = {}
+    for name, scenario in runs.items():
+        fine = name == "eta1_h20mm-40mm_dt1ms_it60"             # the reference (finest mesh level)
+        datasets[name] = xr.Dataset(
+            {"runout": 0.03 if fine else 0.21, "final_height": 0.14, "front_stop_time": 0.1 if fine else 0.45,
+             "end_time": 0.1 if fine else 0.6, "wall_time": 10.0, "steps": 100, "total_iterations": 1500,
+             "surface_height": (("time", "x"), np.vstack([0.14 * (x < 0.21)] * 2))}, coords={"x": x},
+            attrs={"scenario": json.dumps(scenario.as_dict()),
+                   "stop_reason": "failed: did not converge" if fine else "at rest"})
+    rows = speed_vs_error.error_table(datasets, SECTION, membership)
+    assert len(rows) == 4 and sum(row["failed"] for row in rows) == 2      # the reference is in two sweeps
+    assert all(math.isnan(row[column]) for row in rows for column in ("runout_error", "profile_error"))
+    text = speed_vs_error.report_section(rows, {}, orders={})
+    assert "**The reference `eta1_h20mm-40mm_dt1ms_it60` failed** at t = 0.1000 s (failed: did not converge)" in text
+    assert "Least costly run" not in text
