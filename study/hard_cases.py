@@ -26,7 +26,7 @@ import numpy as np
 from solver.collapse.config import scenario_from_entries
 from solver.errors import ParameterError
 from solver.fields import RUN_EVENTS
-from solver.io.archive import scenario_of
+from solver.io.archive import run_failed, scenario_of
 from study.markdown import cell, header, percent, row as table_row
 from study.remedies import AMOUNTS, REMEDIES, label, remedy_counts, remedy_texts
 from study.sampling import final_surface
@@ -110,7 +110,7 @@ def run_row(case, level, ds):
     """The checks and metrics of one archived run."""
     s = scenario_of(ds)
     stop = ds.attrs.get("stop_reason", "")
-    failed = stop.startswith("failed")
+    failed = run_failed(ds)
     bad = non_finite(ds)
     excess = energy_excess(ds)
     row = dict(case=case, level=level, run=ds.attrs["scenario_name"], law=s.law, h_min=s.h_min, h_max=s.h_max,

@@ -22,7 +22,7 @@ import numpy as np
 
 from solver.collapse.config import scenario_from_entries
 from solver.errors import ParameterError
-from solver.io.archive import scenario_of
+from solver.io.archive import run_failed, scenario_of
 from study.markdown import cell, header, percent, row as table_row
 from study.sampling import final_surface
 from study.summaries import figure_link
@@ -118,11 +118,6 @@ def richardson(values, ratio):
     return order, extrapolated, abs(extrapolated - f3)
 
 
-def _failed(ds):
-    """Whether an archived run failed (archived with ``--keep-failed``: stop_reason 'failed: ...')."""
-    return ds.attrs.get("stop_reason", "").startswith("failed")
-
-
 def error_table(datasets, section, membership) -> List[Dict]:
     """One row per (run, sweep membership) with its cost and its errors against the case's reference.
 
@@ -132,7 +127,7 @@ def error_table(datasets, section, membership) -> List[Dict]:
     rows = []
     for case, levels in references.items():
         ref = datasets[levels[-1]]
-        reference_failed = _failed(ref)
+        reference_failed = run_failed(ref)
         x, h_ref = final_surface(ref)
         area = float(np.trapz(h_ref, x))
         for name, ds in datasets.items():
@@ -150,7 +145,7 @@ def error_table(datasets, section, membership) -> List[Dict]:
                            runout=float(ds["runout"]), final_height=float(ds["final_height"]),
                            front_stop_time=float(ds["front_stop_time"]), end_time=float(ds["end_time"]),
                            stop_reason=ds.attrs.get("stop_reason", ""), reference=name == levels[-1])
-                row["failed"] = _failed(ds)
+                row["failed"] = run_failed(ds)
                 no_error = row["failed"] or reference_failed
                 for metric in ("runout", "final_height", "front_stop_time"):
                     column = ERRORS[metric][0]
@@ -197,7 +192,7 @@ def observed_orders(datasets, membership, metrics=("runout", "final_height", "fr
         refined = refined_setting([scenario_of(datasets[name]) for name in names])
         if refined is None:
             continue
-        failed = any(_failed(datasets[name]) for name in names)
+        failed = any(run_failed(datasets[name]) for name in names)
         values = {metric: [float(datasets[name][metric]) for name in names] for metric in metrics}
         estimates = {}
         for metric, series in values.items():
@@ -209,11 +204,11 @@ def observed_orders(datasets, membership, metrics=("runout", "final_height", "fr
     return out
 
 
-def reference_estimates(datasets, section, membership):
+def reference_estimates(orders, section):
     """``{case: {metric: (order, extrapolated, relative error estimate)}}`` of each case's reference: the
-    observed order of its ``reference`` sweep (:func:`observed_orders`)."""
-    return {case: orders["estimates"] for (case, sweep), orders in observed_orders(datasets, membership).items()
-            if sweep == section["reference"] and orders["estimates"]}
+    estimates of its ``reference`` sweep among ``orders`` (:func:`observed_orders`)."""
+    return {case: o["estimates"] for (case, sweep), o in orders.items()
+            if sweep == section["reference"] and o["estimates"]}
 
 
 def pareto_front(rows, error="runout_error"):
@@ -358,7 +353,7 @@ def summarise(args, section, membership, datasets):
     the report section, the table's title and its column attributes."""
     rows = error_table(datasets, section, membership)
     orders = observed_orders(datasets, membership)
-    estimates = reference_estimates(datasets, section, membership)
+    estimates = reference_estimates(orders, section)
     figure(rows, estimates, args.figure, args.dpi)
     attrs = {column: dict(long_name=long_name, units=units) for column, long_name, units in ERRORS.values()}
     return (rows, report_section(rows, estimates, figure_link(args), orders),

@@ -217,6 +217,12 @@ def scenario_of(ds):
     return Scenario.from_dict(json.loads(ds.attrs["scenario"]))
 
 
+def run_failed(ds):
+    """Whether an archived run failed: archived with ``--keep-failed``, its ``stop_reason`` is
+    "failed: <cause>" (the failed result of solver.collapse.simulation)."""
+    return ds.attrs.get("stop_reason", "").startswith("failed")
+
+
 def snapshot_meshes(ds) -> List[Dict]:
     """Each stored snapshot as ``dict(time, x, y, triangles, boundary_edges, boundary_kinds, node, face)``."""
     out = []

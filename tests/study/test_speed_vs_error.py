@@ -103,7 +103,7 @@ def test_observed_orders_of_every_sweep_that_refines_one_setting():
     assert extrapolated == pytest.approx(0.2, abs=1e-12) and error == pytest.approx(1e-3 / 0.201, rel=1e-9)
     assert orders[("eta1", "tol")]["estimates"]["runout"][0] == pytest.approx(1.0, abs=1e-9)
     assert math.isnan(orders[("eta1", "dt")]["estimates"]["final_height"][0])          # no change: no order
-    reference = speed_vs_error.reference_estimates(datasets, section, membership)
+    reference = speed_vs_error.reference_estimates(orders, section)
     assert list(reference) == ["eta1"] and reference["eta1"]["runout"] == (order, extrapolated, error)
     datasets[next(n for n in runs if "dt2ms" in n and "fixed" in n)].attrs["stop_reason"] = "failed: x"
     assert speed_vs_error.observed_orders(datasets, membership)[("eta1", "dt")]["estimates"] == {}

@@ -24,8 +24,23 @@ def scenario_json(wildcards):
     return json.dumps(SCENARIOS[wildcards.scenario].as_dict(), sort_keys=True)
 
 
+from solver.collapse.config import schema  # noqa: E402
+
+
+def setting(*keys):
+    """A study setting of the config (``setting("figures", "dpi")``), else its ``default`` in
+    config/schema.yaml: the schema is the one place a default is written."""
+    value, node = config, schema()
+    for key in keys:
+        node = node["properties"][key]
+        if key not in value:
+            return node["default"]
+        value = value[key]
+    return value
+
+
 #: config paper_only: the paper's scenarios, figures and report only (`make paper`): no sweep, hard cases or validation
-PAPER_ONLY = bool(config.get("paper_only", False))
+PAPER_ONLY = bool(setting("paper_only"))
 
 
 def study_part(key):
@@ -33,34 +48,33 @@ def study_part(key):
     return None if PAPER_ONLY else config.get(key)
 
 
+def part_runs(key, runs_of):
+    """``{run: Scenario}`` of one part of the study (``runs_of(section)``, e.g. study.hard_cases.hard_case_runs),
+    {} without its section; an invalid section stops the workflow before any job runs."""
+    section = study_part(key)
+    if section is None:
+        return {}
+    try:
+        return runs_of(section)[0]
+    except ParameterError as err:
+        raise WorkflowError(f"invalid configuration, nothing was run: {err}")
+
+
 from study.speed_vs_error import sweep_runs  # noqa: E402
-
-try:
-    SWEEP_RUNS, _ = sweep_runs(study_part("speed_vs_error")) if study_part("speed_vs_error") is not None else ({}, {})
-except ParameterError as err:
-    raise WorkflowError(f"invalid configuration, nothing was run: {err}")
-
 from study.hard_cases import hard_case_runs  # noqa: E402
-
-try:
-    HARD_RUNS, _ = hard_case_runs(study_part("hard_cases")) if study_part("hard_cases") is not None else ({}, {})
-except ParameterError as err:
-    raise WorkflowError(f"invalid configuration, nothing was run: {err}")
-
 from study.validation import reference_paths, validation_runs  # noqa: E402
 
-try:
-    VALIDATION_RUNS, _ = validation_runs(study_part("validation")) if study_part("validation") is not None else ({}, {})
-except ParameterError as err:
-    raise WorkflowError(f"invalid configuration, nothing was run: {err}")
+SWEEP_RUNS = part_runs("speed_vs_error", sweep_runs)
+HARD_RUNS = part_runs("hard_cases", hard_case_runs)
+VALIDATION_RUNS = part_runs("validation", validation_runs)
 VALIDATION_REFERENCES = reference_paths(study_part("validation"))
 
 from study.figures import FIGURES, runs_of  # noqa: E402
 
 #: figure name -> {role: scenario}, for the figures whose runs are in the config (study/figures.py)
 PAPER_FIGURES = {f.name: runs for f in FIGURES if (runs := runs_of(f, SCENARIOS))}
-DPI = config.get("figures", {}).get("dpi", 150)
-CHECKPOINT_EVERY = config.get("checkpoint_every", 300)
+DPI = setting("figures", "dpi")
+CHECKPOINT_EVERY = setting("checkpoint_every")
 
 
 def figure_runs(wildcards):
