@@ -35,7 +35,8 @@ class Claim:
     measure: Callable               # (datasets) -> (value, text)
     passes: Callable                # value -> bool
     tolerance: str                 # the pass rule in words
-    departure: str = ""            # what our measurements say of a failure (the report shows it when it fails)
+    departure: str = ""            # what our measurements say of a failure (the report shows it when it fails;
+                                   # empty: study.report says it is not explained by a measurement yet)
 
 
 # ------------------------------------------------------------------ measures
@@ -304,8 +305,7 @@ CLAIMS = [
           "r_f ratio - 1 < 0"),
     Claim("flowing_thickness", "3.2", "The maximum flowing thickness is about 0.1 m at theta = 16 deg and about "
           "0.05 m at theta = 0", {"theta16": {"theta": 16.0}, "theta0": {}}, _thickness_ratio,
-          lambda v: 1.4 <= v <= 2.8, "ratio 16 deg / 0 deg in [1.4, 2.8]",
-          departure=("Not explained by a measurement yet.")),
+          lambda v: 1.4 <= v <= 2.8, "ratio 16 deg / 0 deg in [1.4, 2.8]"),
     Claim("viscosity_flowing_theta16", "3.2", "theta = 16 deg: within the flowing region 0.1 < eta < 0.7 Pa s",
           {"run": {"theta": 16.0}}, lambda d: _flowing_fraction_within(d, "viscosity", 0.09, 0.77, 0.3),
           lambda v: v >= 0.9, ">= 90 % of the flowing cells at t = 0.3 s in [0.09, 0.77] Pa s"),

@@ -96,7 +96,7 @@ def build_report(datasets, figure_dir, report_path, config_name="config", extra_
     if failing:
         lines += ["", "### Why the failing claims fail", "",
                   "What our measurements say of each failure (`study/claims.py`, each claim's `departure`):", ""]
-        lines += [f"- claim {i} (`{claim.key}`): {claim.departure or 'not explained by a measurement yet.'}"
+        lines += [f"- claim {i} (`{claim.key}`): {claim.departure or 'Not explained by a measurement yet.'}"
                   for i, claim in failing]
     lines += ["", "## Metrics of every run", ""]
     lines += _metrics_table(datasets, sorted(datasets))
