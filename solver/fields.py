@@ -45,7 +45,9 @@ TIME = Field("s", "time since release", "time")
 TIME_SERIES: Dict[str, Field] = {
     "time": TIME,
     "dt": Field("s", "time step"),
-    "iterations": Field("1", "augmented Lagrangian iterations"),
+    "iterations": Field("1", "nonlinear iterations of the step solver: ALG iterations, or Newton steps"),
+    "step_factorisations": Field("1", "factorisations of the step (the ALG's step-1 operator, or Newton matrices)"),
+    "step_back_substitutions": Field("1", "back-substitutions of the step (ALG iterations, or Krylov iterations)"),
     "residual_strain_rate": Field("1", "final relative primal residual ||D(u) - gamma|| (paper's increments)"),
     "residual_stress": Field("1", "final relative dual residual r ||gamma^n - gamma^(n-1)|| (paper's increments)"),
     "residual_velocity": Field("1", "final relative velocity change (paper's increments)"),
@@ -97,13 +99,15 @@ METRICS: Dict[str, Field] = {
     "mass_drift": Field("1", "relative change of the area (mass) at the end"),
     "max_mass_deviation": Field("1", "largest relative deviation of the area during the run"),
     "steps": Field("1", "time steps"),
-    "total_iterations": Field("1", "augmented Lagrangian iterations, all steps"),
+    "total_iterations": Field("1", "nonlinear iterations of the step solver, all steps"),
     "remeshes": Field("1", "remeshings"),
     "wall_time": Field("s", "wall-clock time of the run"),
 }
 
 #: Optional scalars of one run: the cost of its linear algebra (issue: speed against error).
 SOLVER_COSTS: Dict[str, Field] = {
+    "factorisations": Field("1", "factorisations of the run (the ALG's step-1 operator, or Newton matrices)"),
+    "back_substitutions": Field("1", "back-substitutions of the run (ALG iterations, or Krylov iterations)"),
     "factorisation_time": Field("s", "mean wall time of one factorisation of the step-1 operator"),
     "back_substitution_time": Field("s", "mean wall time of one back-substitution of step 1"),
     "cost_floor_ratio": Field("1", "wall time / (steps x (one factorisation + one back-substitution))"),

@@ -11,8 +11,10 @@ SIMULATE = os.path.join(ROOT, "workflow", "scripts", "simulate_collapse.py")
 #: a coarse mu(I) collapse: 60 fixed steps of 2 ms (the mechanics tests count steps), three remeshes, about 2 s
 COARSE = dict(law="mu_i", h_min=0.02, h_max=0.04, dt=0.002, dt_control="fixed", min_iterations=20, t_max=0.12,
               snapshot_times=[0.05])
-#: quantities that differ between identical runs (wall-clock time and the restart count)
-NOT_COMPARED = {"wall_time", "factorisation_time", "back_substitution_time", "cost_floor_ratio", "restarts"}
+#: quantities that differ between identical runs (wall-clock time, the restart count, and the linear solves,
+#: which count the attempts a remedy discarded)
+NOT_COMPARED = {"wall_time", "factorisation_time", "back_substitution_time", "cost_floor_ratio", "restarts",
+                "factorisations", "back_substitutions"}
 
 
 def assert_same_run(a_series, a_metrics, b_series, b_metrics):

@@ -120,6 +120,11 @@ class Step1Forms:
     def set_time_step(self, dt):
         self._mass_rate.value = 0.0 if dt is None else self._density / dt
 
+    @property
+    def mass_rate(self):
+        """The Constant ``rho / dt`` (0 for the steady problem) of the forms, changed by :meth:`set_time_step`."""
+        return self._mass_rate
+
     def assemble_fixed_rhs(self):
         """``b_fixed``: the terms that stay fixed during one solve (``u^{k-1}``, weight, tractions)."""
         with self.b_fixed.localForm() as loc:

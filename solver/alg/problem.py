@@ -1,30 +1,19 @@
-r"""The decomposition-coordination / augmented Lagrangian iteration (ALG), Appendix 7.
+r"""A viscoplastic flow problem on a fixed mesh: its spaces, its state and its step solvers (Appendix 7).
 
 One nonlinear problem -- steady (no inertia) or one backward-Euler step
-(26)-(30) -- on a fixed DOLFINx mesh, solved by the three steps of
-Appendix 7.2 at every iteration ``n``:
+(26)-(30) -- on a fixed DOLFINx mesh: momentum (31) with the flowing law
+(7)-(9) (a constant or mu(I) viscosity, the Drucker–Prager yield limit
+``kappa(p)``), incompressibility (32), and on the Coulomb parts no
+penetration with the regularised friction (25).  Two step solvers solve it
+(``settings.step_solver``), on the same discrete problem:
 
-Step 1, eqs. (31)-(32): a linear Stokes-type problem for ``(u, p)``
-
-.. math::
-
-    \int \rho\frac{u - u^{k-1}}{\Delta t}\cdot v + r D(u):D(v) - p\,\mathrm{div}\,v
-        - q\,\mathrm{div}\,u \,dx + \sum_{\Gamma_b} \int r_f u_T v_T \,ds
-    = \int \rho f\cdot v - (\sigma' - r\gamma):D(v)\,dx
-        + \sum_{\Gamma_b} \int (r_f\delta + \sigma_T) v_T\,ds + \int t\cdot v\,ds_N
-
-Step 2, eqs. (33)-(34): node-wise proximal maps for the strain-rate multiplier
-``gamma`` (DG1 nodes) and the slip multiplier ``delta`` (P2 boundary nodes),
-with ``eta(||D(u)||, p)`` and ``kappa(p)`` updated from the step-1 fields.
-
-Step 3: multiplier updates ``sigma' += r (D(u) - gamma)`` and
-``sigma_T -= r_f (u_T - delta)``.
+- ``"alg"``: the decomposition-coordination / augmented Lagrangian iteration
+  of Appendix 7.2 (:class:`~solver.alg.iteration.AugmentedLagrangianIteration`);
+- ``"newton"``: the semismooth Newton augmented Lagrangian method
+  (:class:`~solver.alg.newton.NewtonStepSolver`).
 
 The material-derivative term ``u . grad u`` of (26) is absent: the time
-stepper moves the mesh with the material (Lagrangian/ALE frame), so the
-step-1 operator depends only on the mesh, ``dt``, ``r`` and ``r_f`` and is
-assembled and factorised (MUMPS LU) once, then reused by every iteration;
-only the right-hand side is re-assembled.
+stepper moves the mesh with the material (Lagrangian/ALE frame).
 
 Spaces (Appendix 7.2): velocity continuous P2, pressure continuous P1,
 ``sigma'`` and ``gamma`` discontinuous P1 stored as ``(xx, yy, xy)``,
@@ -32,25 +21,23 @@ Spaces (Appendix 7.2): velocity continuous P2, pressure continuous P1,
 (one tangential component per node in 2-D).
 
 The normal stress ``sigma_n`` of the friction law is the reaction of the
-no-penetration constraint: the residual of the unconstrained step-1
-equations at the constrained normal velocity dofs, divided by the lumped
-boundary mass of each node.  At convergence it is the normal component of
-``sigma n`` in the sense of the weak form (on a resting column it equals
-minus the weight of the column above the node per unit area).
+no-penetration constraint: the residual of the unconstrained equations at the
+constrained normal velocity dofs, divided by the lumped boundary mass of each
+node.  At convergence it is the normal component of ``sigma n`` in the sense
+of the weak form (on a resting column it equals minus the weight of the
+column above the node per unit area).
 
-:class:`ViscoplasticProblem` holds the state and runs the iteration; its
-collaborators each own one role:
+:class:`ViscoplasticProblem` holds the state; its collaborators each own one role:
 
-- :class:`~solver.alg.constraints.DirichletConstraints`: the Dirichlet parts of step 1;
+- :class:`~solver.alg.constraints.DirichletConstraints`: the Dirichlet parts;
 - :class:`~solver.alg.coulomb.CoulombBoundary`: one Coulomb part, its terms of (31) and its step (34);
 - :class:`~solver.alg.forms.Step1Forms`: the forms of (31)-(32), compiled once;
 - :class:`~solver.alg.forms.DG1Projection`: ``D(u)`` and ``p`` at the DG1 nodes, and their quadrature;
-- :class:`~solver.alg.operator.Step1Operator`: the matrices, the factorisation, the back-substitutions;
+- :class:`~solver.alg.operator.Step1Operator`: the ALG's matrices, factorisation, back-substitutions;
 - :class:`~solver.alg.multipliers.MultiplierVector`: the multipliers as one vector (Anderson, warm start).
 """
 from __future__ import annotations
 
-import time
 from typing import Optional
 
 import numpy as np
@@ -58,18 +45,17 @@ import ufl
 from dolfinx import fem
 from petsc4py import PETSc
 
-from solver.alg.acceleration import accelerator_for
 from solver.alg.augmentation import Augmentation
 from solver.alg.constraints import DirichletConstraints
-from solver.alg.coulomb import CoulombBoundary, CoulombState, FrictionResiduals  # noqa: F401  (CoulombState: public)
+from solver.alg.coulomb import CoulombBoundary, CoulombState  # noqa: F401  (CoulombState: public)
 from solver.alg.forms import DG1Projection, Step1Forms, velocity_mass_diagonal
+from solver.alg.iteration import AugmentedLagrangianIteration
 from solver.alg.multipliers import MultiplierVector
+from solver.alg.newton import NewtonStepSolver
 from solver.alg.operator import Step1Operator
-from solver.alg.residuals import ConvergenceMonitor
-from solver.alg.settings import AlgorithmSettings, SolveResult
+from solver.alg.settings import AlgorithmSettings, SolveResult  # noqa: F401  (SolveResult: the result of solve)
 from solver.errors import ConvergenceError, ParameterError, require, require_positive
 from solver.physics import boundary as bc_kinds
-from solver.physics import constitutive as law
 from solver.physics.rheology import Rheology
 
 #: The functions that carry a problem's state from one solve to the next.
@@ -193,6 +179,11 @@ class ViscoplasticProblem:
             self.forms.bilinear, self.forms.rhs, self.constraints,
             reaction_dofs=np.concatenate([part.normal_dofs for part in self.coulomb_parts])
             if self.coulomb_parts else None, factorisation=s.factorisation)
+        #: the Newton step solver (``step_solver = "newton"``, made at the first geometry update: it needs the
+        #: Coulomb parts' boundary matrices), else ``None``; it replaces the ALG's factorisations
+        self.newton = None
+        #: the ALG iteration (``step_solver = "alg"``)
+        self.iteration = AugmentedLagrangianIteration(self)
         self.update_geometry()
 
     # ------------------------------------------------------------------ set-up
@@ -225,7 +216,7 @@ class ViscoplasticProblem:
         remesh on a 1 cm mesh, 20 GB after 1100 steps of the 16 deg mu(I) run).
         """
         for owner in (getattr(self, "dg1", None), *getattr(self, "coulomb_parts", ()),
-                      getattr(self, "forms", None), getattr(self, "operator", None)):
+                      getattr(self, "forms", None), getattr(self, "operator", None), getattr(self, "newton", None)):
             if owner is not None:
                 owner.destroy()
 
@@ -237,7 +228,7 @@ class ViscoplasticProblem:
         self.forms.set_time_step(dt)
         if refactorise:
             self._update_augmentation()
-            self.operator.assemble_and_factorise()
+            self._assemble_operators()
 
     def update_geometry(self):
         """Re-assemble everything that depends on the node positions, after the mesh moved.
@@ -251,7 +242,17 @@ class ViscoplasticProblem:
             part.update_geometry()
         self.multipliers.update_weights(self.dg1.weights)
         self._update_augmentation()
-        self.operator.assemble_and_factorise()
+        self._assemble_operators()
+
+    def _assemble_operators(self):
+        """The step solver's operators on the current geometry, dt and parts: the ALG's step-1 factorisation,
+        or the Newton solver's fixed blocks (it factorises at each of its steps)."""
+        if self.settings.step_solver == "alg":
+            self.operator.assemble_and_factorise()
+            return
+        if self.newton is None:
+            self.newton = NewtonStepSolver(self)
+        self.newton.update_geometry()
 
     def _update_augmentation(self):
         """r (and r_f) for the next solve from the last viscosity, the geometry and dt (before a factorisation)."""
@@ -268,7 +269,7 @@ class ViscoplasticProblem:
         """
         self.constraints.set_part_facets(tag, facets)
         if refactorise:
-            self.operator.assemble_and_factorise()
+            self._assemble_operators()
 
     def set_previous_velocity(self, value):
         """Set ``u^{k-1}`` from a V function or an array of V dof values."""
@@ -282,72 +283,34 @@ class ViscoplasticProblem:
     def set_boundary_velocity(self, tag, value):
         """Change the data of a :class:`~solver.boundary.Velocity` part (no refactorisation)."""
         self.constraints.set_velocity(tag, value)
-        self.operator.assemble_lifting()
+        if self.newton is None:
+            self.operator.assemble_lifting()
+        else:
+            self.newton.update_geometry()
 
     def solve(self):
-        """Run the ALG iteration from the current state; return a :class:`SolveResult`.
+        """Solve one step (or the steady problem) from the current state with the settings' step solver: the
+        ALG iteration (:class:`~solver.alg.iteration.AugmentedLagrangianIteration`) or the Newton step solver
+        (:class:`~solver.alg.newton.NewtonStepSolver`); return a :class:`SolveResult`.
 
         Raises :class:`ConvergenceError` (with the result attached) when the
         tolerance is not met within ``max_iterations`` and
         ``settings.raise_on_failure`` is true.
         """
-        s, t0 = self.settings, time.perf_counter()
-        # during the solve sigma' and gamma are held at the points of the local step (DG1Projection)
-        self._multipliers_at_points(True)
-        sigma = self.sigma_dev.x.array.reshape(-1, 3)
-        gamma = self.gamma.x.array.reshape(-1, 3)
-        monitor = ConvergenceMonitor(s, self.dg1, self.coulomb_parts, self._free_velocity_mass(), self.augmentation,
-                                     self.rheology.mu_s, self.acceleration_tolerance, self.velocity_tolerance,
-                                     (self.velocity_scale, self.strain_rate_scale, self.stress_scale))
-        converged, n, r = False, 0, self.augmentation.nodes
-        self.forms.assemble_fixed_rhs()
-        if s.warm_start == "extrapolated" and self.has_iterated:
-            extrapolated = self.multipliers.extrapolated()
-            if extrapolated is not None:
-                self.multipliers.set(extrapolated, self._p_relaxed, weighted=False)
-        mixing = accelerator_for(s)
-        for part in self.coulomb_parts:
-            part.begin_solve()
-        for n in range(1, s.max_iterations + 1):
-            u_prev = self.u.x.array.copy()
-            z = self.multipliers.vector(self._p_relaxed) if mixing is not None and self.has_iterated else None
-            self._solve_stokes_step()
-            D = self._D_nodes.x.array.reshape(-1, 3)
-            # the relaxations start from the second iteration on this mesh
-            relax = self.has_iterated
-            if not relax:
-                self._p_relaxed = self._p_nodes.x.array.copy()
-            else:
-                self._p_relaxed += s.pressure_relaxation * (self._p_nodes.x.array - self._p_relaxed)
-            p = self._p_relaxed
-            # step 2 (33) at the DG1 nodes, with eta and kappa at (||D(u)||, p_bar); step 3 for sigma'
-            eta, kappa = self.rheology.local_law(law.tensor_norm(D), p)
-            gamma_new = law.strain_rate_multiplier(sigma + r[:, None] * D, eta, kappa, r)
-            gamma_change = gamma_new - gamma
-            sigma += r[:, None] * (D - gamma_new)
-            gamma[:] = gamma_new
-            # step 2 (34) and step 3 on the Coulomb parts
-            friction = self._friction_step(relax)
-            if z is not None:
-                self.multipliers.set(mixing.update(z, self.multipliers.vector(self._p_relaxed)), self._p_relaxed)
-            if monitor.record(D=D, gamma=gamma, gamma_change=gamma_change, sigma=sigma, eta=eta, p=self._p_nodes.x.array,
-                              p_bar=p, friction=friction, u=self.u.x.array, u_prev=u_prev, last=n == s.max_iterations):
-                converged = True
-                break
-        if self.has_iterated:
-            self.multipliers.remember_solved(self._p_relaxed)
-        if n:
-            # the local r (and the output) never below the floor (a total floor leaves eta of eq. 14 unfloored)
-            self.viscosity_nodes.x.array[:] = np.maximum(eta, self.rheology.floor_of_augmentation)
-        self._multipliers_at_points(False)
-        result = SolveResult(converged, n, monitor.arrays(), time.perf_counter() - t0,
-                             mixing.restarts if mixing is not None else 0, self.acceleration_tolerance, s.stopping)
-        if not converged and s.raise_on_failure:
+        if self.newton is not None:
+            return self._newton_solve()
+        return self.iteration.solve()
+
+    def _newton_solve(self):
+        """:meth:`solve` with the Newton step solver (:mod:`solver.alg.newton`)."""
+        result = self.newton.solve()
+        if not result.converged and self.settings.raise_on_failure:
             raise ConvergenceError(
-                f"augmented Lagrangian iteration did not converge in {n} iterations "
-                f"(stopping on {s.stopping}, tol = {s.tol:g}: {self.acceleration_tolerance:.3g} m/s^2, "
-                f"{self.augmentation.describe()}); final residuals "
-                + ", ".join(f"{k} = {v:.3g}" for k, v in result.final_residuals.items()), result)
+                f"Newton step solver did not converge in {result.iterations} Newton steps and "
+                f"{result.outer_iterations} multiplier updates (tol = {self.settings.tol:g}: "
+                f"{self.acceleration_tolerance:.3g} m/s^2, {self.velocity_tolerance:.3g} m/s); final residuals "
+                + ", ".join(f"{k} = {v:.3g}" for k, v in result.final_residuals.items()
+                            if k in ("equilibrium", "friction_threshold", "strain_rate_gap", "slip_gap")), result)
         return result
 
     def _multipliers_at_points(self, to_points):
@@ -375,44 +338,6 @@ class ViscoplasticProblem:
         return self._V2W[free], self.density * np.repeat(self._velocity_mass, 2)[free]
 
     # -------------------------------------------------------------- the steps
-    def _solve_stokes_step(self):
-        """Step 1 (31)-(32): the right-hand side, back-substitution, ``u``, ``p``, and ``D(u)``, ``p`` at the DG1 nodes."""
-        b_raw = self.operator.b_raw.array
-        b_raw[:] = self.forms.b_fixed.array
-        b_raw += self.dg1.stress_matrix @ (self.sigma_dev.x.array - self.augmentation.tensor * self.gamma.x.array)
-        for part in self.coulomb_parts:
-            part.add_slip_rhs(b_raw)
-        x = self.operator.solve().array
-        self.w.x.array[:] = x
-        self.u.x.array[:] = x[self._V2W]
-        p = x[self._P2W]
-        if not self.pressure_is_determined:
-            p = p - self._mean_pressure(p)
-        self.p.x.array[:] = p
-        self._D_nodes.x.array[:] = self.dg1.strain_rate(x)
-        self._p_nodes.x.array[:] = self.dg1.pressure(p)
-
-    def _mean_pressure(self, p):
-        # P1 mass lumped to the nodes, assembled at the first use (update_geometry does not renew it)
-        if not hasattr(self, "_p_mass"):
-            self._p_mass = fem.assemble_vector(fem.form(ufl.TestFunction(self.P) * ufl.dx)).array.copy()
-        return float(self._p_mass @ p / self._p_mass.sum())
-
-    def _friction_step(self, relax):
-        """Steps 2-3 on the Coulomb parts: (34) and the sigma_T update; returns their :class:`FrictionResiduals`.
-
-        ``relax``: relax sigma_n (``settings.normal_stress_relaxation``) from its last value."""
-        total = FrictionResiduals()
-        if not self.coulomb_parts:
-            return total
-        reaction, x = self.operator.reaction(), self.operator.x.array
-        offset = 0
-        for part in self.coulomb_parts:
-            total = total.combined(part.local_step(
-                reaction[offset:offset + len(part.normal_dofs)], x, self.settings.normal_stress_relaxation, relax))
-            offset += len(part.normal_dofs)
-        return total
-
     # ------------------------------------------------------------------ state
     @property
     def has_iterated(self):
@@ -483,12 +408,13 @@ class ViscoplasticProblem:
 
     @property
     def linear_algebra(self):
-        """Counts and total wall times (s) of the linear algebra, for the cost floor (assignable)."""
-        return self.operator.linear_algebra
+        """Counts and total wall times (s) of the linear algebra, for the cost floor (assignable): the ALG's
+        step-1 factorisations and back-substitutions, or the Newton solver's."""
+        return (self.newton or self.operator).linear_algebra
 
     @linear_algebra.setter
     def linear_algebra(self, counts):
-        self.operator.linear_algebra = counts
+        (self.newton or self.operator).linear_algebra.update(counts)
 
     @property
     def pressure_is_determined(self):

@@ -20,13 +20,27 @@ FRICTION_AUGMENTATIONS = ("volume", "inertia", "spectral")
 STOPPING_RULES = ("residuals", "increments")
 #: Where the local step acts (:class:`solver.alg.forms.DG1Projection`): a degree-2 rule's points, or the vertices.
 MULTIPLIER_POINTS = ("gauss", "vertices")
+#: The step solvers: the paper's augmented Lagrangian iteration, or the semismooth Newton augmented Lagrangian
+#: method of :mod:`solver.alg.newton` (same discrete problem).
+STEP_SOLVERS = ("alg", "newton")
 
 
 @dataclass(frozen=True)
 class AlgorithmSettings:
-    """Parameters of the augmented Lagrangian iteration.
+    """Parameters of the step solver: the augmented Lagrangian iteration (ALG) or the Newton step solver.
 
     Attributes:
+        step_solver: ``"alg"`` (the decomposition-coordination / augmented
+            Lagrangian iteration of Appendix 7, :mod:`solver.alg.problem`) or
+            ``"newton"`` (:mod:`solver.alg.newton`: each augmented Lagrangian
+            sub-problem solved by a semismooth Newton method; it solves the
+            same discrete problem, needs ``multiplier_points = "gauss"`` and
+            ``stopping = "residuals"``, and uses ``tol``, ``max_iterations``
+            (a cap on its Newton steps) and the local augmentation as the
+            scale of its own; the ALG's ``r``, ``accelerator``,
+            ``anderson_depth``, ``warm_start``, ``pressure_relaxation``,
+            ``normal_stress_relaxation``, ``min_iterations`` and
+            ``factorisation`` do not apply to it).
         r: augmentation parameter in Pa s.  ``None``: the rheology's
             reference viscosity (constant ``eta``, or ``max(eta_min, 1 Pa s)``
             for mu(I)).  With a pressure-dependent yield limit the iteration
@@ -122,6 +136,7 @@ class AlgorithmSettings:
     multiplier_points: str = "gauss"
     augmentation: str = "uniform"
     friction_augmentation: str = "volume"
+    step_solver: str = "alg"
 
     def __post_init__(self):
         require_field_types(self)
@@ -151,6 +166,12 @@ class AlgorithmSettings:
                 self.friction_augmentation, f"must be one of {FRICTION_AUGMENTATIONS}")
         require(self.factorisation in FACTORISATIONS, "factorisation", self.factorisation,
                 f"must be one of {FACTORISATIONS}")
+        require(self.step_solver in STEP_SOLVERS, "step_solver", self.step_solver, f"must be one of {STEP_SOLVERS}")
+        if self.step_solver == "newton":
+            require(self.multiplier_points == "gauss", "multiplier_points", self.multiplier_points,
+                    "step_solver 'newton' solves the problem of the degree-2 rule's points: must be 'gauss'")
+            require(self.stopping == "residuals", "stopping", self.stopping,
+                    "step_solver 'newton' stops on the optimality residuals: must be 'residuals'")
 
 
 @dataclass
@@ -169,9 +190,10 @@ class SolveResult:
     iterations: int
     residuals: Dict[str, np.ndarray]
     wall_time: float
-    restarts: int = 0   # restarts of the Anderson mixing
+    restarts: int = 0   # restarts of the Anderson mixing; for the Newton solver, its reductions of beta
     acceleration_tolerance: float = float("nan")
     stopping: str = "increments"
+    outer_iterations: int = 0   # the Newton solver's multiplier updates (0 for the ALG)
 
     @property
     def final_residuals(self):

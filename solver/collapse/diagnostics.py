@@ -68,14 +68,16 @@ def take_snapshot(domain, t, bed_length):
         surface_x=x_grid, surface_h=surface_profile(domain.mesh, x_grid))
 
 
-def step_record(domain, result, *, t, dt, remeshed, potential_energy0, gate_height, wall_time):
-    """The :data:`~solver.fields.TIME_SERIES` values of the step that ended at ``t``: ``result`` of its ALG
-    solve, the domain after its move (and remesh, if ``remeshed``)."""
+def step_record(domain, result, *, t, dt, remeshed, potential_energy0, gate_height, wall_time, linear_solves):
+    """The :data:`~solver.fields.TIME_SERIES` values of the step that ended at ``t``: ``result`` of its
+    solve, ``linear_solves`` its ``(factorisations, back-substitutions)``, the domain after its move (and
+    remesh, if ``remeshed``)."""
     x = domain.mesh.geometry.x
     on_wall = x[:, 0] <= domain.tolerance
     u = domain.problem.u.x.array.reshape(-1, 2)
     return dict(
         time=t, dt=dt, iterations=result.iterations,
+        step_factorisations=int(linear_solves[0]), step_back_substitutions=int(linear_solves[1]),
         residual_strain_rate=result.final_residuals["strain_rate"],
         residual_stress=result.final_residuals["stress"],
         residual_velocity=result.final_residuals["velocity"],
@@ -103,7 +105,8 @@ def linear_algebra_costs(totals, wall, steps):
     factorisation = totals["factorisation_seconds"] / max(totals["factorisations"], 1)
     back_substitution = totals["back_substitution_seconds"] / max(totals["back_substitutions"], 1)
     floor = max(steps, 1) * (factorisation + back_substitution)
-    return dict(factorisation_time=factorisation, back_substitution_time=back_substitution,
+    return dict(factorisations=int(totals["factorisations"]), back_substitutions=int(totals["back_substitutions"]),
+                factorisation_time=factorisation, back_substitution_time=back_substitution,
                 cost_floor_ratio=wall / floor if floor > 0 else float("nan"))
 
 

@@ -30,7 +30,8 @@ SCENARIO_LAWS = ("constant", "mu_i")
 
 #: Scenario keys that are fields of :class:`~solver.alg.settings.AlgorithmSettings` (same names, same rules).
 ALGORITHM_KEYS = ("r", "tol", "max_iterations", "min_iterations", "pressure_relaxation", "accelerator",
-                  "anderson_depth", "warm_start", "factorisation", "multiplier_points", "stopping", "augmentation", "friction_augmentation")
+                  "anderson_depth", "warm_start", "factorisation", "multiplier_points", "stopping", "augmentation",
+                  "friction_augmentation", "step_solver")
 
 #: The augmented Lagrangian settings of a collapse run (not in the paper; see :class:`Scenario`).
 COLLAPSE_ALGORITHM = AlgorithmSettings(r=100.0, tol=1e-2, max_iterations=1000, min_iterations=1,

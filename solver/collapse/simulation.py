@@ -178,8 +178,8 @@ class CollapseSimulation:
             pending.pop(0)
             self.snapshots.append(self.snapshot())
 
-    def _record(self, result, remeshed, dt):
-        values = step_record(self.domain, result, t=self.t, dt=dt, remeshed=remeshed,
+    def _record(self, result, remeshed, dt, linear_solves):
+        values = step_record(self.domain, result, t=self.t, dt=dt, remeshed=remeshed, linear_solves=linear_solves,
                              potential_energy0=self.state.potential_energy0,
                              gate_height=self.gate.recorded_height(self.t),
                              wall_time=time.perf_counter() - self._wall_start)
@@ -257,6 +257,7 @@ class CollapseSimulation:
         domain.use_time_step(dt)
         state.step_dt = dt
         p = domain.problem
+        before = dict(p.linear_algebra)
         try:
             # a new problem (after remeshing) is assembled already
             domain.assemble_if_stale()
@@ -272,6 +273,7 @@ class CollapseSimulation:
             raise StepFailure("NaN or inf in the velocity or pressure")
         state.t = t_end
         state.total_iterations += result.iterations
+        linear_solves = tuple(p.linear_algebra[k] - before[k] for k in ("factorisations", "back_substitutions"))
         p.accept_step()
         self._take_due_snapshots()
         if abs(t_end - step_end) < 1e-9 * s.dt and self._is_last_step():
@@ -279,7 +281,7 @@ class CollapseSimulation:
             # the derived fields of the new problem unsolved)
             state.final_snapshot = self.snapshot()
         remeshed = self._move_mesh(dt)
-        values = self._record(result, remeshed, dt)
+        values = self._record(result, remeshed, dt, linear_solves)
         if values["front_position"] >= s.bed_length - s.h_min:
             self._fail(f"the front (x_f = {values['front_position']:.4f} m) reached the end of the bed "
                        f"(bed_length = {s.bed_length} m); lengthen the bed")

@@ -57,11 +57,13 @@ def largest_speed_over_steps(problem, steps, seed=1e-12):
     return largest
 
 
+@pytest.mark.parametrize("step_solver", ["alg", "newton"])
 @pytest.mark.parametrize("theta_deg", [0.0, 16.0])
 @pytest.mark.parametrize("law", sorted(RHEOLOGIES))
-def test_a_layer_at_rest_stays_at_rest_for_500_steps(law, theta_deg):
-    """H = 2 cm, 1 cm elements, seeded with 1e-12 m/s: max |u| stays below 1e-8 m/s (the paper's scheme: 3.6e-2)."""
-    problem = layer(RHEOLOGIES[law], theta_deg, 0.02, 4, 2, 0.04)
+def test_a_layer_at_rest_stays_at_rest_for_500_steps(law, theta_deg, step_solver):
+    """H = 2 cm, 1 cm elements, seeded with 1e-12 m/s: max |u| stays below 1e-8 m/s (the paper's scheme: 3.6e-2),
+    with either step solver."""
+    problem = layer(RHEOLOGIES[law], theta_deg, 0.02, 4, 2, 0.04, step_solver=step_solver)
     settle(problem)
     assert largest_speed_over_steps(problem, 500) < 1e-8
 
@@ -73,26 +75,29 @@ def test_with_the_multipliers_at_the_vertices_a_layer_at_rest_creeps():
     assert largest_speed_over_steps(problem, 100) > 1e-3
 
 
-def test_a_film_one_element_thick_stays_at_rest():
+@pytest.mark.parametrize("step_solver", ["alg", "newton"])
+def test_a_film_one_element_thick_stays_at_rest(step_solver):
     """A 2 mm film, one element thick (16 deg, mu(I)): max |u| stays below 1e-8 m/s for 500 steps."""
-    problem = layer(RHEOLOGIES["mu_i"], 16.0, 0.002, 4, 1, 0.008)
+    problem = layer(RHEOLOGIES["mu_i"], 16.0, 0.002, 4, 1, 0.008, step_solver=step_solver)
     settle(problem)
     assert largest_speed_over_steps(problem, 500) < 1e-8
 
 
+@pytest.mark.parametrize("step_solver", ["alg", "newton"])
 @pytest.mark.parametrize("law", sorted(RHEOLOGIES))
-def test_a_sliding_film_stops_at_the_exact_time(law):
+def test_a_sliding_film_stops_at_the_exact_time(law, step_solver):
     """A 2 mm film sliding at 0.3 m/s stops at t = u0 / (g (mu_b cos - sin)) = 0.1646 s within 2 %, and stays.
 
     "Stopped" is max |u| below the velocity that the stopping rule resolves in one step, an unbalanced
     acceleration of tol g over dt (1e-4 m/s with the collapse's tol = 1e-2 and dt = 1 ms): a step solved
     to its residuals leaves velocities of that order (measured 1e-5 to 5e-5 m/s after the stop).  Measured:
-    stopped at 0.166 s for both laws (0.165 s with the paper's increments and 60 iterations per step).
+    stopped at 0.166 s for both laws (0.165 s with the paper's increments and 60 iterations per step), with
+    either step solver.
     """
     theta = np.deg2rad(16.0)
     u0 = 0.3
     stop_exact = u0 / (G * (MU_B * np.cos(theta) - np.sin(theta)))
-    problem = layer(RHEOLOGIES[law], 16.0, 0.002, 4, 1, 0.008)
+    problem = layer(RHEOLOGIES[law], 16.0, 0.002, 4, 1, 0.008, step_solver=step_solver)
     start = np.zeros(problem.u_old.x.array.size)
     start[0::2] = u0
     problem.set_previous_velocity(start)
