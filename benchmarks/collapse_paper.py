@@ -7,7 +7,8 @@ them next to the paper's statements (Section 3.1).  Goal (issue 17): 30 s for
 constant eta = 1, mu(I) at most 1.5 times that (a benchmark, never a test).
 
 Usage: python benchmarks/collapse_paper.py [--law constant|mu_i] [--theta 0] [--min-iterations N]
-       [--warm-start previous|extrapolated] [--dt-control fixed|courant] [--out FILE.json]
+       [--warm-start previous|extrapolated] [--dt-control fixed|courant] [--step-solver alg|newton]
+       [--tol TOL] [--h-min H] [--out FILE.json]
 
 The numerics are the collapse's defaults (:class:`~solver.collapse.scenario.Scenario`) unless an option
 sets one.
@@ -37,9 +38,15 @@ def main(argv=None):
     parser.add_argument("--min-iterations", type=int, default=None)
     parser.add_argument("--warm-start", default=None, choices=["previous", "extrapolated"])
     parser.add_argument("--dt-control", default=None, choices=["fixed", "courant"])
+    parser.add_argument("--step-solver", default=None, choices=["alg", "newton"])
+    parser.add_argument("--tol", type=float, default=None)
+    parser.add_argument("--h-min", type=float, default=None, help="m; h_max is 3 h_min (the paper's 3.3 mm / 1 cm)")
     parser.add_argument("--out", default="results/benchmarks/collapse_paper.json")
     args = parser.parse_args(argv)
-    chosen = dict(min_iterations=args.min_iterations, warm_start=args.warm_start, dt_control=args.dt_control)
+    chosen = dict(min_iterations=args.min_iterations, warm_start=args.warm_start, dt_control=args.dt_control,
+                  step_solver=args.step_solver, tol=args.tol)
+    if args.h_min is not None:
+        chosen.update(h_min=args.h_min, h_max=3 * args.h_min)
     scenario = Scenario(name=f"paper_{args.law}_theta{args.theta:g}", law=args.law, eta=1.0,
                         theta=args.theta, snapshot_times=(), **{k: v for k, v in chosen.items() if v is not None})
     result = run_collapse(scenario, progress=Progress(scenario, every=10.0))
@@ -48,7 +55,8 @@ def main(argv=None):
     write_text(args.out, json.dumps(out, indent=2))
     print(f"{scenario.name}: r_f = {m['runout']:.4f} m, h_f = {m['final_height']:.4f} m, "
           f"t_f = {m['front_stop_time']:.3f} s (end {m['end_time']:.3f} s), mass drift {100 * m['mass_drift']:+.3f} %, "
-          f"{m['steps']} steps, {m['total_iterations']} iterations, {m['remeshes']} remeshes, "
+          f"{m['steps']} steps, {m['total_iterations']} iterations, {m['factorisations']} factorisations, "
+          f"{m['back_substitutions']} back-substitutions, {m['remeshes']} remeshes, "
           f"wall time {m['wall_time']:.1f} s, wall / (steps x (factorisation + back-substitution)) = "
           f"{m['cost_floor_ratio']:.2f} (factorisation {1e3 * m['factorisation_time']:.1f} ms, "
           f"back-substitution {1e3 * m['back_substitution_time']:.2f} ms)")
