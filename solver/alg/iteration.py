@@ -131,7 +131,8 @@ class AugmentedLagrangianIteration:
             pb.viscosity_nodes.x.array[:] = np.maximum(eta, pb.rheology.floor_of_augmentation)
         pb._multipliers_at_points(False)
         result = SolveResult(converged, n, monitor.arrays(), time.perf_counter() - t0,
-                             mixing.restarts if mixing is not None else 0, pb.acceleration_tolerance, s.stopping)
+                             mixing.restarts if mixing is not None else 0, pb.acceleration_tolerance, s.stopping,
+                             elapsed=np.asarray(monitor.elapsed), linear_solves=np.arange(1, n + 1))
         if not converged and s.raise_on_failure:
             raise ConvergenceError(
                 f"augmented Lagrangian iteration did not converge in {n} iterations "

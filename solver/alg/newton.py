@@ -218,7 +218,9 @@ class NewtonStepSolver:
         force_bound, gap_bound = pb.acceleration_tolerance, self.gap_bound
         c, c_f = pb.augmentation.nodes, [part.r_f for part in pb.coulomb_parts]
         self._history = {name: [] for name in OPTIMALITY_RESIDUALS + INCREMENTS}
-        self._inner_lengths = []
+        self._inner_lengths, self._elapsed, self._solves, self._t0 = [], [], [], t0
+        counts = self.matrix.linear_algebra
+        self._solves0 = counts["factorisations"] + counts["back_substitutions"]
         accepted, beta = (x, s, sigma, sigma_T), BETA_START
         self._steps, reductions, outer, converged = 0, 0, 0, False
         while self._steps < settings.max_iterations and outer + reductions < settings.max_iterations:
@@ -244,6 +246,7 @@ class NewtonStepSolver:
                              time.perf_counter() - t0, reductions, force_bound, "residuals")
         result.outer_iterations = outer
         result.inner_lengths = self._inner_lengths
+        result.elapsed, result.linear_solves = np.asarray(self._elapsed), np.asarray(self._solves)
         return result
 
     def _start(self):
@@ -322,6 +325,9 @@ class NewtonStepSolver:
             self._history[name].append(measures[name])
         for name in INCREMENTS:
             self._history[name].append(float("nan"))
+        counts = self.matrix.linear_algebra
+        self._elapsed.append(time.perf_counter() - self._t0)
+        self._solves.append(counts["factorisations"] + counts["back_substitutions"] - self._solves0)
         return measures
 
     def _write_state(self, x, s, ev):

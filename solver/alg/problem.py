@@ -38,6 +38,7 @@ column above the node per unit area).
 """
 from __future__ import annotations
 
+import dataclasses
 from typing import Optional
 
 import numpy as np
@@ -242,6 +243,15 @@ class ViscoplasticProblem:
             part.update_geometry()
         self.multipliers.update_weights(self.dg1.weights)
         self._update_augmentation()
+        self._assemble_operators()
+
+    def set_step_solver(self, step_solver):
+        """Solve the next steps with another step solver (``"alg"`` or ``"newton"``, checked by the settings),
+        from the current state; its operators are made on the current geometry."""
+        self.settings = dataclasses.replace(self.settings, step_solver=step_solver)
+        if self.newton is not None and step_solver != "newton":
+            self.newton.destroy()
+            self.newton = None
         self._assemble_operators()
 
     def _assemble_operators(self):

@@ -52,6 +52,7 @@ changes of the previous implementation, for comparison.
 from __future__ import annotations
 
 import functools
+import time
 
 import numpy as np
 
@@ -90,6 +91,8 @@ class ConvergenceMonitor:
         self.acceleration_tolerance, self.velocity_tolerance = acceleration_tolerance, velocity_tolerance
         self.velocity_scale, self.strain_rate_scale, self.stress_scale = scales
         self.history = {name: [] for name in OPTIMALITY_RESIDUALS + INCREMENTS}
+        #: seconds since the monitor was made, at each record (the cost axis of a convergence history)
+        self.elapsed, self._start = [], time.perf_counter()
         self._omega = np.sqrt(dg1.weights.sum())
 
     def record(self, *, D, gamma, gamma_change, sigma, eta, p, p_bar, friction, u, u_prev, last=False):
@@ -116,6 +119,7 @@ class ConvergenceMonitor:
         converged = can_converge and all(measures.value(name) <= self._bound(name) for name in decisive)
         for name in self.history:
             self.history[name].append(measures.value(name) if converged or last else measures.known(name))
+        self.elapsed.append(time.perf_counter() - self._start)
         return converged
 
     def _bound(self, name):

@@ -194,6 +194,10 @@ class SolveResult:
     acceleration_tolerance: float = float("nan")
     stopping: str = "increments"
     outer_iterations: int = 0   # the Newton solver's multiplier updates (0 for the ALG)
+    #: at each entry of the histories: seconds since the solve began, and the linear solves (factorisations
+    #: and back-substitutions) made so far in it
+    elapsed: Optional[np.ndarray] = None
+    linear_solves: Optional[np.ndarray] = None
 
     @property
     def final_residuals(self):

@@ -218,6 +218,19 @@ class CollapseSimulation:
             self.recovery.end_step()
             self._solve_with_recovery_relaxation()
 
+    def pose_next_step(self):
+        """The problem of the step :meth:`step` takes next, posed (the gate at its end, its dt, the operators
+        assembled) but not solved; returns ``(problem, t_end, dt)``.  For measuring a step solver on the
+        run's own steps; :meth:`step` poses the step again (the same way) before solving it."""
+        s = self.scenario
+        n = int(round(self.t / s.dt))
+        dt = self._next_step_multiple(n) * s.dt
+        t_end = n * s.dt + dt
+        self.domain.cover_gate(t_end)
+        self.domain.use_time_step(dt)
+        self.domain.assemble_if_stale()
+        return self.problem, t_end, dt
+
     def _solve_with_recovery_relaxation(self):
         """The current problem (and those remeshing builds) solve with the recovery's omega_n
         (see :data:`~solver.collapse.recovery.RETRY_NORMAL_STRESS_RELAXATION`)."""
