@@ -140,3 +140,25 @@ def test_a_coarse_collapse_with_newton_is_the_converged_collapse():
     assert np.all(series["step_factorisations"][stepped] >= 1)
     assert np.all(series["step_back_substitutions"] >= series["iterations"])
     assert runs["newton"].metrics["factorisations"] >= series["step_factorisations"].sum()
+
+
+def test_a_step_posed_then_taken_is_the_step_taken_and_the_solvers_can_be_swapped():
+    """pose_next_step then step() gives the time series of step() alone, bit for bit; a run switched to the
+    Newton solver after 4 ALG steps and back after 4 more keeps the ALG run's front within 0.2 mm at 0.05 s
+    (two solutions of the same problem at tol 1e-3)."""
+    scenario = Scenario(name="pose", law="mu_i", h_min=0.02, h_max=0.04, t_max=0.05, snapshot_times=(), tol=1e-3)
+    plain, posed, swapped = (CollapseSimulation(scenario) for _ in range(3))
+    for k in range(12):
+        plain.step()
+        posed.pose_next_step()
+        posed.step()
+        if k == 4:
+            swapped.problem.set_step_solver("newton")
+        if k == 8:
+            swapped.problem.set_step_solver("alg")
+        swapped.step()
+    for name, values in plain.series.items():
+        if name != "wall_time":
+            assert np.array_equal(values, posed.series[name]), name
+    assert swapped.series["step_factorisations"][5] >= 1 and swapped.problem.newton is None
+    assert abs(swapped.series["front_position"][-1] - plain.series["front_position"][-1]) < 2e-4
