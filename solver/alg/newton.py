@@ -101,14 +101,21 @@ class NewtonStepSolver:
         self.points = PointOperators(problem)
         (u, p), (v, q) = ufl.TrialFunctions(problem.W), ufl.TestFunctions(problem.W)
         mass_rate = problem.forms.mass_rate
-        physical = fem.form((mass_rate * ufl.inner(u, v) - p * ufl.div(v) - q * ufl.div(u)) * ufl.dx)
-        self.matrix = NewtonMatrix(problem, self.points, physical)
+        self._physical_form = fem.form((mass_rate * ufl.inner(u, v) - p * ufl.div(v) - q * ufl.div(u)) * ufl.dx)
+        #: counts and wall times (s) of the Newton matrices' factorisations and back-substitutions
+        self.linear_algebra = dict(factorisations=0, factorisation_seconds=0.0,
+                                   back_substitutions=0, back_substitution_seconds=0.0)
+        self.matrix = NewtonMatrix(problem, self.points, self._physical_form, self.linear_algebra)
         self._dirichlet = None
 
     # ----------------------------------------------------------------- set-up
     def update_geometry(self):
-        """The element blocks, K_0 and the Dirichlet data on the current mesh, dt and parts."""
+        """The element blocks, K_0 and the Dirichlet data on the current mesh, dt and parts (a new pattern if
+        the parts have come to fix the pressure's constant, or ceased to)."""
         self.points.update_geometry()
+        if (self.matrix.mean_row is None) != self.problem.pressure_is_determined:
+            self.matrix.destroy()
+            self.matrix = NewtonMatrix(self.problem, self.points, self._physical_form, self.linear_algebra)
         self.matrix.update_geometry()
         bcs = self.problem.constraints.bcs
         dofs = np.unique(np.concatenate([bc.dof_indices()[0] for bc in bcs])) if bcs else np.zeros(0, np.int32)
@@ -135,11 +142,6 @@ class NewtonStepSolver:
         if pb.dt is None:
             return pb.velocity_tolerance
         return min(pb.velocity_tolerance, pb.acceleration_tolerance * pb.dt)
-
-    @property
-    def linear_algebra(self):
-        """Counts and wall times (s) of the Newton matrices' factorisations and back-substitutions."""
-        return self.matrix.linear_algebra
 
     # ------------------------------------------------------------ equations
     def _evaluate(self, x, s, sigma_k, sigma_T_k, r, r_f):
@@ -219,7 +221,7 @@ class NewtonStepSolver:
         c, c_f = pb.augmentation.nodes, [part.r_f for part in pb.coulomb_parts]
         self._history = {name: [] for name in OPTIMALITY_RESIDUALS + INCREMENTS}
         self._inner_lengths, self._elapsed, self._solves, self._t0 = [], [], [], t0
-        counts = self.matrix.linear_algebra
+        counts = self.linear_algebra
         self._solves0 = counts["factorisations"] + counts["back_substitutions"]
         accepted, beta = (x, s, sigma, sigma_T), BETA_START
         self._steps, reductions, outer, converged = 0, 0, 0, False
@@ -325,7 +327,7 @@ class NewtonStepSolver:
             self._history[name].append(measures[name])
         for name in INCREMENTS:
             self._history[name].append(float("nan"))
-        counts = self.matrix.linear_algebra
+        counts = self.linear_algebra
         self._elapsed.append(time.perf_counter() - self._t0)
         self._solves.append(counts["factorisations"] + counts["back_substitutions"] - self._solves0)
         return measures

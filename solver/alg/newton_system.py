@@ -130,14 +130,14 @@ class NewtonMatrix:
     Args:
         problem: the :class:`~solver.alg.problem.ViscoplasticProblem` (spaces, Coulomb parts, constraints).
         points: its :class:`PointOperators`.
-        linear_form: the compiled linear form (K_0 is assembled into the pattern from ``physical_form``).
-        physical_form: the compiled bilinear form of ``K_0``.
+        physical_form: the compiled bilinear form of ``K_0`` (its sparsity is the pattern's W block).
+        linear_algebra: the dict of counts and seconds its factorisations and back-substitutions add to.
 
     Attributes: ``size`` (unknowns), ``normal_offsets`` (the first ``s`` index of each Coulomb part),
-    ``mean_row`` (the zero-mean multiplier's index, or ``None``), ``linear_algebra`` (counts, seconds).
+    ``mean_row`` (the zero-mean multiplier's index, or ``None``).
     """
 
-    def __init__(self, problem, points, physical_form):
+    def __init__(self, problem, points, physical_form, linear_algebra):
         self._problem, self._points = problem, points
         self._form = physical_form
         self._K0 = fem_petsc.create_matrix(physical_form)
@@ -150,36 +150,11 @@ class NewtonMatrix:
         nb = int(self.normal_offsets[-1])
         self.mean_row = None if problem.pressure_is_determined else N + nb
         self.size = N + nb + (0 if self.mean_row is None else 1)
-        w_rows = np.repeat(np.arange(N), np.diff(indptr))
-        rows, cols = [w_rows], [indices.astype(np.int64)]
-        # the coupling of each part's tangential rows to its normal stresses (the boundary mass pattern)
-        self._friction = []
-        for part, offset in zip(parts, self.normal_offsets[:-1]):
-            Mb = part.slip_matrix[:, part.tangent_v_dofs].tocoo()
-            self._friction.append((Mb.row.astype(np.int64), Mb.col.astype(np.int64)))
-            rows.append(Mb.row), cols.append(part.tangent_dofs[Mb.col])
-            rows.append(Mb.row), cols.append(N + offset + Mb.col)
-        coupled = sparse.csr_matrix((np.ones(sum(len(r) for r in rows)), (np.concatenate(rows), np.concatenate(cols))),
-                                    shape=(N, self.size))
-        coupled.sum_duplicates()
-        coupled.sort_indices()
-        # the s rows: row of the normal dof, and the diagonal
-        s_rows, s_cols = [], []
         self._normal_dofs = np.concatenate([part.normal_dofs for part in parts]) if parts else np.zeros(0, np.int64)
-        self._normal_signs = np.concatenate([np.full(len(part.normal_dofs), float(part.normal_sign)) for part in parts]) \
-            if parts else np.zeros(0)
-        for j, dof in enumerate(self._normal_dofs):
-            cols_j = coupled.indices[coupled.indptr[dof]:coupled.indptr[dof + 1]]
-            s_rows.append(np.full(len(cols_j) + 1, N + j)), s_cols.append(np.append(cols_j, N + j))
-        if self.mean_row is not None:
-            p_dofs = problem._P2W
-            s_rows += [np.full(len(p_dofs), self.mean_row), p_dofs]
-            s_cols += [p_dofs, np.full(len(p_dofs), self.mean_row)]
-        all_rows = np.concatenate([coupled.tocoo().row] + s_rows).astype(np.int64)
-        all_cols = np.concatenate([coupled.tocoo().col] + s_cols).astype(np.int64)
-        pattern = sparse.csr_matrix((np.ones(len(all_rows)), (all_rows, all_cols)), shape=(self.size, self.size))
-        pattern.sum_duplicates()
-        pattern.sort_indices()
+        self._normal_signs = np.concatenate([np.full(len(part.normal_dofs), float(part.normal_sign))
+                                             for part in parts]) if parts else np.zeros(0)
+        w_rows = np.repeat(np.arange(N), np.diff(indptr))
+        pattern = self._pattern(w_rows, indices.astype(np.int64))
         self.indptr, self.indices = pattern.indptr.astype(PETSc.IntType), pattern.indices.astype(PETSc.IntType)
         self._keys = np.repeat(np.arange(self.size, dtype=np.int64), np.diff(pattern.indptr)) * self.size \
             + pattern.indices
@@ -225,8 +200,38 @@ class NewtonMatrix:
         self.ksp.getPC().setFactorSolverType("mumps")
         self.ksp.setOperators(self.A, self.P)
         self.rhs, self.solution = self.A.createVecs()
-        self.linear_algebra = dict(factorisations=0, factorisation_seconds=0.0,
-                                   back_substitutions=0, back_substitution_seconds=0.0)
+        self.linear_algebra = linear_algebra
+
+    def _pattern(self, w_rows, w_cols):
+        """The CSR pattern of the Newton matrix: K_0's, the Coulomb parts' coupling of their tangential rows to
+        their normal stresses, the s rows (the rows of the normal dofs and the diagonal), the zero-mean row."""
+        problem, N, parts = self._problem, self.num_w, self._problem.coulomb_parts
+        rows, cols = [w_rows], [w_cols]
+        self._friction = []
+        for part, offset in zip(parts, self.normal_offsets[:-1]):
+            Mb = part.slip_matrix[:, part.tangent_v_dofs].tocoo()
+            self._friction.append((Mb.row.astype(np.int64), Mb.col.astype(np.int64)))
+            rows.append(Mb.row), cols.append(part.tangent_dofs[Mb.col])
+            rows.append(Mb.row), cols.append(N + offset + Mb.col)
+        coupled = sparse.csr_matrix((np.ones(sum(len(r) for r in rows)), (np.concatenate(rows), np.concatenate(cols))),
+                                    shape=(N, self.size))
+        coupled.sum_duplicates()
+        coupled.sort_indices()
+        s_rows, s_cols = [], []
+        for j, dof in enumerate(self._normal_dofs):
+            cols_j = coupled.indices[coupled.indptr[dof]:coupled.indptr[dof + 1]]
+            s_rows.append(np.full(len(cols_j) + 1, N + j)), s_cols.append(np.append(cols_j, N + j))
+        if self.mean_row is not None:
+            p_dofs = problem._P2W
+            s_rows += [np.full(len(p_dofs), self.mean_row), p_dofs]
+            s_cols += [p_dofs, np.full(len(p_dofs), self.mean_row)]
+        coo = coupled.tocoo()
+        all_rows = np.concatenate([coo.row] + s_rows).astype(np.int64)
+        all_cols = np.concatenate([coo.col] + s_cols).astype(np.int64)
+        pattern = sparse.csr_matrix((np.ones(len(all_rows)), (all_rows, all_cols)), shape=(self.size, self.size))
+        pattern.sum_duplicates()
+        pattern.sort_indices()
+        return pattern
 
     def _new_matrix(self):
         A = PETSc.Mat().createAIJ(size=(self.size, self.size), csr=(self.indptr, self.indices, np.zeros(self.nnz)))

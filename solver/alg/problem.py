@@ -419,12 +419,18 @@ class ViscoplasticProblem:
     @property
     def linear_algebra(self):
         """Counts and total wall times (s) of the linear algebra, for the cost floor (assignable): the ALG's
-        step-1 factorisations and back-substitutions, or the Newton solver's."""
-        return (self.newton or self.operator).linear_algebra
+        step-1 factorisations and back-substitutions and the Newton solver's, added."""
+        counts = dict(self.operator.linear_algebra)
+        if self.newton is not None:
+            for key, value in self.newton.linear_algebra.items():
+                counts[key] += value
+        return counts
 
     @linear_algebra.setter
     def linear_algebra(self, counts):
-        (self.newton or self.operator).linear_algebra.update(counts)
+        self.operator.linear_algebra = dict(counts)
+        if self.newton is not None:
+            self.newton.linear_algebra.update({key: 0 for key in self.newton.linear_algebra})
 
     @property
     def pressure_is_determined(self):
