@@ -4,6 +4,7 @@ linear solves and against wall time (issue: a Newton-class step solver).
     python benchmarks/step_solvers.py [--h-min 0.0033 0.00165] [--times 0 0.2 0.44] [--law constant]
         [--tol 1e-6] [--alg-iterations 5000] [--out results/benchmarks/step_solvers.csv]
         [--figure results/benchmarks/step_solvers.png]
+    python benchmarks/step_solvers.py --draw TABLE.csv [TABLE.csv ...] --figure FIGURE.png   (the figure of tables)
 
 For each h_min (h_max = 3 h_min) the collapse (the scenario's defaults, eta = 1 Pa s unless --law mu_i) is run
 with the ALG; at each of ``--times`` the next step is posed (:meth:`CollapseSimulation.pose_next_step`) and
@@ -11,7 +12,10 @@ solved from the same state by each solver to ``--tol`` (the ALG at most ``--alg-
 the run goes on with the ALG.  Every entry of each solve's residual history is a row: the largest unbalanced
 force per unit mass (equilibrium, yield limit, Coulomb threshold; m/s^2), the largest compatibility gap
 (m/s), the linear solves so far (factorisations and back-substitutions, the ALG's one factorisation of the
-step included) and the seconds so far (its time included).  The ALG's histories have every measure at every
+step included), the seconds so far (its time included), and ``iterate``: whether the solver could return
+that state (every ALG iteration; the end of each inner solve of the Newton solver, whose inner iterates
+balance a problem with the multipliers fixed).  The figure draws the iterates, the Newton solver's inner
+iterates faintly.  The ALG's histories have every measure at every
 iteration here (the solver itself computes only those that decide).  Each solver's own rule: the ALG's gaps
 against tol U, the Newton solver's against tol g dt (solver/alg/newton.py).
 """
@@ -48,9 +52,12 @@ def solve_step(problem, solver, tol, max_iterations):
     problem.set_step_solver(settings.step_solver)
     extra_solves, extra_seconds = (1, problem.operator.factorisation_time) if solver == "alg" else (0, 0.0)
     h = result.residuals
+    # the iterates the solver could return: every ALG iteration; the end of each inner solve of the Newton solver
+    ends = np.cumsum(result.inner_lengths) - 1 if solver == "newton" else np.arange(len(h["equilibrium"]))
     rows = []
     for i in range(len(h["equilibrium"])):
-        rows.append(dict(solver=solver, entry=i, linear_solves=int(result.linear_solves[i]) + extra_solves,
+        rows.append(dict(solver=solver, entry=i, iterate=bool(np.isin(i, ends)),
+                         linear_solves=int(result.linear_solves[i]) + extra_solves,
                          seconds=float(result.elapsed[i]) + extra_seconds,
                          forces=max(h[name][i] for name in FORCES), gaps=max(h[name][i] for name in GAPS),
                          **{name: h[name][i] for name in FORCES + GAPS}, converged=result.converged))
@@ -89,9 +96,14 @@ def figure(table, path):
         for (solver, h_min), run in table[table["step_start"].round(4) == start].groupby(["solver", "h_min"]):
             style = dict(color=styles[solver], ls="-" if h_min == table["h_min"].max() else "--", lw=1,
                          label=f"{solver}, h_min {1e3 * h_min:.3g} mm")
-            axes[0, column].semilogy(run["linear_solves"], run["forces"], **style)
-            axes[1, column].semilogy(run["seconds"], run["forces"], **style)
-            axes[2, column].semilogy(run["linear_solves"], run["gaps"], **style)
+            iterates = run[run["iterate"]]
+            if solver == "newton":
+                faint = dict(color=styles[solver], lw=0.3, alpha=0.3)
+                axes[0, column].semilogy(run["linear_solves"], run["forces"], **faint)
+                axes[1, column].semilogy(run["seconds"], run["forces"], **faint)
+            axes[0, column].semilogy(iterates["linear_solves"], iterates["forces"], **style)
+            axes[1, column].semilogy(iterates["seconds"], iterates["forces"], **style)
+            axes[2, column].semilogy(iterates["linear_solves"], iterates["gaps"], **style)
         axes[0, column].set_title(f"step from t = {start:g} s")
         axes[0, column].set_xscale("log")
         axes[2, column].set_xscale("log")
@@ -114,8 +126,13 @@ def main(argv=None):
     parser.add_argument("--alg-iterations", type=int, default=5000)
     parser.add_argument("--out", default="results/benchmarks/step_solvers.csv")
     parser.add_argument("--figure", default="results/benchmarks/step_solvers.png")
+    parser.add_argument("--draw", nargs="+", default=None, help="only draw the figure of these tables")
     args = parser.parse_args(argv)
     import pandas as pd
+
+    if args.draw:
+        figure(pd.concat([pd.read_csv(path) for path in args.draw], ignore_index=True), args.figure)
+        return
 
     # every measure at every iteration of the ALG (it computes only the deciding ones otherwise)
     residuals._Measures.known = residuals._Measures.value
