@@ -127,7 +127,8 @@ def main(argv=None):
     m = result.metrics
     print(f"[{scenario.name}] {result.stop_reason}: r_f = {m['runout']:.4f} m, h_f = {m['final_height']:.4f} m, "
           f"t_f = {m['front_stop_time']:.3f} s, mass drift = {100 * m['mass_drift']:+.3f} %, "
-          f"{m['steps']} steps, {m['total_iterations']} ALG iterations, {m['wall_time']:.1f} s")
+          f"{m['steps']} steps, {m['total_iterations']} {scenario.step_solver} iterations, "
+          f"{m['factorisations']} factorisations, {m['back_substitutions']} back-substitutions, {m['wall_time']:.1f} s")
     if args.out:
         write_outputs(result, args.out)
     return 0

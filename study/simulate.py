@@ -47,7 +47,7 @@ def summary(result, out):
     remedies = ", ".join(remedy_texts(remedy_counts(m), m, lambda area: f"{1e6 * area:+.2f} mm^2", named=True))
     return (f"[{result.scenario.name}] {result.stop_reason}: r_f = {m['runout']:.4f} m, h_f = {m['final_height']:.4f} m, "
             f"t_f = {m['front_stop_time']:.3f} s, mass drift = {100 * m['mass_drift']:+.3f} %, {m['steps']} steps, "
-            f"{m['total_iterations']} ALG iterations, {m['remeshes']} remeshes, remedies: {remedies}, "
+            f"{m['total_iterations']} {result.scenario.step_solver} iterations, {m['remeshes']} remeshes, remedies: {remedies}, "
             f"{m['restarts']} restarts, {m['wall_time']:.1f} s -> {out}")
 
 

@@ -51,7 +51,7 @@ class RunState:
     snapshots: List[Snapshot] = field(default_factory=list)
     final_snapshot: Optional[Snapshot] = None   # the state of the last step, before its move
     remesh_count: int = 0
-    total_iterations: int = 0           # ALG iterations, failed attempts included
+    total_iterations: int = 0           # nonlinear iterations of the step solver, failed attempts included
     events: Dict[str, float] = field(default_factory=no_events)   # RUN_EVENTS name -> count
     flow_started: bool = False          # max |u| has exceeded 10 rest_speed
     linear_algebra: Dict[str, float] = field(default_factory=dict)   # costs of the problems destroyed

@@ -122,7 +122,7 @@ class CollapseSimulation:
     remesh_count = property(lambda self: self.state.remesh_count)
     area0 = property(lambda self: self.state.area0, doc="area (m2) of the initial domain")
     potential_energy0 = property(lambda self: self.state.potential_energy0, doc="J/m, of the initial domain")
-    total_iterations = property(lambda self: self.state.total_iterations, doc="ALG iterations so far")
+    total_iterations = property(lambda self: self.state.total_iterations, doc="nonlinear iterations of the step solver so far")
     mesh = property(lambda self: self.domain.mesh)
     problem = property(lambda self: self.domain.problem)
     tags = property(lambda self: self.domain.tags, doc="the mesh's facet tags")

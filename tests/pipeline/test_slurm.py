@@ -220,7 +220,7 @@ def test_a_cancelled_job_is_retried_and_resumes_from_its_checkpoint(slurm_run):
     assert others == ["COMPLETED"] * len(others)
     log = (slurm_run["work"] / f"logs/{KILLED}/simulate_collapse.log").read_text()
     step = int(re.search(r"resumed from \S+ at step (\d+)", log).group(1))
-    steps = int(re.search(r"(\d+) steps, \d+ ALG iterations", log).group(1))
+    steps = int(re.search(r"(\d+) steps, \d+ \w+ iterations", log).group(1))
     assert 0 < step < steps and "1 restarts" in log
     assert not (slurm_run["work"] / f"results/{KILLED}/checkpoint.pkl").exists()
     print(f"cancelled SLURM job {slurm_run['cancelled']}, retried as {retried[0]}, resumed at step {step}")
