@@ -185,8 +185,9 @@ class NewtonStepSolver:
         ev["merit"] = np.sqrt(merit)
         gap = np.hypot(*(ev["D"] - ev["local"].strain_rate).T) * pb.dg1.node_heights
         slip_gap = max((np.abs(u_T - law.slip_rate).max(initial=0.0) for law, u_T, _ in ev["friction"]), default=0.0)
-        return dict(equilibrium=equilibrium, yield_limit=0.0, friction_threshold=threshold,
-                    strain_rate_gap=gap.max(initial=0.0), slip_gap=slip_gap)
+        ev["measures"] = dict(equilibrium=equilibrium, yield_limit=0.0, friction_threshold=threshold,
+                              strain_rate_gap=gap.max(initial=0.0), slip_gap=slip_gap)
+        return ev["measures"]
 
     def _newton_step(self, ev, x, s, r, r_f, reuse=False):
         """The Newton direction ``(dx, ds)`` of the inner problem at its evaluation ``ev``."""
@@ -321,8 +322,8 @@ class NewtonStepSolver:
         return None
 
     def _record(self, ev):
-        """The measures of an evaluation, appended to the solve's history."""
-        measures = self._measures(ev)
+        """The measures of an evaluation (those the line search took, if it did), appended to the history."""
+        measures = ev.get("measures") or self._measures(ev)
         for name in OPTIMALITY_RESIDUALS:
             self._history[name].append(measures[name])
         for name in INCREMENTS:
