@@ -9,21 +9,25 @@ import os
 
 from snakemake.exceptions import WorkflowError
 from solver.errors import ParameterError
-from solver.collapse.config import check_config
-from solver.yamlfile import load_yaml
+from solver.collapse.config import check_config, read_config_file
+
+# Every config file is read again by solver.collapse.config.read_config_file (solver.yamlfile) first:
+# a syntax error is then reported with the file, the line and the column (Snakemake's own message
+# names neither), and what Snakemake's loader accepts silently is refused naming the line: a key or
+# a scenario name given twice (it keeps the last one), an alias bomb (the check below would walk it).
+# A --configfile is parsed by Snakemake before this file runs, so its syntax errors and undecodable
+# bytes get Snakemake's message (README: The study pipeline).
+try:
+    for _path in workflow.configfiles or ["config/config.yaml"]:
+        if os.path.exists(_path):  # a missing one: Snakemake's own message below
+            read_config_file(_path)
+except ParameterError as err:
+    raise WorkflowError(f"invalid configuration, nothing was run: {err}")
 
 # A config given with --configfile replaces this one (it is not merged into it,
 # so a small config does not inherit the full study's scenarios); values given with --config
 # (`--config paper_only=True`) are applied over either.
 if not workflow.configfiles:
-    # read by solver.yamlfile first: a syntax error is then reported with the file, the line and the
-    # column (Snakemake's own message names neither). A --configfile is parsed by Snakemake before
-    # this file runs, so its syntax errors get Snakemake's message (README: The study pipeline).
-    try:
-        if os.path.exists("config/config.yaml"):  # a missing one: Snakemake's own message below
-            load_yaml("config/config.yaml")
-    except ParameterError as err:
-        raise WorkflowError(f"invalid configuration, nothing was run: {err}")
 
     configfile: "config/config.yaml"
 

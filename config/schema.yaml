@@ -9,7 +9,9 @@ description: >
   when the Snakefile loads the config, before any job runs.
 type: object
 additionalProperties: false
-required: [scenarios, verification, benchmark]
+# Only `scenarios` is required: every other section is optional, and the `default` of each of its
+# settings here is the one the pipeline uses without it (workflow/rules/common.smk fills them in).
+required: [scenarios]
 properties:
   defaults:
     description: settings shared by every scenario
@@ -27,19 +29,19 @@ properties:
     properties:
       dpi: {type: integer, minimum: 50, maximum: 600, default: 150, description: "resolution of the PNG figures"}
   verification:
+    description: settings of the uniform-layer verification (rule verification_layers)
     type: object
     additionalProperties: false
-    required: [ny, tol]
     properties:
-      ny: {type: integer, minimum: 2, maximum: 512, description: "cells across each layer"}
-      tol: {type: number, exclusiveMinimum: 0, maximum: 1.0e-2, description: "ALG relative tolerance"}
+      ny: {type: integer, minimum: 2, maximum: 512, default: 32, description: "cells across each layer"}
+      tol: {type: number, exclusiveMinimum: 0, maximum: 1.0e-2, default: 1.0e-7, description: "ALG relative tolerance"}
   benchmark:
+    description: mesh of the ALG-core benchmark (rule benchmark_alg_core)
     type: object
     additionalProperties: false
-    required: [nx, ny]
     properties:
-      nx: {type: integer, minimum: 1, maximum: 256}
-      ny: {type: integer, minimum: 1, maximum: 512}
+      nx: {type: integer, minimum: 1, maximum: 256, default: 17, description: "cells along the layer (about 10^4 degrees of freedom)"}
+      ny: {type: integer, minimum: 1, maximum: 512, default: 34, description: "cells across the layer"}
   paper_only:
     description: "true: the paper's scenarios, figures and report only (no speed-against-error sweep, hard cases or validation; the report without their sections): `make paper`, or `snakemake -j2 --config paper_only=True` (Snakemake reads True and False as booleans)"
     type: boolean
@@ -101,6 +103,8 @@ properties:
         scenario: {description: "the case's scenario settings", $ref: "#/$defs/scenario"}
         meshes: {type: array, minItems: 1, items: {$ref: "#/$defs/scenario"}, description: "mesh settings (h_min, h_max) of each run, coarse to fine"}
 $defs:
+  # a pattern is matched against the whole string (ECMA-262's `$`; solver.collapse.config checks with re.fullmatch,
+  # since Python's `$` also matches before a trailing newline): keep every pattern anchored ^...$
   positive: {type: number, exclusiveMinimum: 0}
   scenario_name:
     description: "a scenario's name in a config: a letter, then letters, digits or _ (it becomes a folder results/<name>/)"

@@ -9,9 +9,12 @@ only what differs from the defaults (which themselves override the paper's
 values of :class:`solver.scenario.Scenario`).  The file and the ``--set``
 values are checked as the pipeline checks its config
 (:func:`solver.collapse.config.check_config`: schema, finite numbers, rules
-between keys; ``5e-4`` is a number) before anything runs.  Progress (time, front,
-iterations, ETA) is printed while the run goes; ``--out`` writes the time
-series (CSV) and the metrics (JSON) atomically.
+between keys; ``5e-4`` is a number) before anything runs, and so are the output
+paths (``--out``, ``--checkpoint``: writable, with room for the files).  Progress
+(time, front, iterations, ETA) is printed while the run goes; ``--out`` writes the
+time series (CSV), the metrics (JSON) and the archive (NetCDF), all three or none;
+without ``--out`` the run writes nothing but its summary line.  If the outputs
+cannot be written at the end, the checkpoint stays, so a rerun resumes from it.
 """
 from __future__ import annotations
 
@@ -24,6 +27,7 @@ import time
 
 from solver.errors import ParameterError
 from solver.collapse.config import add_checkpoint_arguments, check_checkpoint_arguments, load_config, select_scenario
+from solver.collapse.outputs import check_run_outputs
 from solver.yamlfile import parse_value
 
 
@@ -62,18 +66,27 @@ class Progress:
               file=self.stream, flush=True)
 
 
+#: The files ``run --out DIR`` writes.
+OUTPUT_FILES = ("timeseries.csv", "metrics.json", "collapse.nc")
+
+
 def write_outputs(result, out):
-    """timeseries.csv, metrics.json and the archive collapse.nc in ``out``, each written atomically."""
+    """timeseries.csv, metrics.json and the archive collapse.nc in ``out``: all three or none (each is written
+    under a temporary name, and the three are renamed only once all are complete)."""
+    import contextlib
+
     import pandas as pd
 
     from solver.io.archive import write_result
-    from solver.atomic import atomic_output, write_text
-    with atomic_output(os.path.join(out, "timeseries.csv")) as partial:
-        pd.DataFrame(result.time_series).to_csv(partial, index=False)
-    write_text(os.path.join(out, "metrics.json"), json.dumps(standard_json(
-        {"scenario": result.scenario.as_dict(), "stop_reason": result.stop_reason, **result.metrics}),
-        indent=2, allow_nan=False))
-    write_result(result, os.path.join(out, "collapse.nc"))
+    from solver.atomic import atomic_output
+    with contextlib.ExitStack() as stack:
+        csv, metrics, archive = (stack.enter_context(atomic_output(os.path.join(out, name))) for name in OUTPUT_FILES)
+        pd.DataFrame(result.time_series).to_csv(csv, index=False)
+        with open(metrics, "w") as fh:
+            fh.write(json.dumps(standard_json({"scenario": result.scenario.as_dict(),
+                                               "stop_reason": result.stop_reason, **result.metrics}),
+                                indent=2, allow_nan=False))
+        write_result(result, archive)
 
 
 def standard_json(value):
@@ -110,6 +123,7 @@ def main(argv=None):
             return 0
         scenario = select_scenario(scenarios, args.scenario, args.config)
         check_checkpoint_arguments(args)
+        check_run_outputs(scenario, folder=args.out, checkpoint=args.checkpoint)
     except (ParameterError, OSError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
@@ -123,13 +137,19 @@ def main(argv=None):
         print(f"error: {err}", file=sys.stderr)
         remove_checkpoint(args.checkpoint)
         return 1
-    remove_checkpoint(args.checkpoint)
     m = result.metrics
     print(f"[{scenario.name}] {result.stop_reason}: r_f = {m['runout']:.4f} m, h_f = {m['final_height']:.4f} m, "
           f"t_f = {m['front_stop_time']:.3f} s, mass drift = {100 * m['mass_drift']:+.3f} %, "
           f"{m['steps']} steps, {m['total_iterations']} {scenario.step_solver} iterations, "
           f"{m['factorisations']} factorisations, {m['back_substitutions']} back-substitutions, {m['wall_time']:.1f} s")
     if args.out:
-        write_outputs(result, args.out)
+        try:
+            write_outputs(result, args.out)
+        except (OSError, RuntimeError) as err:   # netCDF4 reports a full disk as RuntimeError("NetCDF: HDF error")
+            kept = f"; the checkpoint {args.checkpoint} is kept" if args.checkpoint else ""
+            print(f"error: {args.out}: the outputs could not be written ({type(err).__name__}: {err}){kept}",
+                  file=sys.stderr)
+            return 1
+    remove_checkpoint(args.checkpoint)
     return 0
 

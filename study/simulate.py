@@ -58,7 +58,8 @@ def run_to_archive(simulation, out, checkpoint=None, keep_failed=False, log=_std
     A failed run archives what it produced as ``<out>.failed.nc`` and gives 1
     (``keep_failed``: as ``out``, and 0: a failing setting is a result); one
     that failed before its first step archives nothing.  The checkpoint is
-    removed when the run ends either way.
+    removed when the run ends either way, but kept if the archive cannot be
+    written (a rerun resumes from it).
     """
     from solver.collapse.simulation import SimulationError, remove_checkpoint
 
@@ -76,7 +77,12 @@ def run_to_archive(simulation, out, checkpoint=None, keep_failed=False, log=_std
         write_result(partial, path)
         log(f"[{scenario.name}] archived the failed run up to t = {simulation.t:.4f} s -> {path}")
         return 0 if keep_failed else 1
-    write_result(result, out)
+    try:
+        write_result(result, out)
+    except (OSError, RuntimeError) as err:      # netCDF4 reports a full disk as RuntimeError("NetCDF: HDF error")
+        kept = f"; the checkpoint {checkpoint} is kept" if checkpoint else ""
+        log(f"error: {out}: the archive could not be written ({type(err).__name__}: {err}){kept}")
+        return 1
     remove_checkpoint(checkpoint)
     print(summary(result, out))
     return 0

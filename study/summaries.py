@@ -16,6 +16,7 @@ from solver.errors import ParameterError
 from solver.fields import METRICS
 from solver.yamlfile import load_yaml
 from solver.io.archive import metrics_dataset, metrics_row, open_results, rows_dataset, write_atomic
+from study.outputs import CSV_BYTES, FIGURE_BYTES, NETCDF_TABLE_BYTES, REPORT_BYTES, check_outputs
 
 
 def write_table(rows, csv, nc, dataset, float_format=None):
@@ -86,7 +87,8 @@ def figure_link(args):
 def summary_main(argv, description, section_name, reader, summarise):
     """The whole summary script: arguments, inputs, then ``summarise(args, section, grouping, datasets)``,
     which draws the figure and returns ``(rows, report text, table title, column attributes)``.
-    Bad input exits with status 2 and a message, before anything is written."""
+    Bad input, or an output path that cannot be written, exits with status 2 and a one-line message before
+    anything is read or written."""
     import argparse
     import sys
 
@@ -96,6 +98,8 @@ def summary_main(argv, description, section_name, reader, summarise):
     add_summary_arguments(parser, section_name)
     args = parser.parse_args(argv)
     try:
+        check_outputs({args.csv: CSV_BYTES, args.nc: NETCDF_TABLE_BYTES, args.figure: FIGURE_BYTES,
+                       args.section: REPORT_BYTES})
         section, grouping, datasets = summary_inputs(args, section_name, reader)
     except (ArchiveError, ParameterError, OSError) as err:
         print(f"error: {err}", file=sys.stderr)

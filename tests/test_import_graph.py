@@ -13,7 +13,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 #: The layers, first to last; a module may import its own layer and those before it.
 LAYERS = [
-    ("solver.errors", "solver.runtime", "solver.atomic", "solver.fields", "solver.yamlfile", "solver.mesh.tags"),
+    ("solver.errors", "solver.runtime", "solver.atomic", "solver.arraytree", "solver.fields", "solver.yamlfile",
+     "solver.mesh.tags"),
     ("solver.physics",),
     ("solver.mesh",),
     ("solver.alg",),

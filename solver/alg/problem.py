@@ -46,6 +46,7 @@ import ufl
 from dolfinx import fem
 from petsc4py import PETSc
 
+from solver.alg.arguments import check_arguments, check_prescribed_velocities
 from solver.alg.augmentation import Augmentation
 from solver.alg.constraints import DirichletConstraints
 from solver.alg.coulomb import CoulombBoundary, CoulombState  # noqa: F401  (CoulombState: public)
@@ -99,25 +100,13 @@ class ViscoplasticProblem:
     def __init__(self, mesh, facet_tags, rheology: Rheology, boundary_conditions, *,
                  density=None, gravity=None, body_force=None, dt=None,
                  settings: Optional[AlgorithmSettings] = None):
-        require(density is not None, "density", density,
-                "required keyword argument: pass the material density rho in kg/m^3, e.g. density=1550.0")
-        require(gravity is not None, "gravity", gravity,
-                "required keyword argument: pass the body acceleration (f_x, f_y) in m/s^2, "
-                "e.g. gravity=gravity_vector(theta_deg) or gravity=(0.0, 0.0)")
-        require(mesh.comm.size == 1, "MPI size", mesh.comm.size, "the solver runs in serial")
-        require(mesh.topology.dim == 2, "mesh dimension", mesh.topology.dim, "must be 2")
-        require(isinstance(rheology, Rheology), "rheology", rheology, "must be a solver.Rheology")
-        require_positive("density", density)
-        gravity = np.asarray(gravity, dtype=float)
-        require(gravity.shape == (2,) and np.all(np.isfinite(gravity)), "gravity", gravity,
-                "must be two finite numbers (m/s^2)")
-        if dt is not None:
-            require_positive("dt", dt)
+        # every argument checked before anything is built (solver.alg.arguments)
+        gravity = check_arguments(mesh, facet_tags, rheology, boundary_conditions, density, gravity, body_force,
+                                  dt, settings)
         self.mesh, self.facet_tags, self.rheology = mesh, facet_tags, rheology
         self.density = float(density)
         self.gravity = gravity
         self.settings = settings or AlgorithmSettings()
-        self._check_conditions(boundary_conditions)
         self.boundary_conditions = dict(boundary_conditions)
 
         cell = mesh.ufl_cell()
@@ -153,6 +142,7 @@ class ViscoplasticProblem:
         self.viscosity_nodes.x.array[:] = rheology.reference_viscosity
         self.dt = dt
         self.constraints = DirichletConstraints(self.W, self.V, facet_tags, self.boundary_conditions)
+        check_prescribed_velocities(self.constraints)   # before a NaN lid speed sets the velocity scale
         self.velocity_scale = s.velocity_scale or (np.sqrt(g * L) if g > 0 else self._driving_speed())
         self.strain_rate_scale = s.strain_rate_scale or self.velocity_scale / L
         self.acceleration_scale = g if g > 0 else self.velocity_scale ** 2 / L
@@ -195,15 +185,6 @@ class ViscoplasticProblem:
                 "gravity is zero and no Velocity part prescribes a speed: give the velocity scale (m/s) "
                 "of the convergence tests in AlgorithmSettings")
         return speed
-
-    def _check_conditions(self, conditions):
-        require(isinstance(conditions, dict), "boundary_conditions", type(conditions).__name__,
-                "must be a dict {facet tag: condition}")
-        present = set(np.unique(self.facet_tags.values).tolist())
-        for tag, condition in conditions.items():
-            bc_kinds.check_condition(tag, condition)
-            require(tag in present, f"boundary_conditions[{tag}]", type(condition).__name__,
-                    f"facet tag {tag} is not in the mesh's facet tags {sorted(present)}")
 
     def _area(self):
         return fem.assemble_scalar(fem.form(fem.Constant(self.mesh, PETSc.ScalarType(1.0)) * ufl.dx))
@@ -291,7 +272,9 @@ class ViscoplasticProblem:
         self.u_old.x.array[:] = self.u.x.array
 
     def set_boundary_velocity(self, tag, value):
-        """Change the data of a :class:`~solver.boundary.Velocity` part (no refactorisation)."""
+        """Change the data of a :class:`~solver.boundary.Velocity` part (no refactorisation); the value obeys
+        :class:`~solver.boundary.Velocity`'s rules (two finite numbers, or a callable)."""
+        bc_kinds.Velocity(value)
         self.constraints.set_velocity(tag, value)
         if self.newton is None:
             self.operator.assemble_lifting()
@@ -366,6 +349,19 @@ class ViscoplasticProblem:
             relaxed_pressure=None if self._p_relaxed is None else self._p_relaxed.copy(),
             solved_multipliers=[z.copy() for z in self.multipliers.solved],
             coulomb={part.tag: part.saved() for part in self.coulomb_parts})
+
+    #: Entries of :meth:`state` that are None until the first iteration.
+    OPTIONAL_STATE = ("relaxed_pressure",)
+
+    def state_template(self):
+        """A :meth:`state` of this problem with every optional part present (the relaxed pressure, the two
+        last solved multipliers), to check a saved state's shapes against (a checkpoint's): a saved state
+        may have None for an entry of :data:`OPTIONAL_STATE` and fewer solved multipliers."""
+        template = self.state()
+        p_nodes = template["functions"]["_p_nodes"]
+        template["relaxed_pressure"] = p_nodes
+        template["solved_multipliers"] = [self.multipliers.vector(p_nodes, weighted=False)] * 2
+        return template
 
     def restore(self, state):
         """Set the state saved by :meth:`state` (of this problem, or of one on an identical mesh)."""

@@ -20,7 +20,11 @@ its script with ``--scenario-json``, by its per-scenario part
 :func:`check_scenario`): numbers written ``1e-3`` read as
 numbers (:mod:`solver.yamlfile`), NaN and infinity refused for every
 numeric key, the JSON schema ``config/schema.yaml`` (limits, enums, the
-scenario-name pattern), then the rules between keys of :class:`Scenario`.
+scenario-name pattern matched against the whole name), then the rules
+between keys of :class:`Scenario`.  A file's bytes, duplicate keys and
+aliases are checked as it is read (:mod:`solver.yamlfile`; JSON by
+:func:`json_value`).  A long value is shortened in a message, never the
+rule it breaks.
 Scenarios identical but for their names are reported by name with a
 warning on stderr (not an error: each stays a valid run, but it is
 probably a mistake; the pipeline would simulate both).
@@ -31,22 +35,14 @@ import difflib
 import functools
 import json
 import math
-import os
 import sys
 
 from solver.errors import ParameterError
 from solver.collapse.scenario import Scenario
-from solver.yamlfile import load_yaml, numbers_from_strings
-
-#: The JSON schema of a config (the Snakefile validates Snakemake's config against the same file).
-SCHEMA_PATH = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
-                           "config", "schema.yaml")
-
-
-@functools.lru_cache(maxsize=None)
-def schema():
-    """The config schema (``config/schema.yaml``), read once."""
-    return load_yaml(SCHEMA_PATH)
+# the schema's path and reader live in solver.collapse.schema, which Scenario also reads for its per-key rules
+from solver.collapse.schema import SCHEMA_PATH, schema  # noqa: F401  (both still public here: common.smk)
+from solver.collapse.schema import short
+from solver.yamlfile import load_yaml, numbers_from_strings, read_text
 
 
 def check_config(data, source="config", study=False):
@@ -55,8 +51,9 @@ def check_config(data, source="config", study=False):
     ``data`` is a config (``scenarios`` and optional ``defaults``, or one
     flat scenario mapping with an optional ``name``, checked by
     :func:`check_scenario`); exponent-form strings in it are made numbers in
-    place.  ``study``: the pipeline's config, whose schema also requires the
-    ``verification`` and ``benchmark`` sections.  Raises
+    place.  ``study``: the pipeline's config, which must have ``scenarios``
+    (its other sections are optional: their defaults are in the schema,
+    filled in by workflow/rules/common.smk).  Raises
     :class:`ParameterError` naming ``source``, the key, the value and the
     rule broken (one or two lines).
     """
@@ -68,7 +65,7 @@ def check_config(data, source="config", study=False):
     numbers_from_strings(data)
     require_finite(data, source)
     full = schema()
-    _validate(data, full if study else {**full, "required": ["scenarios"]}, source)
+    _validate(data, full, source)
     scenarios = scenarios_from_config(data, source)
     warn_identical(scenarios, source)
     return scenarios
@@ -102,15 +99,104 @@ def scenario_from_json(text, source="--scenario-json"):
 
     A hand-edited or hand-written JSON is refused exactly as the same
     entry in a YAML config would be (schema, finite numbers, rules between
-    keys); a pipeline run's name may also hold ``-`` (``run_name``).
+    keys); a pipeline run's name may also hold ``-`` (``run_name``).  A key
+    given twice is refused (:func:`json_value`).
     """
-    try:
-        entries = json.loads(text)
-    except json.JSONDecodeError as err:
-        raise ParameterError(source, text[:80], f"not valid JSON ({err})") from None
+    entries = json_value(text, source)
     if not isinstance(entries, dict):
         raise ParameterError(source, _short(entries), "must be a JSON mapping of scenario keys")
     return check_scenario(entries, source, name_rule="run_name")
+
+
+class _DuplicateKey(Exception):
+    pass
+
+
+def _no_duplicates(pairs):
+    keys = [key for key, _ in pairs]
+    if len(set(keys)) < len(keys):
+        raise _DuplicateKey(next(key for i, key in enumerate(keys) if key in keys[:i]))
+    return dict(pairs)
+
+
+def json_value(text, source):
+    """The value of the JSON ``text``; invalid JSON and a key given twice in one object are refused.
+
+    The standard library keeps the last of two equal keys silently; the
+    hook that sees them knows no positions, so on that (rare) path the text
+    is scanned again by :func:`_duplicate_positions` for both lines.
+    """
+    try:
+        return json.loads(text, object_pairs_hook=_no_duplicates)
+    except json.JSONDecodeError as err:
+        raise ParameterError(source, _short(text), f"not valid JSON ({err})") from None
+    except RecursionError:
+        raise ParameterError(source, _short(text), "nested too deeply: scenario settings are one mapping"
+                             ) from None
+    except _DuplicateKey as err:
+        first, second = _duplicate_positions(text)
+        raise ParameterError(f"{source}, line {second[0]}, column {second[1]}", err.args[0],
+                             f"key given twice in one object (first on line {first[0]}, column {first[1]}): "
+                             "each key is given once (JSON would keep the last one silently)") from None
+
+
+def _duplicate_positions(text):
+    """``((line, column), (line, column))`` of the first key given twice in one object of the valid JSON ``text``."""
+    import bisect
+    import re
+
+    space, decoder = re.compile(r"[ \t\n\r]*"), json.JSONDecoder()
+    newlines = [i for i, c in enumerate(text) if c == "\n"]
+
+    def position(i):
+        line = bisect.bisect_left(newlines, i)
+        return line + 1, i - (newlines[line - 1] if line else -1)
+
+    def skip(i):
+        return space.match(text, i).end()
+
+    def value(i):           # the end of the value at i (after blanks)
+        i = skip(i)
+        if text[i] not in "{[":
+            return decoder.raw_decode(text, i)[1]
+        close, seen = "}" if text[i] == "{" else "]", {}
+        i = skip(i + 1)
+        while text[i] != close:
+            if close == "}":
+                key, end = json.decoder.scanstring(text, i + 1)
+                if key in seen:
+                    raise _Found(seen[key], position(i))
+                seen[key] = position(i)
+                i = skip(end) + 1                       # the ':'
+            i = skip(value(i))
+            i = skip(i + 1) if text[i] == "," else i
+        return i + 1
+
+    try:
+        value(0)
+    except _Found as found:
+        return found.args
+    return (0, 0), (0, 0)                               # not reached: json.loads found the duplicate
+
+
+class _Found(Exception):
+    pass
+
+
+def read_config_file(path):
+    """The content of the config file ``path`` as Snakemake reads it (JSON if it is JSON, else YAML), by these readers.
+
+    Snakemake's loader (``json``, then ``yte``/PyYAML) keeps the last of two
+    equal keys silently, reads any bytes Python can decode, and leaves
+    aliases unbounded for the check to walk; the Snakefile reads each
+    config file again with this to refuse them as the command line does.
+    """
+    text = read_text(path)
+    try:
+        json.loads(text)
+    except (ValueError, RecursionError):
+        return load_yaml(path)
+    return json_value(text, str(path))
 
 
 def load_config(path, name=None, overrides=None):
@@ -160,8 +246,8 @@ def _validate(instance, schema_, source):
     """The first error of ``instance`` against the JSON schema, as a :class:`ParameterError` of a line or two."""
     import jsonschema
 
-    error = jsonschema.exceptions.best_match(jsonschema.validators.validator_for(schema_)(schema_)
-                                             .iter_errors(instance))
+    validator = _full_match_validator(jsonschema.validators.validator_for(schema_))(schema_)
+    error = jsonschema.exceptions.best_match(validator.iter_errors(instance))
     if error is None:
         return
     where = "".join(f"[{p!r}]" for p in error.absolute_path)
@@ -170,15 +256,46 @@ def _validate(instance, schema_, source):
         extra = next(k for k in error.instance if k not in known)
         close = difflib.get_close_matches(str(extra), list(known), n=1)
         hint = f" (did you mean {close[0]!r}?)" if close else ""
-        raise ParameterError(f"{source}: {where}[{extra!r}]", error.instance[extra],
+        raise ParameterError(f"{source}: {where}[{extra!r}]", _short(error.instance[extra]),
                              f"unknown key{hint}; the keys and their limits are in config/schema.yaml")
-    raise ParameterError(f"{source}: {where}" if where else source, _short(error.instance), error.message
-                         if len(error.message) < 200 else error.message[:200] + " ...")
+    value = _short(error.instance)
+    # jsonschema's message starts with the value's repr: a long one is shortened there too, never the rule
+    rule = error.message if value is error.instance else error.message.replace(repr(error.instance), "the value")
+    if error.validator in _COUNTS:
+        bound, unit = _COUNTS[error.validator]
+        rule += f" ({bound} {error.validator_value} {unit})"
+    raise ParameterError(f"{source}: {where}" if where else source, value, rule)
+
+
+#: The limit a count rule's message leaves out (jsonschema says "is too long", not how long it may be).
+_COUNTS = {"maxItems": ("at most", "items"), "minItems": ("at least", "items"), "maxProperties": ("at most", "entries"),
+           "minProperties": ("at least", "entries"), "maxLength": ("at most", "characters"),
+           "minLength": ("at least", "characters")}
+
+
+@functools.lru_cache(maxsize=None)
+def _full_match_validator(base):
+    """``base`` (a jsonschema validator class) whose ``pattern`` must match the whole string.
+
+    Python's ``re.search`` (jsonschema's) lets ``$`` match before a trailing
+    newline, so ``"abc\\n"`` matched ``^[A-Za-z]...$``; ECMA-262's ``$``
+    (the schema's dialect) does not.  Every pattern of config/schema.yaml is
+    anchored ``^...$``, so a full match is what it means.
+    """
+    import re
+
+    import jsonschema
+
+    def pattern(validator, regex, instance, _schema):
+        if validator.is_type(instance, "string") and not re.fullmatch(regex, instance):
+            yield jsonschema.ValidationError(f"{instance!r} does not match {regex!r} (the whole string)")
+
+    return jsonschema.validators.extend(base, {"pattern": pattern})
 
 
 def _short(value):
-    text = repr(value)
-    return value if len(text) <= 80 else f"{type(value).__name__} of {len(value)} entries"
+    """``value``, or a short description of it when its repr is long (solver.collapse.schema.short)."""
+    return short(value)
 
 
 def scenarios_from_config(config, source="config"):
@@ -191,13 +308,13 @@ def scenarios_from_config(config, source="config"):
     defaults = config.get("defaults") or {}
     scenarios = config["scenarios"] or {}
     if not isinstance(defaults, dict):
-        raise ParameterError(f"{source}: defaults", defaults, "must be a mapping of scenario keys")
+        raise ParameterError(f"{source}: defaults", _short(defaults), "must be a mapping of scenario keys")
     if not isinstance(scenarios, dict) or not scenarios:
-        raise ParameterError(f"{source}: scenarios", scenarios, "must be a non-empty mapping name -> settings")
+        raise ParameterError(f"{source}: scenarios", _short(scenarios), "must be a non-empty mapping name -> settings")
     out = {}
     for name, entries in scenarios.items():
         if entries is not None and not isinstance(entries, dict):
-            raise ParameterError(f"{source}: scenario '{name}'", entries, "must be a mapping of scenario keys")
+            raise ParameterError(f"{source}: scenario '{name}'", _short(entries), "must be a mapping of scenario keys")
         out[str(name)] = scenario_from_entries(source, str(name), {**defaults, **(entries or {})})
     return out
 
@@ -209,7 +326,7 @@ def scenario_from_entries(source, name, entries):
     except ParameterError as err:
         raise ParameterError(f"{source}: scenario '{name}': {err.key}", err.value, err.rule) from None
     except TypeError as err:
-        raise ParameterError(f"{source}: scenario '{name}'", entries, f"wrong type of a value ({err})") from None
+        raise ParameterError(f"{source}: scenario '{name}'", _short(entries), f"wrong type of a value ({err})") from None
 
 
 def add_scenario_arguments(parser):

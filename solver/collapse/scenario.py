@@ -4,6 +4,9 @@ Units are SI (m, s, Pa, Pa s, kg/m^3) and angles in degrees.  A scenario is
 built from a flat mapping (one config entry) with :meth:`Scenario.from_dict`;
 an unknown key or a value that breaks a rule raises
 :class:`~solver.errors.ParameterError` naming the key, the value and the rule.
+The rules are those of a config entry: each key's limits, enum and type are
+the schema's (``config/schema.yaml``, :mod:`solver.collapse.schema`), then
+the rules between keys are :class:`Scenario`'s.
 """
 from __future__ import annotations
 
@@ -14,7 +17,8 @@ from dataclasses import dataclass, fields
 from typing import Optional
 
 from solver.alg.settings import AlgorithmSettings
-from solver.errors import ParameterError, require, require_positive
+from solver.collapse.schema import check_scenario_value, scenario_properties, short
+from solver.errors import ParameterError, require, require_field_types
 from solver.physics.parameters import TABLE1
 from solver.physics.boundary import CoulombFriction, NoSlip
 from solver.physics.rheology import Rheology, RheologyParameters
@@ -24,9 +28,11 @@ from solver.physics.rheology import Rheology, RheologyParameters
 #: time-step control; their defaults are the paper's method (ALG2 from the previous step, a fixed dt).
 VARIANT_KEYS = ("accelerator", "anderson_depth", "warm_start", "factorisation", "multiplier_points", "stopping",
                 "augmentation", "friction_augmentation", "dt_control", "courant", "dt_max")
-DT_CONTROLS = ("fixed", "courant")
-#: The viscosity laws of a collapse (the paper's; :class:`~solver.physics.rheology.Rheology` also has Bingham's).
-SCENARIO_LAWS = ("constant", "mu_i")
+#: The time-step controls (the schema's enum of ``dt_control``).
+DT_CONTROLS = tuple(scenario_properties()["dt_control"]["enum"])
+#: The viscosity laws of a collapse (the paper's; :class:`~solver.physics.rheology.Rheology` also has Bingham's;
+#: the schema's enum of ``law``).
+SCENARIO_LAWS = tuple(scenario_properties()["law"]["enum"])
 
 #: Scenario keys that are fields of :class:`~solver.alg.settings.AlgorithmSettings` (same names, same rules).
 ALGORITHM_KEYS = ("r", "tol", "max_iterations", "min_iterations", "pressure_relaxation", "accelerator",
@@ -146,39 +152,28 @@ class Scenario(RheologyParameters):
     algorithm: AlgorithmSettings = COLLAPSE_ALGORITHM
 
     def __post_init__(self):
-        super().__post_init__()
-        require(self.law in SCENARIO_LAWS, "law", self.law, f"must be one of {SCENARIO_LAWS} (the paper's)")
-        for key in ("r0", "h0", "bed_length", "rho", "g", "h_min", "h_max", "dt", "t_max",
-                    "gate_speed", "size_speed", "front_stop_speed", "rest_speed"):
-            require_positive(key, getattr(self, key))
+        require_field_types(self)   # the type of every field first: "must be a number" before any limit
         require(isinstance(self.algorithm, AlgorithmSettings), "algorithm", self.algorithm,
                 "must be a solver.AlgorithmSettings")
-        # mu_b, mu_w and eta_f obey the rules of the condition they set (one owner: CoulombFriction)
-        self.wall_condition()
-        self.bed_condition()
-        require(isinstance(self.theta, (int, float)) and -90 < self.theta < 90, "theta", self.theta,
-                "slope angle must be in (-90, 90) degrees")
-        require(self.bed in ("coulomb", "adherence"), "bed", self.bed, "must be 'coulomb' or 'adherence'")
-        require(isinstance(self.gate, bool), "gate", self.gate, "must be true or false")
+        # the limits, enum and type of each key are the schema's: one set of rules for a config entry and for
+        # a Scenario built in Python (the ALG keys read through self.algorithm, as the config writes them);
+        # each key alone before the rules between keys, as the config check orders them
+        for key in self.keys():
+            if key != "name":
+                check_scenario_value(key, getattr(self, key))
+        super().__post_init__()     # the rheology's rules (mu_2 >= mu_s, ...)
+        # the rules between keys of a collapse
         require(self.bed_length > self.r0, "bed_length", self.bed_length, f"must exceed r0 = {self.r0} m")
         require(self.h_max >= self.h_min, "h_max", self.h_max, f"must be >= h_min = {self.h_min} m")
         require(self.h_min <= min(self.r0, self.h0) / 4, "h_min", self.h_min,
                 "must resolve the column: h_min <= min(r0, h0)/4")
         require(self.dt < self.t_max, "dt", self.dt, f"must be smaller than t_max = {self.t_max} s")
-        require(isinstance(self.remesh_every, int) and self.remesh_every >= 0, "remesh_every",
-                self.remesh_every, "must be an integer >= 0")
-        require(0 < self.remesh_quality < 1, "remesh_quality", self.remesh_quality, "must be in (0, 1)")
-        require(self.dt_control in DT_CONTROLS, "dt_control", self.dt_control, f"must be one of {DT_CONTROLS}")
-        require_positive("courant", self.courant)
-        require_positive("dt_max", self.dt_max)
         require(self.dt_max >= self.dt, "dt_max", self.dt_max, f"must be >= dt = {self.dt} s")
-        if self.size_pressure is not None:
-            require_positive("size_pressure", self.size_pressure)
-        times = tuple(float(t) for t in self.snapshot_times)
-        for t in times:
-            require(0 < t <= self.t_max, "snapshot_times", list(self.snapshot_times),
-                    f"every time must be in (0, t_max = {self.t_max} s]")
-        object.__setattr__(self, "snapshot_times", tuple(sorted(times)))
+        times = tuple(sorted(float(t) for t in self.snapshot_times))
+        # one comparison with the largest time: linear (the schema has refused a time <= 0 and over 200 times)
+        require(not times or times[-1] <= self.t_max, "snapshot_times", short(list(self.snapshot_times)),
+                f"every time must be in (0, t_max = {self.t_max} s]")
+        object.__setattr__(self, "snapshot_times", times)
 
     def __getattr__(self, name):
         # the ALG keys read as scenario keys, as in the config (one value: self.algorithm's)
@@ -224,11 +219,6 @@ class Scenario(RheologyParameters):
     @classmethod
     def from_dict(cls, entries, name=None):
         """Build from a flat mapping of scenario keys; unknown keys are rejected with the list of known ones."""
-        known = set(cls.keys())
-        for key in entries:
-            if key not in known:
-                raise ParameterError(key, entries[key], "unknown scenario key; known keys: "
-                                     + ", ".join(sorted(known)))
         values = dict(entries)
         if name is not None:
             values["name"] = name
@@ -262,7 +252,13 @@ _dataclass_init = Scenario.__init__
 @functools.wraps(_dataclass_init)
 def _init(self, *args, **entries):
     """The dataclass' ``__init__``, which also takes the ALG keys flat (``Scenario(min_iterations=20)``):
-    they replace those of ``algorithm`` (default :data:`COLLAPSE_ALGORITHM`), whose rules check them."""
+    they replace those of ``algorithm`` (default :data:`COLLAPSE_ALGORITHM`), whose rules check them.
+    An unknown key is refused with the list of known ones (:class:`ParameterError`, as in a config)."""
+    known = {f.name for f in fields(Scenario)} | set(ALGORITHM_KEYS)
+    for key in entries:
+        if key not in known:
+            raise ParameterError(key, short(entries[key]), "unknown scenario key; known keys: "
+                                 + ", ".join(sorted(Scenario.keys())))
     changes = {key: entries.pop(key) for key in ALGORITHM_KEYS if key in entries}
     if changes:
         entries["algorithm"] = dataclasses.replace(entries.get("algorithm", COLLAPSE_ALGORITHM), **changes)

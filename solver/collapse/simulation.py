@@ -44,7 +44,8 @@ from typing import Callable, Dict, List, Optional
 
 import numpy as np
 
-from solver.collapse.checkpoint import CHECKPOINT_VERSION, Checkpointer, CheckpointError, RunState  # noqa: F401
+from solver.collapse.checkpoint import (CHECKPOINT_VERSION, Checkpointer, CheckpointError, RunState,  # noqa: F401
+                                        check_same_shapes)
 from solver.collapse.diagnostics import Snapshot, add_costs, run_metrics, step_record, take_snapshot
 from solver.collapse.domain import (MaterialDomain, boundary_tolerance, initial_column_mesh,  # noqa: F401
                                     initial_column_source)
@@ -122,7 +123,8 @@ class CollapseSimulation:
     remesh_count = property(lambda self: self.state.remesh_count)
     area0 = property(lambda self: self.state.area0, doc="area (m2) of the initial domain")
     potential_energy0 = property(lambda self: self.state.potential_energy0, doc="J/m, of the initial domain")
-    total_iterations = property(lambda self: self.state.total_iterations, doc="nonlinear iterations of the step solver so far")
+    total_iterations = property(lambda self: self.state.total_iterations,
+                                doc="nonlinear iterations of the step solver so far")
     mesh = property(lambda self: self.domain.mesh)
     problem = property(lambda self: self.domain.problem)
     tags = property(lambda self: self.domain.tags, doc="the mesh's facet tags")
@@ -412,7 +414,18 @@ class CollapseSimulation:
         run._start(scenario, progress, path, checkpoint_interval, saved.state)
         # the problem as it was built (time, dt, node positions), then its state on the current positions
         source = generation.MeshSource(**saved.domain.mesh_source)
-        run._build_domain(*generation.mesh_from_source(source), source=source, built_at=saved.domain.built_at)
+        try:
+            run._build_domain(*generation.mesh_from_source(source), source=source, built_at=saved.domain.built_at)
+        except (RuntimeError, ValueError, IndexError) as err:   # a mesh DOLFINx or the domain cannot take
+            raise CheckpointError(path, None, f"its mesh cannot be rebuilt ({type(err).__name__}: {err})") from None
+        live = run.domain.saved()
+        for key in ("positions", "material_coordinates"):
+            check_same_shapes(path, getattr(saved.domain, key), getattr(live, key), f"domain.{key}")
+        check_same_shapes(path, saved.domain.problem_state, run.problem.state_template(), "domain.problem_state",
+                          run.problem.OPTIONAL_STATE)
+        facets, gate = run.domain.mesh.topology.index_map(1).size_local, saved.domain.gate_facets
+        if len(gate) and not 0 <= gate.min() <= gate.max() < facets:
+            raise CheckpointError(f"{path}: domain.gate_facets", gate.tolist()[:4], f"must be facet indices < {facets}")
         run.domain.restore(saved.domain)
         run.state.events["restarts"] += 1
         run._wall_start = time.perf_counter() - saved.elapsed
@@ -461,7 +474,7 @@ def resumable_simulation(scenario: Scenario, checkpoint_path=None, checkpoint_in
             return simulation
         except CheckpointError as err:
             if log:
-                log(f"[{scenario.name}] ignoring the checkpoint: {err}")
+                log(f"[{scenario.name}] ignoring the checkpoint, starting afresh: {err}")
     return CollapseSimulation(scenario, progress, initial_mesh=initial_mesh, checkpoint_path=checkpoint_path,
                               checkpoint_interval=checkpoint_interval)
 

@@ -180,10 +180,23 @@ def write_result(result, path, attrs=None):
 
 REQUIRED = ("time", "front_position", "wall_thickness", "area", "initial_area", "snapshot_time", "surface_height",
             *METRICS)
+#: What the post-processing reads of a completed run (fronts, deposits, mass balance): it must be finite there.
+#: A failed run (:func:`run_failed`) is exempt: it stopped on what went wrong, NaN included, and its summaries
+#: (study/hard_cases.py, study/speed_vs_error.py) count that against it.  The mesh fields are not checked:
+#: the hard-case summary reports a non-finite field as a failed check (study.hard_cases.non_finite).
+FINITE = ("time", "front_position", "wall_thickness", "area", "initial_area", "snapshot_time", "surface_height",
+          "runout", "final_height", "front_stop_time", "end_time", "mass_drift", "max_mass_deviation", "steps")
 
 
 def open_result(path):
-    """Load a result file; :class:`ArchiveError` names the file and what is wrong with it."""
+    """Load a result file and check it; :class:`ArchiveError` names the file, the key, the value and the rule.
+
+    The checks are the one owner of what a post-processing script may assume
+    of an archive: a readable NetCDF file of the project's conventions with
+    every :data:`REQUIRED` variable, a ``scenario`` attribute that is a valid
+    scenario (:func:`scenario_of`) named as ``scenario_name`` says, and, for a
+    run that did not fail, finite :data:`FINITE` variables.
+    """
     import xarray as xr
 
     if not os.path.isfile(path):
@@ -192,35 +205,86 @@ def open_result(path):
         with xr.open_dataset(path, engine="netcdf4") as ds:
             ds = ds.load()
     except Exception as err:  # netCDF4 raises OSError, RuntimeError or ValueError on damaged files
-        raise ArchiveError(path, None, f"not a readable NetCDF file ({type(err).__name__}: {err})") from None
-    if CONVENTIONS not in ds.attrs.get("Conventions", ""):
+        raise ArchiveError(path, None, f"not a readable NetCDF file ({type(err).__name__}: "
+                                       f"{_first_line(err)})") from None
+    ds.encoding["source"] = path      # names the file in the messages of scenario_of
+    if CONVENTIONS not in str(ds.attrs.get("Conventions", "")):
         raise ArchiveError(path, ds.attrs.get("Conventions"), f"Conventions must include '{CONVENTIONS}'")
     missing = [name for name in REQUIRED if name not in ds.variables]
     if missing:
         raise ArchiveError(path, missing, "variables missing from the result file")
+    scenario = scenario_of(ds)
+    if ds.attrs.get("scenario_name") != scenario.name:
+        raise ArchiveError(f"{path}: attribute scenario_name", ds.attrs.get("scenario_name"),
+                           f"must be the name of the stored scenario, {scenario.name!r}")
+    if not run_failed(ds):
+        _check_finite(ds, path)
     return ds
 
 
+def _first_line(err):
+    """The first line of an exception's message (a refusal is one line; some libraries' messages are not)."""
+    text = str(err).strip()
+    return text.splitlines()[0] if text else type(err).__name__
+
+
+def _check_finite(ds, path):
+    if ds.sizes.get("time", 0) == 0:
+        raise ArchiveError(f"{path}: time", "0 steps", "a completed run has at least one time step")
+    for name in FINITE:
+        values = np.asarray(ds[name].values, dtype=float)
+        bad = np.flatnonzero(~np.isfinite(values.ravel()))
+        if len(bad):
+            where = f" at index {np.unravel_index(bad[0], values.shape)[0]}" if values.ndim else ""
+            raise ArchiveError(f"{path}: {name}", float(values.ravel()[bad[0]]),
+                               f"must be finite in a completed run{where} ({len(bad)} non-finite values; "
+                               f"stop_reason {ds.attrs.get('stop_reason', '')!r})")
+
+
 def open_results(paths):
-    """``{scenario name: dataset}`` of several result files (in the given order), via :func:`open_result`."""
-    out = {}
+    """``{scenario name: dataset}`` of several result files (in the given order), via :func:`open_result`;
+    two files of one scenario are refused (the second would silently replace the first)."""
+    out, sources = {}, {}
     for path in paths:
         ds = open_result(path)
-        out[ds.attrs["scenario_name"]] = ds
+        name = ds.attrs["scenario_name"]
+        if name in out:
+            raise ArchiveError(path, name, f"a second result file of this scenario (the first: {sources[name]})")
+        out[name], sources[name] = ds, path
     return out
 
 
 def scenario_of(ds):
-    """The :class:`~solver.scenario.Scenario` stored in a result dataset."""
+    """The :class:`~solver.scenario.Scenario` stored in a result dataset; :class:`ArchiveError` names the file
+    (the dataset's source) when the ``scenario`` attribute is missing, not JSON or not a valid scenario."""
     from solver.collapse.scenario import Scenario
 
-    return Scenario.from_dict(json.loads(ds.attrs["scenario"]))
+    key = f"{ds.encoding.get('source', 'result dataset')}: attribute scenario"
+    text = ds.attrs.get("scenario")
+    if not isinstance(text, str):
+        raise ArchiveError(key, text, "must be the scenario as a JSON object (the attribute is missing)")
+    try:
+        entries = json.loads(text)
+    except ValueError as err:
+        raise ArchiveError(key, _shortened(text), f"not valid JSON ({err})") from None
+    if not isinstance(entries, dict):
+        raise ArchiveError(key, _shortened(text), "must be a JSON object of scenario keys")
+    try:
+        return Scenario.from_dict(entries)
+    except ParameterError as err:
+        raise ArchiveError(f"{key}: {err.key}", err.value, _first_line(err.rule)) from None
+    except (TypeError, ValueError) as err:       # a constructor's own checks, whatever their type
+        raise ArchiveError(key, _shortened(text), f"not a valid scenario ({_first_line(err)})") from None
+
+
+def _shortened(text, limit=80):
+    return text if len(text) <= limit else text[:limit] + "..."
 
 
 def run_failed(ds):
     """Whether an archived run failed: archived with ``--keep-failed``, its ``stop_reason`` is
     "failed: <cause>" (the failed result of solver.collapse.simulation)."""
-    return ds.attrs.get("stop_reason", "").startswith("failed")
+    return str(ds.attrs.get("stop_reason", "")).startswith("failed")
 
 
 def snapshot_meshes(ds) -> List[Dict]:

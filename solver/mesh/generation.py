@@ -142,11 +142,27 @@ def mesh_from_source(source: MeshSource):
 
 
 def read_mesh_source(path):
-    """The :class:`MeshSource` of a gmsh file written by :func:`mesh_polygon`."""
+    """The :class:`MeshSource` of a gmsh file written by :func:`mesh_polygon`.
+
+    Raises ``FileNotFoundError`` / ``IsADirectoryError`` naming the path, or
+    :class:`~solver.errors.ParameterError` naming the file when it is not a
+    gmsh mesh of linear triangles (gmsh's own exceptions do not say which file).
+    """
     import gmsh
 
+    from solver.errors import ParameterError
+
+    if os.path.isdir(path):
+        raise IsADirectoryError(f"mesh file {path} is a folder, not a gmsh file")
     if not os.path.isfile(path):
         raise FileNotFoundError(f"mesh file {path} does not exist")
+    # gmsh.merge reads anything that is not a mesh as a gmsh script, and a script can run shell commands
+    # (SystemCall): only a file that begins as a mesh file does is handed to it
+    with open(path, "rb") as fh:
+        head = fh.read(len(MESH_HEADER))
+    if head != MESH_HEADER:
+        raise ParameterError(path, head, f"not a gmsh mesh file: it must begin with {MESH_HEADER.decode()!r} "
+                                              "(a gmsh script is not read)")
     # dolfinx 0.5.2's gmshio.read_from_msh returns an undefined name: merge and convert here
     if not gmsh.isInitialized():
         gmsh.initialize()
@@ -155,8 +171,17 @@ def read_mesh_source(path):
     try:
         gmsh.merge(path)
         return source_of_model(gmsh.model)
+    except Exception as err:      # gmsh raises Exception; a model without triangles ValueError or KeyError
+        text = str(err).strip().splitlines()
+        raise ParameterError(path, f"{os.path.getsize(path)} bytes",
+                             f"not a readable gmsh mesh of triangles ({text[0] if text else type(err).__name__})"
+                             ) from None
     finally:
         gmsh.model.remove()
+
+
+#: How a gmsh mesh file begins (the ASCII and the binary formats alike).
+MESH_HEADER = b"$MeshFormat"
 
 
 def read_mesh(path):

@@ -21,8 +21,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Callable, Union
 
-from solver.errors import require, require_non_negative, require_positive
-from solver.physics.parameters import TABLE1
+from solver.errors import ParameterError, require, require_non_negative, require_positive
+from solver.physics.parameters import TABLE1, finite_pair
 
 
 @dataclass(frozen=True)
@@ -40,6 +40,18 @@ class Traction:
 
     value: Any
 
+    def __post_init__(self):
+        # checked here, not when the forms are compiled: a UFL error there names neither the part nor the value
+        shape = getattr(self.value, "ufl_shape", None)
+        if shape is None:
+            try:
+                finite_pair("Traction.value", self.value, "Pa")
+            except ParameterError as err:
+                raise ParameterError(err.key, err.value, err.rule + " or a UFL vector expression") from None
+        else:
+            require(shape == (2,), "Traction.value", str(self.value)[:80],
+                    f"a UFL expression must be a 2-D vector (its shape is {shape})")
+
 
 @dataclass(frozen=True)
 class NoSlip:
@@ -56,6 +68,15 @@ class Velocity:
     """
 
     value: Union[tuple, Callable]
+
+    def __post_init__(self):
+        # a NaN lid would run the whole iteration before failing on NaN residuals; a callable's values are
+        # checked when the problem interpolates them (solver.alg.arguments.check_prescribed_velocities)
+        if not callable(self.value):
+            try:
+                finite_pair("Velocity.value", self.value, "m/s")
+            except ParameterError as err:
+                raise ParameterError(err.key, err.value, err.rule + " or a callable x -> (2, N) array") from None
 
 
 @dataclass(frozen=True)

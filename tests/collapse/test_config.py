@@ -197,11 +197,39 @@ def test_shipped_configs_pass_the_check_of_the_pipeline(name, capsys):
     assert capsys.readouterr().err == ""       # no two scenarios are the same
 
 
-def test_the_pipeline_requires_its_sections_the_command_line_does_not():
+def test_the_pipeline_requires_scenarios_only_its_other_sections_have_schema_defaults():
     config = {"scenarios": {"a": {}}}
     assert set(check_config(copy.deepcopy(config))) == {"a"}
-    with pytest.raises(ParameterError, match="'verification' is a required property"):
-        check_config(config, study=True)
+    assert set(check_config(config, study=True)) == {"a"}
+    with pytest.raises(ParameterError, match="'scenarios' is a required property"):
+        check_config({"verification": {"ny": 4}}, study=True)
+    with open(SCHEMA) as fh:
+        properties = yaml.safe_load(fh)["properties"]
+    for section in ("figures", "verification", "benchmark"):      # what workflow/rules/common.smk fills in
+        assert all("default" in rule for rule in properties[section]["properties"].values()), section
+
+
+def test_every_schema_pattern_is_anchored_and_matched_against_the_whole_string():
+    with open(SCHEMA) as fh:
+        text = fh.read()
+    patterns = [line.split("pattern:")[1].strip().strip('"') for line in text.splitlines() if "pattern:" in line]
+    assert patterns and all(p.startswith("^") and p.endswith("$") for p in patterns)
+    for name in ("abc\n", "abc\n\n", "\nabc"):
+        with pytest.raises(ParameterError, match="does not match .*the whole string"):
+            check_config({"scenarios": {name: {}}}, source="c.yaml")
+        with pytest.raises(ParameterError, match="does not match"):
+            check_config({"name": name}, source="c.yaml")
+    assert set(check_config({"scenarios": {"abc": {}}}, source="c.yaml")) == {"abc"}
+
+
+@pytest.mark.parametrize("count", [201, 1000, 100_000])
+def test_a_long_value_is_shortened_but_the_rule_it_breaks_is_kept(count):
+    times = [0.001 * (i + 1) for i in range(count)]
+    with pytest.raises(ParameterError) as err:
+        check_config({"scenarios": {"a": {"snapshot_times": times}}}, source="c.yaml")
+    message = str(err.value)
+    assert message.endswith("is too long (at most 200 items)") and f"{count} entries" in message
+    assert len(message) < 200 and len(message.splitlines()) == 1
 
 
 def test_identical_scenarios_are_reported_by_name(capsys):

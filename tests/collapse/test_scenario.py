@@ -2,6 +2,7 @@
 import pytest
 
 from solver.collapse.scenario import Scenario
+from solver.collapse.schema import scenario_properties
 from solver.errors import ParameterError
 
 
@@ -33,8 +34,9 @@ BAD_SCENARIOS = [
     ({"dt": 0.0}, "dt", "must be a number > 0"),
     ({"dt": -1e-3}, "dt", "must be a number > 0"),
     ({"mu_2": 0.4}, "mu_2", "must be >= mu_s = 0.48 (eq. 11)"),
-    ({"theta": 90.0}, "theta", "slope angle must be in (-90, 90) degrees"),
-    ({"theta": 120.0}, "theta", "slope angle must be in (-90, 90) degrees"),
+    ({"theta": 90.0}, "theta", "must be a number >= 0 and < 90"),            # the schema's rule, as in a config
+    ({"theta": 120.0}, "theta", "must be a number >= 0 and < 90"),
+    ({"theta": -45.0}, "theta", "must be a number >= 0 and < 90"),
     ({"h0": -0.14}, "h0", "must be a number > 0"),
     ({"r0": -0.2}, "r0", "must be a number > 0"),
     ({"t_max": 0.5, "snapshot_times": [0.2, 0.9]}, "snapshot_times", "every time must be in (0, t_max = 0.5 s]"),
@@ -58,3 +60,50 @@ def test_the_api_rejects_a_bad_value_naming_key_and_rule(entries, key, rule):
     with pytest.raises(ParameterError) as err:
         Scenario.from_dict(entries)
     assert err.value.key == key and rule in str(err.value)
+
+
+def _breaking_values(rule):
+    """Values that break the schema rule of one key: past each limit, outside the enum, over maxItems."""
+    values = []
+    for limit, step in (("minimum", -1e-3), ("exclusiveMinimum", 0.0), ("maximum", 1e-3), ("exclusiveMaximum", 0.0)):
+        if limit in rule:
+            values.append(rule[limit] + step)
+    if "enum" in rule:
+        values.append("not-" + str(rule["enum"][0]))
+    if "maxItems" in rule:
+        values.append([1e-3] * (rule["maxItems"] + 1))
+    return values
+
+
+SCHEMA_BREAKS = [(key, value) for key, rule in sorted(scenario_properties().items()) for value in _breaking_values(rule)]
+
+
+@pytest.mark.unit
+@pytest.mark.parametrize("key, value", SCHEMA_BREAKS, ids=[f"{k}={v!r}"[:40] for k, v in SCHEMA_BREAKS])
+def test_a_scenario_built_in_python_obeys_every_rule_of_a_config_entry(key, value):
+    """One set of rules: each value the schema refuses in a config is refused by Scenario(...) too, naming the key."""
+    from solver.collapse.config import check_config
+
+    with pytest.raises(ParameterError) as in_config:
+        check_config({"scenarios": {"s": {key: value}}}, source="c.yaml")
+    assert f"['{key}']" in str(in_config.value)
+    with pytest.raises(ParameterError) as built:
+        Scenario(**{key: value})
+    assert built.value.key == key and str(built.value).startswith(f"{key} = ")
+
+
+@pytest.mark.unit
+def test_snapshot_times_are_checked_in_linear_time_with_the_cap_of_the_schema():
+    import time
+
+    start = time.perf_counter()
+    with pytest.raises(ParameterError) as err:
+        Scenario(snapshot_times=[1e-5 * (i + 1) for i in range(100_000)])
+    assert time.perf_counter() - start < 1.0
+    assert str(err.value) == ("snapshot_times = 'list of 100000 entries': "
+                              "must be a list of at most 200 numbers > 0")
+    times = [0.01 * (i + 1) for i in range(200)]
+    assert Scenario(snapshot_times=times[::-1]).snapshot_times == tuple(times)
+    with pytest.raises(ParameterError, match=r"'list of 200 entries': every time must be in \(0, t_max = 1.5 s\]"):
+        Scenario(snapshot_times=times, t_max=1.5)
+

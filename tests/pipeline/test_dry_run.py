@@ -113,3 +113,28 @@ def test_a_syntax_error_in_a_configfile_gets_snakemakes_message_and_verbose_loca
     listed = subprocess.run([sys.executable, "-m", "solver", "list", "bad.yaml"], cwd=tmp_path, capture_output=True,
                             text=True, env=ENV, timeout=120)
     assert listed.returncode == 2 and "bad.yaml, line 4, column 4 = 'b: {}': not valid YAML" in listed.stderr
+
+
+ONLY_SCENARIOS = "scenarios:\n  mine: {law: constant, h_min: 0.02, h_max: 0.04, t_max: 0.05, snapshot_times: [0.05]}\n"
+
+
+def test_a_config_with_only_scenarios_plans_with_the_schemas_defaults(tmp_path):
+    """figures, verification and benchmark are optional sections: their settings take the schema's defaults."""
+    work = copy_tree(tmp_path)
+    (work / "only.yaml").write_text(ONLY_SCENARIOS)
+    run = snakemake(work, "-n", "-p", "--configfile", "only.yaml")
+    assert run.returncode == 0, run.stderr[-2000:]
+    counts = job_counts(run.stdout + run.stderr)
+    assert counts["simulate_collapse"] == 1 and counts["mesh_column"] == 1 and counts["reproduction_report"] == 1
+    assert "--dpi 150" in run.stdout + run.stderr                   # figures.dpi's default in config/schema.yaml
+
+
+def test_a_scenario_named_twice_in_a_configfile_is_refused_with_both_lines(tmp_path):
+    """Snakemake's loader keeps the last of two equal keys; the Snakefile reads the file again and refuses it."""
+    work = copy_tree(tmp_path)
+    (work / "twice.yaml").write_text(ONLY_SCENARIOS + "  mine: {law: mu_i}\n")
+    run = snakemake(work, "-n", "--configfile", "twice.yaml")
+    assert run.returncode != 0
+    text = run.stdout + run.stderr
+    assert "invalid configuration, nothing was run: " in text and "twice.yaml, line 3 = 'mine': key given twice" in text
+    assert "(first on line 2)" in text

@@ -291,7 +291,7 @@ def test_an_interrupted_job_is_rerun_and_resumes_from_its_checkpoint(workdir):
     names = ("runout", "final_height", "front_stop_time", "mass_drift", "steps", "total_iterations")
     with xr.open_dataset(workdir / target) as ds:
         before = {name: float(ds[name]) for name in names}
-    checkpoint = workdir / f"results/{scenario}/checkpoint.pkl"
+    checkpoint = workdir / f"results/{scenario}/checkpoint.npz"
     job = subprocess.Popen([SNAKEMAKE, "-j1", "--forcerun", "simulate_collapse", target, *QUICK], cwd=workdir,
                            env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     deadline = time.time() + 600

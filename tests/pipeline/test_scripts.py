@@ -81,3 +81,19 @@ def test_post_processing_scripts_reject_a_damaged_result_file(damaged_results, t
     assert done.returncode == 2, done.stderr[-2000:]
     assert nc in done.stderr and ("not a readable NetCDF file" in done.stderr or "does not exist" in done.stderr)
     assert os.listdir(tmp_path) == []
+
+
+@pytest.mark.verification
+def test_scripts_given_good_inputs_write_their_outputs_and_no_temporary_file(damaged_results, tmp_path):
+    """The output checks and the atomic writes leave the outputs, and only them (no probe, no .part file)."""
+    good = str(damaged_results / "good.nc")
+    figure = tmp_path / "figures" / "deposits.png"
+    done = run_script("deposits_figure.py", good, "--out", str(figure))
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert os.listdir(figure.parent) == ["deposits.png"] and figure.stat().st_size > 0
+    mesh = tmp_path / "mesh" / "initial_mesh.msh"
+    done = run_script("mesh_column.py", "--scenario-json", '{"name": "a", "h_min": 0.02, "h_max": 0.04}',
+                      "--out", str(mesh))
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert os.listdir(mesh.parent) == ["initial_mesh.msh"]
+    assert open(mesh, "rb").read(len("$MeshFormat")) == b"$MeshFormat"

@@ -140,7 +140,7 @@ def slurm_run(slurm_cluster, local_run, tmp_path_factory):
                             "--slurm-init-seconds-before-status-checks", "5", "--slurm-keep-successful-logs",
                             "--latency-wait", "5"],
                            cwd=work, env=ENV, stdout=log, stderr=subprocess.STDOUT, text=True)
-    checkpoint = work / f"results/{KILLED}/checkpoint.pkl"
+    checkpoint = work / f"results/{KILLED}/checkpoint.npz"
     deadline = time.time() + 600
     while not checkpoint.exists() and time.time() < deadline and job.poll() is None:
         time.sleep(0.2)
@@ -222,7 +222,7 @@ def test_a_cancelled_job_is_retried_and_resumes_from_its_checkpoint(slurm_run):
     step = int(re.search(r"resumed from \S+ at step (\d+)", log).group(1))
     steps = int(re.search(r"(\d+) steps, \d+ \w+ iterations", log).group(1))
     assert 0 < step < steps and "1 restarts" in log
-    assert not (slurm_run["work"] / f"results/{KILLED}/checkpoint.pkl").exists()
+    assert not (slurm_run["work"] / f"results/{KILLED}/checkpoint.npz").exists()
     print(f"cancelled SLURM job {slurm_run['cancelled']}, retried as {retried[0]}, resumed at step {step}")
 
 

@@ -29,7 +29,7 @@ rule simulate_collapse:
         nc="results/{scenario}/collapse.nc",
     params:
         scenario=scenario_json,
-        checkpoint="results/{scenario}/checkpoint.pkl",
+        checkpoint="results/{scenario}/checkpoint.npz",
         checkpoint_every=CHECKPOINT_EVERY,
     log:
         "logs/{scenario}/simulate_collapse.log",

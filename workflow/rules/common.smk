@@ -29,14 +29,19 @@ from solver.collapse.config import schema  # noqa: E402
 
 def setting(*keys):
     """A study setting of the config (``setting("figures", "dpi")``), else its ``default`` in
-    config/schema.yaml: the schema is the one place a default is written."""
+    config/schema.yaml: the schema is the one place a default is written.  A missing section
+    (no ``figures:`` at all) gives the defaults of its settings."""
     value, node = config, schema()
     for key in keys:
         node = node["properties"][key]
-        if key not in value:
-            return node["default"]
-        value = value[key]
-    return value
+        value = value.get(key) if isinstance(value, dict) else None
+    return node["default"] if value is None else value
+
+
+# The sections a config may leave out whose settings rules read as config[section][key]
+# (verification.smk, benchmarks.smk): each missing setting is filled in with its schema default.
+for _section in ("figures", "verification", "benchmark"):
+    config[_section] = {key: setting(_section, key) for key in schema()["properties"][_section]["properties"]}
 
 
 #: config paper_only: the paper's scenarios, figures and report only (`make paper`): no sweep, hard cases or validation

@@ -8,7 +8,7 @@ rule simulate_hard_case:
         nc="results/hard_cases/{hard_run}/collapse.nc",
     params:
         scenario=lambda wildcards: json.dumps(HARD_RUNS[wildcards.hard_run].as_dict(), sort_keys=True),
-        checkpoint="results/hard_cases/{hard_run}/checkpoint.pkl",
+        checkpoint="results/hard_cases/{hard_run}/checkpoint.npz",
         checkpoint_every=CHECKPOINT_EVERY,
     log:
         "logs/hard_cases/{hard_run}.log",

@@ -8,7 +8,7 @@ rule simulate_validation:
         nc="results/validation/{validation_run}/collapse.nc",
     params:
         scenario=lambda wildcards: json.dumps(VALIDATION_RUNS[wildcards.validation_run].as_dict(), sort_keys=True),
-        checkpoint="results/validation/{validation_run}/checkpoint.pkl",
+        checkpoint="results/validation/{validation_run}/checkpoint.npz",
         checkpoint_every=CHECKPOINT_EVERY,
     log:
         "logs/validation/{validation_run}.log",

@@ -10,6 +10,7 @@ from solver import runtime  # first: thread variables, netCDF4 before dolfinx, l
 runtime.configure()
 
 from solver.io.archive import ArchiveError, open_results  # noqa: E402
+from study.outputs import FIGURE_BYTES, check_outputs  # noqa: E402
 from study.plots import deposits_figure  # noqa: E402
 
 
@@ -20,8 +21,9 @@ def main(argv=None):
     parser.add_argument("--dpi", type=int, default=150)
     args = parser.parse_args(argv)
     try:
+        check_outputs({args.out: FIGURE_BYTES})
         datasets = list(open_results(args.results).values())
-    except ArchiveError as err:
+    except (ArchiveError, OSError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
     deposits_figure(datasets, args.out, dpi=args.dpi)

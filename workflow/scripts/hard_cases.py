@@ -18,5 +18,9 @@ from study import hard_cases  # noqa: E402
 from study.summaries import summary_main  # noqa: E402
 
 
+def main(argv=None):
+    return summary_main(argv, __doc__.splitlines()[0], "hard_cases", hard_cases.hard_case_runs, hard_cases.summarise)
+
+
 if __name__ == "__main__":
-    sys.exit(summary_main(None, __doc__.splitlines()[0], "hard_cases", hard_cases.hard_case_runs, hard_cases.summarise))
+    sys.exit(main())

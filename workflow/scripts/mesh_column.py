@@ -15,10 +15,12 @@ runtime.configure()
 
 import numpy as np  # noqa: E402
 
+from solver.atomic import atomic_output  # noqa: E402
 from solver.collapse.simulation import initial_column_mesh  # noqa: E402
 from solver.errors import ParameterError  # noqa: E402
 from solver.mesh.geometry import shape_quality  # noqa: E402
 from solver.collapse.config import add_scenario_arguments, scenario_from_arguments  # noqa: E402
+from study.outputs import check_outputs, mesh_bytes  # noqa: E402
 
 
 def main(argv=None):
@@ -28,10 +30,13 @@ def main(argv=None):
     args = parser.parse_args(argv)
     try:
         scenario = scenario_from_arguments(args)
+        check_outputs({args.out: mesh_bytes(scenario)})       # before meshing: a bad --out must not cost the mesh
     except (ParameterError, OSError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
-    mesh, tags = initial_column_mesh(scenario, msh_path=args.out)
+    # gmsh picks the format from the name's extension: the temporary name ends in .msh too
+    with atomic_output(args.out, ".part.msh") as partial:
+        mesh, tags = initial_column_mesh(scenario, msh_path=partial)
     quality = shape_quality(mesh, mesh.geometry.x[:, :2])
     print(f"[{scenario.name}] {mesh.topology.index_map(2).size_local} triangles, "
           f"{mesh.topology.index_map(0).size_local} vertices, shape quality min {quality.min():.3f} "

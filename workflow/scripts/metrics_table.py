@@ -14,6 +14,7 @@ from solver import runtime  # first: thread variables, netCDF4 before dolfinx, l
 runtime.configure()
 
 from solver.io.archive import ArchiveError  # noqa: E402
+from study.outputs import CSV_BYTES, NETCDF_TABLE_BYTES, check_outputs  # noqa: E402
 from study.summaries import metrics_table  # noqa: E402
 
 
@@ -24,8 +25,9 @@ def main(argv=None):
     parser.add_argument("--nc", required=True)
     args = parser.parse_args(argv)
     try:
+        check_outputs({args.csv: CSV_BYTES, args.nc: NETCDF_TABLE_BYTES})
         text = metrics_table(args.results, args.csv, args.nc)
-    except ArchiveError as err:
+    except (ArchiveError, OSError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
     print(text)

@@ -15,6 +15,7 @@ runtime.configure()
 
 from solver.io.archive import ArchiveError, open_result  # noqa: E402
 from study.figures import BY_NAME, draw  # noqa: E402
+from study.outputs import FIGURE_BYTES, check_outputs  # noqa: E402
 
 
 def main(argv=None):
@@ -31,8 +32,9 @@ def main(argv=None):
               file=sys.stderr)
         return 2
     try:
+        check_outputs({args.out: FIGURE_BYTES})
         datasets = {role: open_result(path) for role, path in runs.items()}
-    except ArchiveError as err:
+    except (ArchiveError, OSError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
     draw(figure, datasets, args.out, dpi=args.dpi)

@@ -10,6 +10,7 @@ from solver import runtime  # first: thread variables, netCDF4 before dolfinx, l
 runtime.configure()
 
 from solver.io.archive import ArchiveError, open_results  # noqa: E402
+from study.outputs import REPORT_BYTES, check_outputs  # noqa: E402
 from study.report import build_report  # noqa: E402
 
 
@@ -23,8 +24,9 @@ def main(argv=None):
                         help="Markdown file appended as a section (e.g. results/speed_vs_error/section.md)")
     args = parser.parse_args(argv)
     try:
+        check_outputs({args.out: REPORT_BYTES})
         datasets = open_results(args.results)
-    except ArchiveError as err:
+    except (ArchiveError, OSError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
     try:

@@ -13,7 +13,9 @@ With ``--checkpoint PATH`` the run saves its state there every
 ``--checkpoint-every`` seconds; started again with the same arguments after
 an interruption (SIGKILL, a lost machine), it continues from that state and
 ends as the uninterrupted run would.  The checkpoint is removed when the
-run ends; one of a scenario with other settings is ignored (and replaced).
+run ends; one of a scenario with other settings, or one that is damaged, is
+ignored with a warning (and replaced).  ``--out`` and ``--checkpoint`` are
+checked writable, with room for their expected sizes, before the run starts.
 """
 import argparse
 import sys
@@ -25,6 +27,7 @@ runtime.configure()
 from solver.cli import Progress  # noqa: E402
 from solver.collapse.config import (add_checkpoint_arguments, add_scenario_arguments,  # noqa: E402
                                     check_checkpoint_arguments, scenario_from_arguments)
+from solver.collapse.outputs import check_run_outputs  # noqa: E402
 from solver.collapse.simulation import resumable_simulation  # noqa: E402
 from solver.errors import ParameterError  # noqa: E402
 from study.simulate import initial_mesh, run_to_archive  # noqa: E402
@@ -44,6 +47,7 @@ def main(argv=None):
     try:
         scenario = scenario_from_arguments(args)
         check_checkpoint_arguments(args)
+        check_run_outputs(scenario, archive=args.out, checkpoint=args.checkpoint)
         mesh = initial_mesh(args.mesh, scenario)
     except (ParameterError, OSError) as err:
         print(f"error: {err}", file=sys.stderr)

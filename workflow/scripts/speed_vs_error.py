@@ -17,5 +17,9 @@ from study import speed_vs_error  # noqa: E402
 from study.summaries import summary_main  # noqa: E402
 
 
+def main(argv=None):
+    return summary_main(argv, __doc__.splitlines()[0], "speed_vs_error", speed_vs_error.sweep_runs, speed_vs_error.summarise)
+
+
 if __name__ == "__main__":
-    sys.exit(summary_main(None, __doc__.splitlines()[0], "speed_vs_error", speed_vs_error.sweep_runs, speed_vs_error.summarise))
+    sys.exit(main())

@@ -17,6 +17,9 @@ from study import validation  # noqa: E402
 from study.summaries import summary_main  # noqa: E402
 
 
+def main(argv=None):
+    return summary_main(argv, __doc__.splitlines()[0], "validation", validation.validation_runs, validation.summarise)
+
+
 if __name__ == "__main__":
-    sys.exit(summary_main(None, __doc__.splitlines()[0], "validation", validation.validation_runs,
-                          validation.summarise))
+    sys.exit(main())

@@ -12,6 +12,7 @@ from solver import runtime  # first: thread variables, netCDF4 before dolfinx, l
 
 runtime.configure()
 
+from study.outputs import CSV_BYTES, FIGURE_BYTES, check_outputs  # noqa: E402
 from study.verification_layers import verification  # noqa: E402
 
 
@@ -22,6 +23,11 @@ def main(argv=None):
     parser.add_argument("--csv", required=True)
     parser.add_argument("--png", required=True)
     args = parser.parse_args(argv)
+    try:
+        check_outputs({args.csv: CSV_BYTES, args.png: FIGURE_BYTES})     # before the three solves
+    except OSError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
     table = verification(args.ny, args.tol, args.csv, args.png)
     print(table.to_string(index=False))
     return 0
