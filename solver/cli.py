@@ -6,7 +6,7 @@
 A config file is either one flat scenario mapping, or
 ``{defaults: {...}, scenarios: {name: {...}, ...}}`` where each scenario sets
 only what differs from the defaults (which themselves override the paper's
-values of :class:`solver.scenario.Scenario`).  The file and the ``--set``
+values of :class:`solver.collapse.scenario.Scenario`).  The file and the ``--set``
 values are checked as the pipeline checks its config
 (:func:`solver.collapse.config.check_config`: schema, finite numbers, rules
 between keys; ``5e-4`` is a number) before anything runs, and so are the output

@@ -1,7 +1,7 @@
 """Registry of every output quantity: name -> (units, long name, CF standard name).
 
 One place for the units and descriptions used by the NetCDF writer
-(:mod:`solver.archive`), the metrics table and the figures, in the manner of
+(:mod:`solver.io.archive`), the metrics table and the figures, in the manner of
 Thetis' ``field_defs``.  Units follow UDUNITS ("m s-1", "Pa s").
 
 A CF ``standard_name`` is given only where the CF standard name table has a

@@ -1,9 +1,9 @@
-r"""Anderson acceleration of a fixed-point iteration ``z <- G(z)``.
+r"""Accelerators of the ALG's fixed-point iteration ``z <- G(z)``: Anderson mixing, Nesterov with restarts.
 
 The augmented Lagrangian iteration (Appendix 7.2) is a fixed-point map of the
 multipliers ``z = (sigma', r gamma, sigma_T, r_f delta, p_bar)``; it converges
 linearly with a rate close to 1 on the collapse (see
-:class:`solver.scenario.Scenario`).  Anderson mixing of depth ``m`` (Walker &
+:class:`solver.collapse.scenario.Scenario`).  Anderson mixing of depth ``m`` (Walker &
 Ni, SIAM J. Numer. Anal. 49 (2011) 1715) replaces the plain update
 ``z_{n+1} = G(z_n)`` by
 

@@ -23,7 +23,7 @@ Step 3: multiplier updates ``sigma' += r (D(u) - gamma)`` and
 The material-derivative term ``u . grad u`` of (26) is absent: the time
 stepper moves the mesh with the material (Lagrangian/ALE frame), so the
 step-1 operator depends only on the mesh, ``dt``, ``r`` and ``r_f`` and is
-assembled and factorised (MUMPS LU) once, then reused by every iteration;
+assembled and factorised (MUMPS LDL^T, or LU: ``settings.factorisation``) once, then reused by every iteration;
 only the right-hand side is re-assembled.
 
 Spaces (Appendix 7.2): velocity continuous P2, pressure continuous P1,

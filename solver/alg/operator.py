@@ -46,7 +46,8 @@ PC_TYPES = {"ldlt": "cholesky", "lu": "lu"}
 
 
 class Step1Operator:
-    """``A``, ``A0``, the MUMPS LU of ``A``, the step-1 vectors and the counts of the linear algebra.
+    """``A``, ``A0``, the MUMPS factorisation of ``A`` (LDL^T, or LU: ``settings.factorisation``), the step-1
+    vectors and the counts of the linear algebra.
 
     Args:
         bilinear_form: the compiled bilinear form of (31)-(32).

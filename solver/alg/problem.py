@@ -70,9 +70,9 @@ class ViscoplasticProblem:
     Args:
         mesh: a 2-D ``dolfinx.mesh.Mesh`` (serial).
         facet_tags: ``dolfinx.mesh.MeshTags`` of the boundary facets.
-        rheology: :class:`solver.rheology.Rheology`.
+        rheology: :class:`solver.physics.rheology.Rheology`.
         boundary_conditions: ``{tag: condition}`` with conditions from
-            :mod:`solver.boundary`; untagged exterior facets are stress free.
+            :mod:`solver.physics.boundary`; untagged exterior facets are stress free.
             Where two Dirichlet parts (``NoSlip``, ``Velocity``, and the
             normal component of ``FrictionlessSlip``, ``CoulombFriction``)
             share a node -- a corner -- the part listed last wins: list a
@@ -272,8 +272,8 @@ class ViscoplasticProblem:
         self.u_old.x.array[:] = self.u.x.array
 
     def set_boundary_velocity(self, tag, value):
-        """Change the data of a :class:`~solver.boundary.Velocity` part (no refactorisation); the value obeys
-        :class:`~solver.boundary.Velocity`'s rules (two finite numbers, or a callable)."""
+        """Change the data of a :class:`~solver.physics.boundary.Velocity` part (no refactorisation); the value obeys
+        :class:`~solver.physics.boundary.Velocity`'s rules (two finite numbers, or a callable)."""
         bc_kinds.Velocity(value)
         self.constraints.set_velocity(tag, value)
         if self.newton is None:

@@ -9,7 +9,7 @@ A config (a YAML file or Snakemake's ``config``) has the form::
       eta1_theta16: {theta: 16, bed_length: 2.0}
 
 Each scenario sets only what differs from the defaults, which themselves
-override the documented values of :class:`solver.scenario.Scenario`.  A
+override the documented values of :class:`solver.collapse.scenario.Scenario`.  A
 file may also be one flat scenario mapping.  Errors name the source, the
 scenario, the key and the rule.
 
@@ -338,7 +338,7 @@ def add_scenario_arguments(parser):
 
 
 def add_checkpoint_arguments(parser):
-    """``--checkpoint FILE`` and ``--checkpoint-every SECONDS`` (see :func:`solver.collapse.resumable_simulation`)."""
+    """``--checkpoint FILE`` and ``--checkpoint-every SECONDS`` (see :func:`solver.collapse.simulation.resumable_simulation`)."""
     parser.add_argument("--checkpoint", help="checkpoint file: written during the run, resumed from if present, "
                                              "removed at the end")
     parser.add_argument("--checkpoint-every", type=float, default=300.0,

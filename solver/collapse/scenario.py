@@ -24,10 +24,6 @@ from solver.physics.boundary import CoulombFriction, NoSlip
 from solver.physics.rheology import Rheology, RheologyParameters
 
 
-#: Solver variants added after the first study (speed against error): the nonlinear iteration and the
-#: time-step control; their defaults are the paper's method (ALG2 from the previous step, a fixed dt).
-VARIANT_KEYS = ("accelerator", "anderson_depth", "warm_start", "factorisation", "multiplier_points", "stopping",
-                "augmentation", "friction_augmentation", "dt_control", "courant", "dt_max")
 #: The time-step controls (the schema's enum of ``dt_control``).
 DT_CONTROLS = tuple(scenario_properties()["dt_control"]["enum"])
 #: The viscosity laws of a collapse (the paper's; :class:`~solver.physics.rheology.Rheology` also has Bingham's;
@@ -225,20 +221,17 @@ class Scenario(RheologyParameters):
         return cls(**values)
 
     def as_dict(self):
-        """Every setting, except the solver variants of :data:`VARIANT_KEYS` left at their reference value.
+        """Every setting, physics and numerics, each written explicitly (defaults included).
 
-        This mapping is what the pipeline passes to each job (so a changed
-        setting reruns its scenario) and what each archive stores; leaving
-        the variants out at their defaults keeps both unchanged for runs of
-        the reference algorithm made before the variants existed.
+        This mapping is what the pipeline passes to each job (so a run is
+        redone when any setting it ran with changes, a default's change
+        included) and what each archive, metrics file and checkpoint stores:
+        an archive says how it was computed whatever the defaults become, and
+        one lacking a setting is refused (:func:`solver.io.archive.scenario_of`).
         """
         out = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "algorithm"}
         out.update({key: getattr(self.algorithm, key) for key in ALGORITHM_KEYS})
         out["snapshot_times"] = list(self.snapshot_times)
-        defaults = self.defaults()
-        for key in VARIANT_KEYS:
-            if out[key] == defaults[key]:
-                del out[key]
         return out
 
     def replace(self, **changes):

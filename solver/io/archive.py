@@ -124,7 +124,7 @@ def _mesh_variables(k, snapshot):
 
 
 def result_dataset(result, attrs=None):
-    """The :class:`xarray.Dataset` of a :class:`~solver.collapse.CollapseResult`."""
+    """The :class:`xarray.Dataset` of a :class:`~solver.collapse.simulation.CollapseResult`."""
     import xarray as xr
 
     data = {}
@@ -151,7 +151,7 @@ def result_dataset(result, attrs=None):
         Conventions=CONVENTIONS, title=f"Granular column collapse, scenario '{scenario.name}'",
         source="solver (viscoplastic granular flow on DOLFINx, P2/P1/DG1, ALG2, backward Euler)",
         references=REFERENCE, history=f"{datetime.datetime.now(datetime.timezone.utc).isoformat(timespec='seconds')} "
-                                       "written by solver.archive",
+                                       "written by solver.io.archive",
         scenario_name=scenario.name, scenario=json.dumps(scenario.as_dict(), sort_keys=True),
         stop_reason=result.stop_reason, code_version=code_version(),
         package_versions=json.dumps(package_versions(), sort_keys=True),
@@ -255,7 +255,7 @@ def open_results(paths):
 
 
 def scenario_of(ds):
-    """The :class:`~solver.scenario.Scenario` stored in a result dataset; :class:`ArchiveError` names the file
+    """The :class:`~solver.collapse.scenario.Scenario` stored in a result dataset; :class:`ArchiveError` names the file
     (the dataset's source) when the ``scenario`` attribute is missing, not JSON or not a valid scenario."""
     from solver.collapse.scenario import Scenario
 
@@ -269,6 +269,12 @@ def scenario_of(ds):
         raise ArchiveError(key, _shortened(text), f"not valid JSON ({err})") from None
     if not isinstance(entries, dict):
         raise ArchiveError(key, _shortened(text), "must be a JSON object of scenario keys")
+    # every setting is recorded (Scenario.as_dict): one that is missing is not filled in from today's defaults,
+    # which may not be the ones the run had
+    missing = sorted(set(Scenario.keys()) - set(entries))
+    if missing:
+        raise ArchiveError(key, missing[:6] + (["..."] if len(missing) > 6 else []),
+                           f"{len(missing)} settings not recorded (an archive of an older version): rerun it")
     try:
         return Scenario.from_dict(entries)
     except ParameterError as err:

@@ -22,7 +22,7 @@ def uniform_layer_problem(rheology, theta_deg, H, nx, ny, settings=None, length=
     """Steady problem of a layer of thickness ``H`` (m) on a bed inclined at ``theta_deg``.
 
     The strip ``[0, length] x [0, H]`` has ``nx x ny`` crossed cells.
-    Returns a :class:`~solver.viscoplastic.ViscoplasticProblem`.
+    Returns a :class:`~solver.alg.problem.ViscoplasticProblem`.
     """
     msh, tags = meshes.rectangle(length, H, nx, ny)
     theta = np.deg2rad(theta_deg)

@@ -128,3 +128,10 @@ def test_damaged_or_foreign_files_are_rejected(archived, tmp_path):
     ds.to_netcdf(foreign)
     with pytest.raises(ArchiveError, match=r"variables missing from the result file"):
         open_result(str(foreign))
+
+
+def test_the_scenario_attribute_records_every_setting(archived):
+    """Every key of Scenario.defaults(), numerics included, is written explicitly, at its default or not."""
+    recorded = json.loads(open_result(archived[1]).attrs["scenario"])
+    assert set(recorded) == set(Scenario.defaults())
+    assert recorded["accelerator"] == Scenario.defaults()["accelerator"]      # a default, recorded all the same

@@ -138,3 +138,22 @@ def test_a_scenario_named_twice_in_a_configfile_is_refused_with_both_lines(tmp_p
     text = run.stdout + run.stderr
     assert "invalid configuration, nothing was run: " in text and "twice.yaml, line 3 = 'mine': key given twice" in text
     assert "(first on line 2)" in text
+
+
+def test_every_job_is_given_every_setting_of_its_scenario(tmp_path):
+    """The params of a simulation job are every setting, defaults included: a default that changes changes the
+    params, and Snakemake reruns the job (its params trigger)."""
+    import json
+    import shlex
+
+    from solver.collapse.scenario import Scenario
+
+    work = copy_tree(tmp_path)
+    (work / "only.yaml").write_text(ONLY_SCENARIOS)
+    run = snakemake(work, "-n", "-p", "--configfile", "only.yaml")
+    assert run.returncode == 0, run.stderr[-2000:]
+    commands = [line for line in (run.stdout + run.stderr).splitlines() if "simulate_collapse.py" in line]
+    words = shlex.split(commands[0].split("python ", 1)[1])
+    given = json.loads(words[words.index("--scenario-json") + 1])
+    assert set(given) == set(Scenario.defaults())
+    assert given["law"] == "constant" and given["accelerator"] == Scenario.defaults()["accelerator"]

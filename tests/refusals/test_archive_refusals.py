@@ -5,6 +5,7 @@ one-line message names the file and the key at fault; a failed run archived
 as such keeps its odd values and is still read (the sweep and hard-case
 summaries count them against it).
 """
+import json
 import os
 
 import numpy as np
@@ -38,6 +39,15 @@ def _attr(name, value):
     return change
 
 
+def _scenario(change):
+    """A change of the archive's scenario attribute: ``change(entries)`` edits the recorded settings."""
+    def edit(ds):
+        entries = json.loads(ds.attrs["scenario"])
+        change(entries)
+        ds.attrs["scenario"] = json.dumps(entries)
+    return edit
+
+
 #: name -> (change of a good dataset, or raw bytes of the file; what the message must also name)
 DAMAGES = {
     "nan_front": (_set("front_position", 3, np.nan), ["front_position", "must be finite"]),
@@ -48,8 +58,12 @@ DAMAGES = {
     "nan_surface": (_set("surface_height", (0, 2), np.nan), ["surface_height"]),
     "scenario_not_json": (_attr("scenario", "{not json"), ["attribute scenario", "not valid JSON"]),
     "scenario_a_list": (_attr("scenario", "[1, 2]"), ["attribute scenario", "JSON object"]),
-    "scenario_bad_value": (_attr("scenario", '{"dt": -1}'), ["attribute scenario", "dt", "-1"]),
-    "scenario_unknown_key": (_attr("scenario", '{"etta": 1}'), ["attribute scenario", "etta", "unknown"]),
+    "scenario_bad_value": (_scenario(lambda e: e.update(dt=-1)), ["attribute scenario", "dt", "-1"]),
+    "scenario_unknown_key": (_scenario(lambda e: e.update(etta=1)), ["attribute scenario", "etta", "unknown"]),
+    # every setting is recorded: an archive lacking one (an older version's) is refused, not filled in
+    "scenario_lacks_a_setting": (_scenario(lambda e: e.pop("accelerator")),
+                                 ["attribute scenario", "['accelerator']", "1 settings not recorded", "rerun it"]),
+    "scenario_of_one_key": (_attr("scenario", '{"dt": 0.001}'), ["attribute scenario", "settings not recorded"]),
     "scenario_missing": (_attr("scenario", None), ["attribute scenario", "missing"]),
     "scenario_name_mismatch": (_attr("scenario_name", "other"), ["scenario_name", "other"]),
     "foreign_conventions": (_attr("Conventions", "CF-1.6"), ["Conventions", "CF-1.6"]),
