@@ -17,6 +17,7 @@ from dataclasses import dataclass, fields
 from typing import Optional
 
 from solver.alg.settings import AlgorithmSettings
+from solver.collapse.presets import PRESET_KEYS, presets
 from solver.collapse.schema import check_scenario_value, scenario_properties, short
 from solver.errors import ParameterError, require, require_field_types
 from solver.physics.parameters import TABLE1
@@ -110,6 +111,9 @@ class Scenario(RheologyParameters):
     """
 
     name: str = "collapse"
+    # the preset of the numerics (solver.collapse.presets): the values of the keys it sets that the entries
+    # do not set themselves
+    numerics: str = "default"
     # geometry (m, degrees)
     r0: float = 0.20
     h0: float = 0.14
@@ -235,8 +239,13 @@ class Scenario(RheologyParameters):
         return out
 
     def replace(self, **changes):
-        """A copy with ``changes`` (scenario keys, the ALG keys among them)."""
-        return dataclasses.replace(self, **changes)
+        """A copy with ``changes`` (scenario keys, the ALG keys among them); a change of ``numerics`` gives the
+        new preset's values to the keys it sets (:data:`~solver.collapse.presets.PRESET_KEYS`) but those
+        ``changes`` sets."""
+        entries = self.as_dict()
+        if "numerics" in changes:
+            entries = {k: v for k, v in entries.items() if k not in PRESET_KEYS}
+        return Scenario.from_dict({**entries, **changes})
 
 
 _dataclass_init = Scenario.__init__
@@ -252,6 +261,11 @@ def _init(self, *args, **entries):
         if key not in known:
             raise ParameterError(key, short(entries[key]), "unknown scenario key; known keys: "
                                  + ", ".join(sorted(Scenario.keys())))
+    if "algorithm" not in entries:      # built from entries (not a copy of a whole scenario): apply the preset
+        numerics = entries.get("numerics", "default")
+        check_scenario_value("numerics", numerics)
+        preset = presets(Scenario.defaults())[numerics]
+        entries = {**{key: value for key, value in preset.items() if key not in entries}, **entries}
     changes = {key: entries.pop(key) for key in ALGORITHM_KEYS if key in entries}
     if changes:
         entries["algorithm"] = dataclasses.replace(entries.get("algorithm", COLLAPSE_ALGORITHM), **changes)

@@ -94,15 +94,6 @@ def test_an_unrecoverable_solve_stops_naming_scenario_step_time_and_remedy():
     assert sim.relaxed_retries == 1 and sim.time_step_cuts == 3 and sim.partial_result("x") is None
 
 
-#: The events of the three cases below (a triangle inverting within a move, a fold cut, a free surface sliding
-#: over itself) are events of the paper's scheme (increments with 60 iterations per step, uniform r, the
-#: wall's and bed's r_f = r / h_b), where they were measured.  The default numerics make none of them in
-#: these runs (the 4 ms case needs no split move; with 8 ms steps it needs 5), nor do the adhering-bed runs;
-#: the tests are of what the remedies do to the domain, so they keep the runs that make the events.
-PAPER_SCHEME = dict(friction_augmentation="volume", augmentation="uniform", stopping="increments",
-                    accelerator="none", tol=1e-3, min_iterations=60)
-
-
 def forced_inversion(monkeypatch, sim, step, full_step_only):
     """Make every trial move of ``step`` (only those of the full dt if ``full_step_only``) invert one
     interior triangle (none of its vertices on the bed or the wall: no touchdown)."""
