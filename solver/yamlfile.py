@@ -44,9 +44,10 @@ class RefusedYAML(yaml.YAMLError):
     """Valid YAML that a config must not hold: ``line`` (1-based), the offending ``value`` (None: the line's text)
     and the ``rule``."""
 
-    def __init__(self, mark, value, rule):
+    def __init__(self, mark, value, rule, first=None):
         self.line, self.column = (mark.line + 1, mark.column + 1) if mark is not None else (None, None)
         self.value, self.rule = value, rule
+        self.first = (first.line + 1, first.column + 1) if first is not None else None   # a duplicate key's first
         super().__init__(f"line {self.line}: {value!r}: {rule}")
 
 
@@ -79,9 +80,9 @@ class ConfigLoader(yaml.SafeLoader):
                 key = self.construct_object(key_node)
                 if key in seen:
                     raise RefusedYAML(key_node.start_mark, key,
-                                      f"key given twice in one mapping (first on line {seen[key]}): each key is "
-                                      "given once (YAML would keep the last one silently)")
-                seen[key] = key_node.start_mark.line + 1
+                                      f"key given twice in one mapping (first on line {seen[key].line + 1}): each "
+                                      "key is given once (YAML would keep the last one silently)", first=seen[key])
+                seen[key] = key_node.start_mark
         return super().construct_mapping(node, deep=deep)
 
 

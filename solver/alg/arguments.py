@@ -13,7 +13,7 @@ from __future__ import annotations
 import numbers
 
 import numpy as np
-from dolfinx import fem, mesh as dmesh
+from dolfinx import mesh as dmesh
 from dolfinx.cpp import mesh as cpp_mesh
 
 from solver.alg.settings import AlgorithmSettings
@@ -56,13 +56,11 @@ def check_arguments(mesh, facet_tags, rheology, boundary_conditions, density, gr
 def check_prescribed_velocities(constraints):
     """Refuse a ``Velocity`` part whose data, as interpolated, is not finite (a callable's NaN): the
     iteration would run on NaN residuals, and without gravity the velocity scale would be NaN."""
-    for tag, function in constraints.velocity_functions.items():
-        # at the part's nodes only: the data is interpolated on the whole space, and used on the part
-        V = function.function_space
-        dofs = fem.locate_dofs_topological(V, V.mesh.topology.dim - 1, constraints.facets(tag))
-        bad = int(np.sum(~np.isfinite(function.x.array.reshape(-1, 2)[dofs]).any(axis=1)))
+    for tag in constraints.velocity_functions:
+        values = constraints.velocity_values(tag)       # at the part's nodes only: the data is used there
+        bad = int(np.sum(~np.isfinite(values).any(axis=1)))
         require(bad == 0, f"boundary_conditions[{tag}].value", "a callable",
-                f"gives NaN or infinity at {bad} of the part's {len(dofs)} nodes: must give finite velocities (m/s)")
+                f"gives NaN or infinity at {bad} of the part's {len(values)} nodes: must give finite velocities (m/s)")
 
 
 def _check_facet_tags(mesh, facet_tags):

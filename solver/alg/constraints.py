@@ -77,15 +77,16 @@ class DirichletConstraints:
         self._by_tag[tag] = self._dirichlet_bc(tag, condition, self._facet_override[tag])
         self._update_pressure_determination()
 
+    def velocity_values(self, tag):
+        """(n, 2) data of the ``Velocity`` part ``tag`` at its nodes (m/s; interpolated on the whole space, used
+        on the part)."""
+        dofs = fem.locate_dofs_topological(self._V, self._V.mesh.topology.dim - 1, self.facets(tag))
+        return self.velocity_functions[tag].x.array.reshape(-1, 2)[dofs]
+
     def largest_prescribed_speed(self):
         """max |u| (m/s) of the ``Velocity`` parts' data at their nodes; 0 without a ``Velocity`` part."""
-        fdim = self._V.mesh.topology.dim - 1
-        speed = 0.0
-        for tag, function in self.velocity_functions.items():
-            dofs = fem.locate_dofs_topological(self._V, fdim, self.facets(tag))
-            values = function.x.array.reshape(-1, 2)[dofs]
-            speed = max(speed, float(np.linalg.norm(values, axis=1).max(initial=0.0)))
-        return speed
+        return max((float(np.linalg.norm(self.velocity_values(tag), axis=1).max(initial=0.0))
+                    for tag in self.velocity_functions), default=0.0)
 
     def set_velocity(self, tag, value):
         """Change the data of a ``Velocity`` part (m/s: two numbers or a callable ``x -> (2, N)``)."""

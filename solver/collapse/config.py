@@ -37,12 +37,14 @@ import json
 import math
 import sys
 
+import yaml
+
 from solver.errors import ParameterError
 from solver.collapse.scenario import Scenario
 # the schema's path and reader live in solver.collapse.schema, which Scenario also reads for its per-key rules
 from solver.collapse.schema import SCHEMA_PATH, schema  # noqa: F401  (both still public here: common.smk)
 from solver.collapse.schema import short
-from solver.yamlfile import load_yaml, numbers_from_strings, read_text
+from solver.yamlfile import ConfigLoader, RefusedYAML, load_yaml, numbers_from_strings, read_text
 
 
 def check_config(data, source="config", study=False):
@@ -58,7 +60,7 @@ def check_config(data, source="config", study=False):
     rule broken (one or two lines).
     """
     if not isinstance(data, dict):
-        raise ParameterError(source, _short(data), "a config must be a mapping of settings")
+        raise ParameterError(source, short(data), "a config must be a mapping of settings")
     if not (study or "scenarios" in data):
         scenario = check_scenario(data, source)
         return {scenario.name: scenario}
@@ -82,7 +84,7 @@ def check_scenario(entries, source, name_rule="scenario_name"):
     names also hold ``-``).
     """
     if not isinstance(entries, dict):
-        raise ParameterError(source, _short(entries), "must be a mapping of scenario keys")
+        raise ParameterError(source, short(entries), "must be a mapping of scenario keys")
     numbers_from_strings(entries)
     require_finite(entries, source)
     full = schema()
@@ -104,7 +106,7 @@ def scenario_from_json(text, source="--scenario-json"):
     """
     entries = json_value(text, source)
     if not isinstance(entries, dict):
-        raise ParameterError(source, _short(entries), "must be a JSON mapping of scenario keys")
+        raise ParameterError(source, short(entries), "must be a JSON mapping of scenario keys")
     return check_scenario(entries, source, name_rule="run_name")
 
 
@@ -129,9 +131,9 @@ def json_value(text, source):
     try:
         return json.loads(text, object_pairs_hook=_no_duplicates)
     except json.JSONDecodeError as err:
-        raise ParameterError(source, _short(text), f"not valid JSON ({err})") from None
+        raise ParameterError(source, short(text), f"not valid JSON ({err})") from None
     except RecursionError:
-        raise ParameterError(source, _short(text), "nested too deeply: scenario settings are one mapping"
+        raise ParameterError(source, short(text), "nested too deeply: scenario settings are one mapping"
                              ) from None
     except _DuplicateKey as err:
         first, second = _duplicate_positions(text)
@@ -141,46 +143,16 @@ def json_value(text, source):
 
 
 def _duplicate_positions(text):
-    """``((line, column), (line, column))`` of the first key given twice in one object of the valid JSON ``text``."""
-    import bisect
-    import re
-
-    space, decoder = re.compile(r"[ \t\n\r]*"), json.JSONDecoder()
-    newlines = [i for i, c in enumerate(text) if c == "\n"]
-
-    def position(i):
-        line = bisect.bisect_left(newlines, i)
-        return line + 1, i - (newlines[line - 1] if line else -1)
-
-    def skip(i):
-        return space.match(text, i).end()
-
-    def value(i):           # the end of the value at i (after blanks)
-        i = skip(i)
-        if text[i] not in "{[":
-            return decoder.raw_decode(text, i)[1]
-        close, seen = "}" if text[i] == "{" else "]", {}
-        i = skip(i + 1)
-        while text[i] != close:
-            if close == "}":
-                key, end = json.decoder.scanstring(text, i + 1)
-                if key in seen:
-                    raise _Found(seen[key], position(i))
-                seen[key] = position(i)
-                i = skip(end) + 1                       # the ':'
-            i = skip(value(i))
-            i = skip(i + 1) if text[i] == "," else i
-        return i + 1
-
+    """``((line, column), (line, column))`` of the first key given twice in one object of the valid JSON ``text``:
+    JSON text is YAML, whose loader (:class:`solver.yamlfile.ConfigLoader`) knows where each key is."""
     try:
-        value(0)
-    except _Found as found:
-        return found.args
-    return (0, 0), (0, 0)                               # not reached: json.loads found the duplicate
-
-
-class _Found(Exception):
-    pass
+        yaml.load(text, Loader=ConfigLoader)
+    except RefusedYAML as err:
+        if err.first is not None:
+            return err.first, (err.line, err.column)
+    except yaml.YAMLError:          # JSON that YAML 1.1 reads otherwise (a tab, an escape): no positions
+        pass
+    return ("?", "?"), ("?", "?")
 
 
 def read_config_file(path):
@@ -256,9 +228,9 @@ def _validate(instance, schema_, source):
         extra = next(k for k in error.instance if k not in known)
         close = difflib.get_close_matches(str(extra), list(known), n=1)
         hint = f" (did you mean {close[0]!r}?)" if close else ""
-        raise ParameterError(f"{source}: {where}[{extra!r}]", _short(error.instance[extra]),
+        raise ParameterError(f"{source}: {where}[{extra!r}]", short(error.instance[extra]),
                              f"unknown key{hint}; the keys and their limits are in config/schema.yaml")
-    value = _short(error.instance)
+    value = short(error.instance)
     # jsonschema's message starts with the value's repr: a long one is shortened there too, never the rule
     rule = error.message if value is error.instance else error.message.replace(repr(error.instance), "the value")
     if error.validator in _COUNTS:
@@ -293,11 +265,6 @@ def _full_match_validator(base):
     return jsonschema.validators.extend(base, {"pattern": pattern})
 
 
-def _short(value):
-    """``value``, or a short description of it when its repr is long (solver.collapse.schema.short)."""
-    return short(value)
-
-
 def scenarios_from_config(config, source="config"):
     """``{name: Scenario}`` of a config mapping with ``scenarios`` (and optional ``defaults``)."""
     if not isinstance(config, dict):
@@ -308,13 +275,13 @@ def scenarios_from_config(config, source="config"):
     defaults = config.get("defaults") or {}
     scenarios = config["scenarios"] or {}
     if not isinstance(defaults, dict):
-        raise ParameterError(f"{source}: defaults", _short(defaults), "must be a mapping of scenario keys")
+        raise ParameterError(f"{source}: defaults", short(defaults), "must be a mapping of scenario keys")
     if not isinstance(scenarios, dict) or not scenarios:
-        raise ParameterError(f"{source}: scenarios", _short(scenarios), "must be a non-empty mapping name -> settings")
+        raise ParameterError(f"{source}: scenarios", short(scenarios), "must be a non-empty mapping name -> settings")
     out = {}
     for name, entries in scenarios.items():
         if entries is not None and not isinstance(entries, dict):
-            raise ParameterError(f"{source}: scenario '{name}'", _short(entries), "must be a mapping of scenario keys")
+            raise ParameterError(f"{source}: scenario '{name}'", short(entries), "must be a mapping of scenario keys")
         out[str(name)] = scenario_from_entries(source, str(name), {**defaults, **(entries or {})})
     return out
 
@@ -326,7 +293,7 @@ def scenario_from_entries(source, name, entries):
     except ParameterError as err:
         raise ParameterError(f"{source}: scenario '{name}': {err.key}", err.value, err.rule) from None
     except TypeError as err:
-        raise ParameterError(f"{source}: scenario '{name}'", _short(entries), f"wrong type of a value ({err})") from None
+        raise ParameterError(f"{source}: scenario '{name}'", short(entries), f"wrong type of a value ({err})") from None
 
 
 def add_scenario_arguments(parser):

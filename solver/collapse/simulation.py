@@ -418,9 +418,9 @@ class CollapseSimulation:
             run._build_domain(*generation.mesh_from_source(source), source=source, built_at=saved.domain.built_at)
         except (RuntimeError, ValueError, IndexError) as err:   # a mesh DOLFINx or the domain cannot take
             raise CheckpointError(path, None, f"its mesh cannot be rebuilt ({type(err).__name__}: {err})") from None
-        live = run.domain.saved()
-        for key in ("positions", "material_coordinates"):
-            check_same_shapes(path, getattr(saved.domain, key), getattr(live, key), f"domain.{key}")
+        check_same_shapes(path, saved.domain.positions, run.domain.mesh.geometry.x, "domain.positions")
+        check_same_shapes(path, saved.domain.material_coordinates, run.domain.material_coordinates.x.array,
+                          "domain.material_coordinates")
         check_same_shapes(path, saved.domain.problem_state, run.problem.state_template(), "domain.problem_state",
                           run.problem.OPTIONAL_STATE)
         facets, gate = run.domain.mesh.topology.index_map(1).size_local, saved.domain.gate_facets

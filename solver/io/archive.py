@@ -258,6 +258,7 @@ def scenario_of(ds):
     """The :class:`~solver.collapse.scenario.Scenario` stored in a result dataset; :class:`ArchiveError` names the file
     (the dataset's source) when the ``scenario`` attribute is missing, not JSON or not a valid scenario."""
     from solver.collapse.scenario import Scenario
+    from solver.collapse.schema import short
 
     key = f"{ds.encoding.get('source', 'result dataset')}: attribute scenario"
     text = ds.attrs.get("scenario")
@@ -266,9 +267,9 @@ def scenario_of(ds):
     try:
         entries = json.loads(text)
     except ValueError as err:
-        raise ArchiveError(key, _shortened(text), f"not valid JSON ({err})") from None
+        raise ArchiveError(key, short(text), f"not valid JSON ({err})") from None
     if not isinstance(entries, dict):
-        raise ArchiveError(key, _shortened(text), "must be a JSON object of scenario keys")
+        raise ArchiveError(key, short(text), "must be a JSON object of scenario keys")
     # every setting is recorded (Scenario.as_dict): one that is missing is not filled in from today's defaults,
     # which may not be the ones the run had
     missing = sorted(set(Scenario.keys()) - set(entries))
@@ -280,11 +281,7 @@ def scenario_of(ds):
     except ParameterError as err:
         raise ArchiveError(f"{key}: {err.key}", err.value, _first_line(err.rule)) from None
     except (TypeError, ValueError) as err:       # a constructor's own checks, whatever their type
-        raise ArchiveError(key, _shortened(text), f"not a valid scenario ({_first_line(err)})") from None
-
-
-def _shortened(text, limit=80):
-    return text if len(text) <= limit else text[:limit] + "..."
+        raise ArchiveError(key, short(text), f"not a valid scenario ({_first_line(err)})") from None
 
 
 def run_failed(ds):
