@@ -5,7 +5,7 @@ mu_s = 0.48, eta = 1 Pa s) with about 10^4 degrees of freedom, measure:
 the time of one factorisation of the step-1 operator (MUMPS), of one
 back-substitution, of one full ALG iteration (assembly of the right-hand
 side, solve, interpolation, local steps, residuals), and the iterations to
-converge (tol 1e-6) against the augmentation parameter r.
+converge (increment_tol 1e-6) against the augmentation parameter r.
 
 Usage: python benchmarks/alg_core.py [--out results/benchmarks/alg_core.csv] [--nx 24 --ny 48]
 Writes a CSV table and prints it as Markdown.
@@ -32,10 +32,10 @@ from solver.atomic import write_text  # noqa: E402
 RHO, G, H, THETA, ETA = 1550.0, 9.81, 0.1, 30.0, 1.0
 
 
-def layer(r, nx, ny, tol=1e-6, max_iterations=1000):
+def layer(r, nx, ny, increment_tol=1e-6, max_iterations=1000):
     return uniform_layer_problem(
         Rheology(law="constant", eta=ETA, mu_s=0.48), THETA, H, nx, ny,
-        AlgorithmSettings(r=r, tol=tol, max_iterations=max_iterations, raise_on_failure=False),
+        AlgorithmSettings(r=r, increment_tol=increment_tol, max_iterations=max_iterations, raise_on_failure=False),
         length=H / 2, rho=RHO, g=G)
 
 

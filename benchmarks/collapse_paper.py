@@ -7,8 +7,8 @@ them next to the paper's statements (Section 3.1).  Goal (issue 17): 30 s for
 constant eta = 1, mu(I) at most 1.5 times that (a benchmark, never a test).
 
 Usage: python benchmarks/collapse_paper.py [--law constant|mu_i] [--theta 0] [--min-iterations N]
-       [--warm-start previous|extrapolated] [--dt-control fixed|courant] [--step-solver alg|newton]
-       [--tol TOL] [--h-min H] [--out FILE.json]
+       [--dt-control fixed|courant] [--step-solver alg|newton] [--residual-tol TOL] [--h-min H]
+       [--out FILE.json]
 
 The numerics are the collapse's defaults (:class:`~solver.collapse.scenario.Scenario`) unless an option
 sets one.
@@ -36,15 +36,14 @@ def main(argv=None):
     parser.add_argument("--theta", type=float, default=0.0)
     # the collapse's own defaults unless given (the numerics the study runs with)
     parser.add_argument("--min-iterations", type=int, default=None)
-    parser.add_argument("--warm-start", default=None, choices=["previous", "extrapolated"])
     parser.add_argument("--dt-control", default=None, choices=["fixed", "courant"])
     parser.add_argument("--step-solver", default=None, choices=["alg", "newton"])
-    parser.add_argument("--tol", type=float, default=None)
+    parser.add_argument("--residual-tol", type=float, default=None)
     parser.add_argument("--h-min", type=float, default=None, help="m; h_max is 3 h_min (the paper's 3.3 mm / 1 cm)")
     parser.add_argument("--out", default="results/benchmarks/collapse_paper.json")
     args = parser.parse_args(argv)
-    chosen = dict(min_iterations=args.min_iterations, warm_start=args.warm_start, dt_control=args.dt_control,
-                  step_solver=args.step_solver, tol=args.tol)
+    chosen = dict(min_iterations=args.min_iterations, dt_control=args.dt_control, step_solver=args.step_solver,
+                  residual_tol=args.residual_tol)
     if args.h_min is not None:
         chosen.update(h_min=args.h_min, h_max=3 * args.h_min)
     scenario = Scenario(name=f"paper_{args.law}_theta{args.theta:g}", law=args.law, eta=1.0,

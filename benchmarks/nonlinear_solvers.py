@@ -1,14 +1,15 @@
-"""Benchmark: plain ALG2 against Anderson-accelerated ALG2 on the same time steps of the collapse.
+"""Benchmark: plain ALG2 against ALG2 with Nesterov's restarted extrapolation on the same time steps of the collapse.
 
-The collapse (theta = 0, gate, paper settings unless changed) is run with the
-reference solver to each of a few times; the state there is saved, and the
-next step is solved from it by each variant down to a tolerance.  Reported
-per variant: iterations, wall time, and the difference of the answer from the
-plain solve at the same tolerance (max |u - u_plain| / max |u|).  On the
-steady Drucker–Prager layer the same comparison is exact (tests/test_speed.py).
+The collapse (theta = 0, gate, the study's numerics unless changed) is run to
+each of a few times; the state there is saved, and the next step is solved
+from it by each variant down to a residual tolerance.  Reported per variant:
+iterations, wall time, and the difference of the answer from the plain solve
+at the same tolerance (max |u - u_plain| / max |u|).  On the steady
+Drucker–Prager layer the same comparison is a test
+(tests/alg/test_acceleration.py).
 
 Usage: python benchmarks/nonlinear_solvers.py [--law constant|mu_i] [--h-min 0.0033 --h-max 0.01]
-       [--times 0.05 0.15 0.3] [--tol 1e-4] [--out FILE.csv]
+       [--times 0.05 0.15 0.3] [--residual-tol 1e-3 1e-4] [--out FILE.csv]
 """
 import argparse
 import dataclasses
@@ -29,9 +30,7 @@ from solver.collapse.scenario import Scenario  # noqa: E402
 from solver.atomic import atomic_output  # noqa: E402
 
 VARIANTS = [("plain ALG2", dict(accelerator="none")),
-            ("Anderson m=3", dict(accelerator="anderson", anderson_depth=3)),
-            ("Anderson m=5", dict(accelerator="anderson", anderson_depth=5)),
-            ("Anderson m=10", dict(accelerator="anderson", anderson_depth=10))]
+            ("Nesterov (restarted)", dict(accelerator="nesterov"))]
 
 
 def main(argv=None):
@@ -40,7 +39,7 @@ def main(argv=None):
     parser.add_argument("--h-min", type=float, default=0.0033)
     parser.add_argument("--h-max", type=float, default=0.01)
     parser.add_argument("--times", type=float, nargs="+", default=[0.05, 0.15, 0.3])
-    parser.add_argument("--tol", type=float, nargs="+", default=[1e-3, 1e-4])
+    parser.add_argument("--residual-tol", type=float, nargs="+", default=[1e-3, 1e-4])
     parser.add_argument("--max-iterations", type=int, default=2000)
     parser.add_argument("--out", default="results/benchmarks/nonlinear_solvers.csv")
     args = parser.parse_args(argv)
@@ -57,18 +56,18 @@ def main(argv=None):
         simulation.invalidate_operator()
         state = p.state()
         settings = p.settings
-        for tol in args.tol:
+        for tol in args.residual_tol:
             plain_u = None
             for label, changes in VARIANTS:
                 p.restore(state)
-                p.settings = dataclasses.replace(settings, **changes, tol=tol, min_iterations=1,
+                p.settings = dataclasses.replace(settings, **changes, residual_tol=tol, min_iterations=1,
                                                  max_iterations=args.max_iterations, raise_on_failure=False)
                 t0 = time.perf_counter()
                 result = p.solve()
                 wall = time.perf_counter() - t0
                 u = p.u.x.array.copy()
                 plain_u = u if plain_u is None else plain_u
-                rows.append(dict(law=args.law, time=round(simulation.t, 6), tol=tol, variant=label,
+                rows.append(dict(law=args.law, time=round(simulation.t, 6), residual_tol=tol, variant=label,
                                  iterations=result.iterations, converged=result.converged, restarts=result.restarts,
                                  wall_time_s=wall, ms_per_iteration=1e3 * wall / result.iterations,
                                  difference_from_plain=float(np.abs(u - plain_u).max() / np.abs(plain_u).max())))

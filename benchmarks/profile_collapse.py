@@ -6,7 +6,7 @@ remeshing, moving the mesh), so that the overhead around the linear solves
 can be measured before and after a change.
 
 Usage: python benchmarks/profile_collapse.py [--law constant|mu_i] [--h-min 0.0066 --h-max 0.02]
-       [--dt 1e-3] [--t-max 0.3] [--accelerator none|anderson] [--out FILE.json]
+       [--dt 1e-3] [--t-max 0.3] [--accelerator none|nesterov] [--out FILE.json]
 """
 import argparse
 import cProfile

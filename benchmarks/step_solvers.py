@@ -2,13 +2,13 @@
 linear solves and against wall time (issue: a Newton-class step solver).
 
     python benchmarks/step_solvers.py [--h-min 0.0033 0.00165] [--times 0 0.2 0.44] [--law constant]
-        [--tol 1e-6] [--alg-iterations 5000] [--out results/benchmarks/step_solvers.csv]
+        [--residual-tol 1e-6] [--alg-iterations 5000] [--out results/benchmarks/step_solvers.csv]
         [--figure results/benchmarks/step_solvers.png]
     python benchmarks/step_solvers.py --draw TABLE.csv [TABLE.csv ...] --figure FIGURE.png   (the figure of tables)
 
 For each h_min (h_max = 3 h_min) the collapse (the scenario's defaults, eta = 1 Pa s unless --law mu_i) is run
 with the ALG; at each of ``--times`` the next step is posed (:meth:`CollapseSimulation.pose_next_step`) and
-solved from the same state by each solver to ``--tol`` (the ALG at most ``--alg-iterations`` iterations), then
+solved from the same state by each solver to ``--residual-tol`` (the ALG at most ``--alg-iterations`` iterations), then
 the run goes on with the ALG.  Every entry of each solve's residual history is a row: the largest unbalanced
 force per unit mass (equilibrium, yield limit, Coulomb threshold; m/s^2), the largest compatibility gap
 (m/s), the linear solves so far (factorisations and back-substitutions, the ALG's one factorisation of the
@@ -17,7 +17,7 @@ that state (every ALG iteration; the end of each inner solve of the Newton solve
 balance a problem with the multipliers fixed).  The figure draws the iterates, the Newton solver's inner
 iterates faintly.  The ALG's histories have every measure at every
 iteration here (the solver itself computes only those that decide).  Each solver's own rule: the ALG's gaps
-against tol U, the Newton solver's against tol g dt (solver/alg/newton.py).
+against residual_tol U, the Newton solver's against residual_tol g dt (solver/alg/newton.py).
 """
 import argparse
 import dataclasses
@@ -44,7 +44,7 @@ def solve_step(problem, solver, tol, max_iterations):
     """Solve the posed step from its state with ``solver``; the rows of its history (the state is restored)."""
     saved, settings = problem.state(), problem.settings
     problem.set_step_solver(solver)
-    problem.settings = dataclasses.replace(problem.settings, tol=tol, max_iterations=max_iterations,
+    problem.settings = dataclasses.replace(problem.settings, residual_tol=tol, max_iterations=max_iterations,
                                            raise_on_failure=False)
     result = problem.solve()
     problem.restore(saved)
@@ -122,7 +122,7 @@ def main(argv=None):
     parser.add_argument("--h-min", type=float, nargs="+", default=[0.0033, 0.00165])
     parser.add_argument("--times", type=float, nargs="+", default=[0.0, 0.2, 0.44])
     parser.add_argument("--law", default="constant", choices=["constant", "mu_i"])
-    parser.add_argument("--tol", type=float, default=1e-6)
+    parser.add_argument("--residual-tol", type=float, default=1e-6)
     parser.add_argument("--alg-iterations", type=int, default=5000)
     parser.add_argument("--out", default="results/benchmarks/step_solvers.csv")
     parser.add_argument("--figure", default="results/benchmarks/step_solvers.png")
@@ -138,7 +138,7 @@ def main(argv=None):
     residuals._Measures.known = residuals._Measures.value
     rows = []
     for h_min in args.h_min:
-        rows += measure(args.law, h_min, args.times, args.tol, args.alg_iterations)
+        rows += measure(args.law, h_min, args.times, args.residual_tol, args.alg_iterations)
     table = pd.DataFrame(rows)
     with atomic_output(args.out) as partial:
         table.to_csv(partial, index=False)

@@ -104,7 +104,7 @@ figures:
 
 verification:
   ny: 32          # cells across each uniform layer
-  tol: 1.0e-7     # ALG tolerance
+  increment_tol: 1.0e-7     # the layers' ALG: relative increments below it
 benchmark:
   nx: 17          # about 10^4 degrees of freedom
   ny: 34
@@ -112,14 +112,14 @@ benchmark:
 # Speed against error (study/speed_vs_error.py; `snakemake -j2 speed_vs_error`): each sweep changes
 # one setting of the base run, levels coarse to fine; errors are against the finest level of the
 # `reference` sweep, the paper's mesh at a tolerance ten times tighter than the default (the tolerance
-# sweep shows it converged). A sweep that divides one setting (h_min, dt, courant or tol) by a fixed
+# sweep shows it converged). A sweep that divides one setting (h_min, dt, courant or residual_tol) by a fixed
 # ratio gets an observed order of convergence from its last three levels (Richardson); the base run
-# is the default numerics (Courant steps, C = 0.25) on a mesh twice the paper's, at tol 1e-3.
+# is the default numerics (Courant steps, C = 0.25) on a mesh twice the paper's, at residual_tol 1e-3.
 speed_vs_error:
   cases:
     eta1_theta0: {law: constant, eta: 1.0}
     mu_i_theta0: {law: mu_i}
-  base: {h_min: 0.0066, h_max: 0.02, tol: 0.001, t_max: 1.5, bed_length: 2.0}
+  base: {h_min: 0.0066, h_max: 0.02, residual_tol: 0.001, t_max: 1.5, bed_length: 2.0}
   reference: mesh
   sweeps:
     mesh:
@@ -138,12 +138,12 @@ speed_vs_error:
       - {courant: 0.25}
     # the residual bound of every ALG step (forces per unit mass in units of g, gaps)
     tolerance:
-      - {tol: 0.1}
-      - {tol: 0.01}
-      - {tol: 0.001}
-    # the study's default numerics on the paper's mesh (h 3.3 mm - 1 cm, tol 1e-2): the paper set's settings
+      - {residual_tol: 0.1}
+      - {residual_tol: 0.01}
+      - {residual_tol: 0.001}
+    # the study's default numerics on the paper's mesh (h 3.3 mm - 1 cm, residual_tol 1e-2): the paper set's settings
     paper_mesh_default:
-      - {h_min: 0.0033, h_max: 0.01, tol: 0.01}
+      - {h_min: 0.0033, h_max: 0.01, residual_tol: 0.01}
 
 # Numerical stability on hard cases (study/hard_cases.py; `snakemake -j2 hard_cases`): every case
 # on the base mesh (1.32-4 cm) and on the refined one (6.6 mm-2 cm), the default numerics (steps of 1-4 ms);

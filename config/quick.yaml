@@ -34,7 +34,7 @@ checkpoint_every: 1
 
 verification:
   ny: 8
-  tol: 1.0e-6
+  increment_tol: 1.0e-6
 benchmark:
   nx: 4
   ny: 8
@@ -53,13 +53,13 @@ speed_vs_error:
     iterations:
       - {min_iterations: 10}
       - {min_iterations: 20}
-    anderson:
-      - {accelerator: anderson, min_iterations: 10}
+    plain_alg:
+      - {accelerator: none, min_iterations: 10}
     # three levels of one setting divided by a fixed ratio: an observed order in the report
     tolerance:
-      - {tol: 0.1}
-      - {tol: 0.01}
-      - {tol: 0.001}
+      - {residual_tol: 0.1}
+      - {residual_tol: 0.01}
+      - {residual_tol: 0.001}
 
 # Coarse versions of the hard cases (short: the checks run, the numbers say nothing about stability at paper resolution).
 hard_cases:

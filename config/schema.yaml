@@ -34,7 +34,7 @@ properties:
     additionalProperties: false
     properties:
       ny: {type: integer, minimum: 2, maximum: 512, default: 32, description: "cells across each layer"}
-      tol: {type: number, exclusiveMinimum: 0, maximum: 1.0e-2, default: 1.0e-7, description: "ALG relative tolerance"}
+      increment_tol: {type: number, exclusiveMinimum: 0, maximum: 1.0e-2, default: 1.0e-7, description: "tolerance of the layers' ALG: every relative increment of the iterates below it (stopping: increments)"}
   benchmark:
     description: mesh of the ALG-core benchmark (rule benchmark_alg_core)
     type: object
@@ -165,17 +165,16 @@ $defs:
       rest_speed: {type: number, exclusiveMinimum: 0, default: 0.005, description: "the run ends when max |u| falls below, m s-1"}
       # augmented Lagrangian
       r: {type: number, exclusiveMinimum: 0, default: 100.0, description: "augmentation parameter, Pa s"}
-      tol: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.01, description: "ALG tolerance: of the residual forces per unit mass in units of g (stopping: residuals), or of the relative increments (stopping: increments)"}
+      residual_tol: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.01, description: "tolerance of stopping: residuals (dimensionless): every residual force per unit mass below residual_tol g, every compatibility gap below residual_tol U (m/s; U = sqrt(g h0)); unused by stopping: increments"}
+      increment_tol: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.001, description: "tolerance of stopping: increments (dimensionless): every relative L2 increment of the iterates below increment_tol (the paper's rule; its value is ours); unused by stopping: residuals"}
       max_iterations: {type: integer, minimum: 1, default: 1000, description: "ALG iterations per step at most"}
       min_iterations: {type: integer, minimum: 1, default: 1, description: "ALG iterations per step at least (the paper's increments need about 60: see the README)"}
       pressure_relaxation: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.3, description: "relaxation of the pressure in kappa(p)"}
-      accelerator: {type: string, enum: [none, anderson, nesterov], default: nesterov, description: "nonlinear solver: the paper's ALG2 (none), ALG2 with Anderson mixing of the multipliers, or with Nesterov's extrapolation of the multipliers and adaptive restart (nesterov)"}
-      anderson_depth: {type: integer, minimum: 1, default: 5, description: "previous iterates kept by the Anderson mixing"}
-      warm_start: {type: string, enum: [previous, extrapolated], default: previous, description: "initial multipliers of a step: the previous step's, or extrapolated from the last two steps"}
+      accelerator: {type: string, enum: [none, nesterov], default: nesterov, description: "nonlinear solver: the paper's ALG2 (none), or ALG2 with Nesterov's extrapolation of the multipliers and adaptive restart (nesterov)"}
       factorisation: {type: string, enum: [ldlt, lu], default: ldlt, description: "factorisation of the step-1 operator: MUMPS LDL^T of the symmetric matrix, or LU (the same solution to round-off)"}
       multiplier_points: {type: string, enum: [gauss, vertices], default: gauss, description: "where sigma', gamma and the local step live: the 3 points of the degree-2 rule (one discrete augmented Lagrangian; a resting mass stays at rest) or the paper's vertices"}
-      stopping: {type: string, enum: [increments, residuals], default: residuals, description: "stopping rule of a step's ALG: the paper's relative increments (with min_iterations), or the optimality residuals node by node (forces per unit mass below tol g, gaps below tol U)"}
+      stopping: {type: string, enum: [increments, residuals], default: residuals, description: "stopping rule of a step's ALG: the paper's relative increments (with min_iterations), or the optimality residuals node by node (forces per unit mass below residual_tol g, gaps below residual_tol U)"}
       augmentation: {type: string, enum: [uniform, local], default: local, description: "augmentation parameter: r everywhere (the paper's), or set node by node from the viscosity, the cell height and dt (constant on each cell)"}
       numerics: {type: string, enum: [default, paper], default: default, description: "preset of the numerics (solver/collapse/presets.py): this project's (default), or the paper's scheme (paper: vertex multipliers, increments stopping with at least 60 iterations, uniform r = 100 Pa s, r_f = r / h_b, plain ALG2, fixed 1 ms steps); it gives the values of the keys it sets that the entry does not set itself"}
       step_solver: {type: string, enum: [alg, newton], default: alg, description: "step solver: the paper's augmented Lagrangian iteration (alg), or the semismooth Newton augmented Lagrangian method (newton: the same discrete problem; needs multiplier_points gauss and stopping residuals)"}
-      friction_augmentation: {type: string, enum: [volume, inertia, spectral], default: spectral, description: "default r_f of the Coulomb parts: r / h_b (the paper's, weighs like the volume term), rho h_c / dt of the cell on each facet (the inertia of the slip velocity), or the geometric mean of the extreme curvatures of the slip sub-problem from the facet length and the depth of material (spectral)"}
+      friction_augmentation: {type: string, enum: [volume, spectral], default: spectral, description: "default r_f of the Coulomb parts: r / h_b (the paper's, weighs like the volume term; r_c / h_c cell by cell with the local augmentation), or the geometric mean of the extreme curvatures of the slip sub-problem from the facet length and the depth of material (spectral)"}

@@ -42,8 +42,8 @@ def _label(value, unit_scale, unit):
 
 #: Settings named in a run's name when they differ from the :class:`~solver.collapse.scenario.Scenario` defaults
 #: (mesh size, time step and minimum iterations are always named).
-NAMED_SETTINGS = {"tol": "tol", "max_iterations": "max", "r": "r", "pressure_relaxation": "omega",
-                  "accelerator": "", "anderson_depth": "depth", "warm_start": "", "remesh_every": "remesh",
+NAMED_SETTINGS = {"residual_tol": "tol", "increment_tol": "itol", "max_iterations": "max", "r": "r",
+                  "pressure_relaxation": "omega", "accelerator": "", "numerics": "", "remesh_every": "remesh",
                   "remesh_quality": "quality", "size_speed": "usize", "dt_control": "", "courant": "C",
                   "dt_max": "dtmax"}
 
@@ -136,7 +136,7 @@ def error_table(datasets, section, membership) -> List[Dict]:
                     continue
                 s = scenario_of(ds)
                 row = dict(case=case, sweep=sweep, level=index, run=name, h_min=s.h_min, h_max=s.h_max, dt=s.dt,
-                           min_iterations=s.min_iterations, tol=s.tol, courant=s.courant, dt_control=s.dt_control,
+                           min_iterations=s.min_iterations, residual_tol=s.residual_tol, courant=s.courant, dt_control=s.dt_control,
                            accelerator=s.accelerator,
                            wall_time=float(ds["wall_time"]), steps=int(ds["steps"]),
                            total_iterations=int(ds["total_iterations"]),
@@ -163,7 +163,7 @@ def error_table(datasets, section, membership) -> List[Dict]:
 #: The settings a sweep can refine, each level finer than the last by one ratio: attribute -> what it is.
 #: A sweep that refines exactly one of them gets an observed order of convergence from its last three levels.
 REFINED_SETTINGS = {"h_min": "mesh size h_min", "dt": "fixed time step dt", "courant": "Courant number C",
-                    "tol": "ALG tolerance tol"}
+                    "residual_tol": "residual tolerance residual_tol"}
 
 
 def refined_setting(scenarios):

@@ -35,13 +35,13 @@ def cases():
     ]
 
 
-def run(ny, tol):
+def run(ny, increment_tol):
     """``(rows, profiles)``: per layer its iterations, largest relative error and wall time, and
     ``(case, y, u_x)`` along the strip's centre line."""
     rows, profiles = [], []
     for case in cases():
         problem = uniform_layer_problem(case["rheology"], case["theta"], case["H"], 2, ny,
-                                        AlgorithmSettings(r=case["r"], tol=tol), rho=RHO, g=G)
+                                        AlgorithmSettings(r=case["r"], increment_tol=increment_tol), rho=RHO, g=G)
         result = problem.solve()
         xy = problem.V.tabulate_dof_coordinates()[:, :2]
         u = problem.u.x.array.reshape(-1, 2)[:, 0]
@@ -71,11 +71,11 @@ def plot(profiles, path, dpi=120):
     save(fig, path, dpi)
 
 
-def verification(ny, tol, csv, png):
+def verification(ny, increment_tol, csv, png):
     """Compute the layers, write the table (CSV) and the figure, each atomically; returns the table."""
     import pandas as pd
 
-    rows, profiles = run(ny, tol)
+    rows, profiles = run(ny, increment_tol)
     table = pd.DataFrame(rows)
     with atomic_output(csv) as partial:
         table.to_csv(partial, index=False)

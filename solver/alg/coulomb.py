@@ -28,9 +28,7 @@ import ufl
 from dolfinx import fem
 from petsc4py import PETSc
 
-from solver.alg.augmentation import spectral_friction_augmentation
 from solver.alg.forms import TransferMatrix
-from solver.mesh import geometry
 from solver.physics import constitutive as law
 
 
@@ -98,6 +96,19 @@ def threshold_normal_stress(sigma_n, reaction_stress, last, omega=1.0):
     return sigma_n + step, (sigma_n, residual)
 
 
+class NormalStressRelaxation:
+    """omega_n of the fixed point of the Coulomb threshold's normal stress (34), read at each solve
+    (:meth:`omega_n`).  This one is constant: ``AlgorithmSettings.normal_stress_relaxation``; a collapse
+    run passes its recovery policy instead (:class:`solver.collapse.recovery.RecoveryPolicy`: 1 but
+    while a failed step is retried)."""
+
+    def __init__(self, value):
+        self.value = value
+
+    def omega_n(self):
+        return self.value
+
+
 class CoulombBoundary:
     """A ``CoulombFriction`` part (serial numbering): its nodes, step-1 terms, multipliers and local step.
 
@@ -110,18 +121,17 @@ class CoulombBoundary:
         W, V, V2W: the mixed space, its collapsed P2 velocity space and the
             map of V dofs to W dofs.
         ds: the exterior facet measure with the facet tags.
-        default_r_f: ``AlgorithmSettings.r_f``; ``None`` for ``r / h_b`` (uniform) or the local r_f.
         r: the (uniform) augmentation parameter of the volume term (Pa s).
-        local: set r_f cell by cell (:meth:`update_augmentation`) unless the condition or ``default_r_f`` fixes it.
-        rule: ``AlgorithmSettings.friction_augmentation``; ``"inertia"`` and ``"spectral"`` set r_f
-            cell by cell (:meth:`update_augmentation`).
+        friction_augmentation: the rule of the part's r_f (:mod:`solver.alg.friction_rules`,
+            :func:`~solver.alg.friction_rules.friction_augmentation_for`).
         free_facets: the stress-free exterior facets (no condition): where the depth of the material
-            above a facet ends (``"spectral"``).
+            above a facet ends (the spectral rule).
 
     Attributes:
-        r_f: the friction augmentation parameter (Pa s/m) at the part's nodes: the condition's,
-            else ``default_r_f``, else local (:meth:`update_augmentation`), else ``r / h_b`` with ``h_b``
-            the mean facet length of the part, so that the boundary term weighs like the volume term.
+        r_f: the friction augmentation parameter (Pa s/m) at the part's nodes: the rule's uniform
+            value, or, for a local rule, the lumped averages of its cell values
+            (:meth:`update_augmentation`).
+        local_r_f: whether r_f is set cell by cell (the rule's ``local``).
         nodes: P2 node indices of the part in V.
         normal_dofs, tangent_dofs: W dofs of the normal and tangential velocity.
         tangent_v_dofs: V dofs of the tangential velocity.
@@ -131,8 +141,8 @@ class CoulombBoundary:
         slip_matrix: the (W x V) matrix of ``int w_t v_t ds`` over the part.
     """
 
-    def __init__(self, tag, condition, facets, normal, W, V, V2W, ds, *, default_r_f, r, local=False,
-                 rule="volume", free_facets=()):
+    def __init__(self, tag, condition, facets, normal, W, V, V2W, ds, *, r, friction_augmentation,
+                 free_facets=()):
         self._mesh, self._ds = V.mesh, ds
         self.tag, self.condition = tag, condition
         self.normal_axis, self.normal_sign = normal
@@ -143,17 +153,11 @@ class CoulombBoundary:
         self.tangent_v_dofs = 2 * self.nodes + tangent
         one = fem.Constant(self._mesh, PETSc.ScalarType(1.0))
         mean_facet_length = fem.assemble_scalar(fem.form(one * ds(tag))) / len(facets)
-        #: r_f is set by :meth:`update_augmentation` (``local``) unless the condition or the settings fix it
-        fixed = condition.r_f or default_r_f
-        self.rule = "fixed" if fixed else rule
-        self.local_r_f = (local or rule != "volume") and not fixed
-        if self.rule == "spectral":
-            # the facets' ends, their cells and the stress-free surface: the depth of material above a facet
-            self._facet_ends = geometry.facet_nodes(self._mesh, facets)
-            self._facet_cells = geometry.facet_cells(self._mesh, facets)
-            self._free_ends = geometry.facet_nodes(self._mesh, np.asarray(free_facets, dtype=np.int64))
-        uniform_r_f = fixed or r / mean_facet_length
-        self.r_f = np.full(len(self.nodes), float(uniform_r_f))
+        self.rule = friction_augmentation
+        self.local_r_f = friction_augmentation.local
+        if self.local_r_f:
+            friction_augmentation.prepare(self._mesh, facets, free_facets)
+        self.r_f = np.full(len(self.nodes), float(friction_augmentation.uniform_value(r, mean_facet_length)))
         # a cell-by-cell r_f: a cell field (the coefficient of the step-1 term) and its nodal averages
         self._r_f_field = self._r_f_moments = self._weighted_slip = None
         self.rhs_function = fem.Function(V)
@@ -193,28 +197,14 @@ class CoulombBoundary:
         ``int r_f phi_i ds / int phi_i ds``.  Call before the operator is assembled; a no-op for a
         uniform r_f.
 
-        With a local augmentation ``r_f = r_c / h_c`` (``r_c`` the cell's r, ``h_c`` its smallest
-        altitude: the boundary term weighs like the volume term next to it, as the uniform ``r / h_b``).
-        With ``"inertia"``, ``r_f = rho h_c / dt``: the inertia of the cell above the node per unit
-        length of bed (``r_c / h_c`` for a steady problem).  Under a film one cell thick it is the
-        film's: a 0.05 mm film sliding at 0.3 m/s gets its converged friction from 60 iterations
-        (r_f = 80 Pa s/m) where ``r / h_b`` (8 000) gives half; but it is far too soft under deep
-        material.  With ``"spectral"`` (:func:`~solver.alg.augmentation.spectral_friction_augmentation`)
-        each facet's r_f comes from its length and the depth of material above it (the distance from
-        its midpoint to the stress-free surface): about ``r / h_b`` under deep material, the film's
-        own scale under a film (``r_c / h_c`` for a steady problem).
+        The cell values are the rule's (:mod:`solver.alg.friction_rules`): ``r_c / h_c`` with the
+        local augmentation (``r_c`` the cell's r, ``h_c`` its smallest altitude: the boundary term
+        weighs like the volume term next to it, as the uniform ``r / h_b``), or the spectral values
+        on the cells of the part's facets.
         """
         if not self.local_r_f:
             return
-        values = cell_r / cell_heights
-        if self.rule == "inertia" and dt is not None:
-            values = density * cell_heights / dt
-        elif self.rule == "spectral" and dt is not None:
-            x = self._mesh.geometry.x[:, :2]
-            a, b = x[self._facet_ends[:, 0]], x[self._facet_ends[:, 1]]
-            depth = geometry.distances_to_segments(0.5 * (a + b), x[self._free_ends[:, 0]], x[self._free_ends[:, 1]])
-            values[self._facet_cells] = spectral_friction_augmentation(
-                cell_r[self._facet_cells], density, dt, np.linalg.norm(b - a, axis=1), depth)
+        values = self.rule.cell_values(cell_r, cell_heights, density, dt)
         self._r_f_field.x.array[self._r_f_field.function_space.dofmap.list.array] = values
         moments = fem.assemble_vector(self._r_f_moments).array[self.tangent_v_dofs]
         self.r_f = moments / self.lumped_mass

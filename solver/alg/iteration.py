@@ -47,7 +47,7 @@ problem's collaborators each own one role:
 - :class:`~solver.alg.forms.Step1Forms`: the forms of (31)-(32), compiled once;
 - :class:`~solver.alg.forms.DG1Projection`: ``D(u)`` and ``p`` at the DG1 nodes, and their quadrature;
 - :class:`~solver.alg.operator.Step1Operator`: the matrices, the factorisation, the back-substitutions;
-- :class:`~solver.alg.multipliers.MultiplierVector`: the multipliers as one vector (Anderson, warm start).
+- :class:`~solver.alg.multipliers.MultiplierVector`: the multipliers as one vector (the accelerator's variable).
 """
 from __future__ import annotations
 
@@ -70,8 +70,22 @@ class AugmentedLagrangianIteration:
     Appendix 7.2 until the stopping rule of :mod:`solver.alg.residuals` holds, on the problem's state and
     its factorised step-1 operator."""
 
+    #: the ALG factorises through the problem's step-1 operator, whose counts the problem adds itself
+    linear_algebra = {}
+
     def __init__(self, problem):
         self.problem = problem
+
+    def prepare(self):
+        """The step-1 operator assembled and factorised on the current geometry, dt and parts (the problem's hook)."""
+        self.problem.operator.assemble_and_factorise()
+
+    def boundary_velocity_changed(self):
+        """A Velocity part's data changed: the lifting of the step-1 right-hand side again."""
+        self.problem.operator.assemble_lifting()
+
+    def destroy(self):
+        """Nothing of its own to free (the operator is the problem's)."""
 
     def solve(self):
         """Run the iteration from the problem's current state; return a :class:`SolveResult`.
@@ -91,10 +105,6 @@ class AugmentedLagrangianIteration:
                                      (pb.velocity_scale, pb.strain_rate_scale, pb.stress_scale))
         converged, n, r = False, 0, pb.augmentation.nodes
         pb.forms.assemble_fixed_rhs()
-        if s.warm_start == "extrapolated" and pb.has_iterated:
-            extrapolated = pb.multipliers.extrapolated()
-            if extrapolated is not None:
-                pb.multipliers.set(extrapolated, pb._p_relaxed, weighted=False)
         mixing = accelerator_for(s)
         for part in pb.coulomb_parts:
             part.begin_solve()
@@ -124,8 +134,6 @@ class AugmentedLagrangianIteration:
                               p_bar=p, friction=friction, u=pb.u.x.array, u_prev=u_prev, last=n == s.max_iterations):
                 converged = True
                 break
-        if pb.has_iterated:
-            pb.multipliers.remember_solved(pb._p_relaxed)
         if n:
             # the local r (and the output) never below the floor (a total floor leaves eta of eq. 14 unfloored)
             pb.viscosity_nodes.x.array[:] = np.maximum(eta, pb.rheology.floor_of_augmentation)
@@ -136,7 +144,7 @@ class AugmentedLagrangianIteration:
         if not converged and s.raise_on_failure:
             raise ConvergenceError(
                 f"augmented Lagrangian iteration did not converge in {n} iterations "
-                f"(stopping on {s.stopping}, tol = {s.tol:g}: {pb.acceleration_tolerance:.3g} m/s^2, "
+                f"(stopping on {s.stopping}, {pb.tolerance_description()}, "
                 f"{pb.augmentation.describe()}); final residuals "
                 + ", ".join(f"{k} = {v:.3g}" for k, v in result.final_residuals.items()), result)
         return result
@@ -168,15 +176,15 @@ class AugmentedLagrangianIteration:
     def friction_step(self, relax):
         """Steps 2-3 on the Coulomb parts: (34) and the sigma_T update; returns their :class:`FrictionResiduals`.
 
-        ``relax``: relax sigma_n (``settings.normal_stress_relaxation``) from its last value."""
+        ``relax``: relax sigma_n (omega_n of ``problem.normal_stress_relaxation``) from its last value."""
         pb = self.problem
         total = FrictionResiduals()
         if not pb.coulomb_parts:
             return total
         reaction, x = pb.operator.reaction(), pb.operator.x.array
-        offset = 0
+        offset, omega_n = 0, pb.normal_stress_relaxation.omega_n()
         for part in pb.coulomb_parts:
             total = total.combined(part.local_step(
-                reaction[offset:offset + len(part.normal_dofs)], x, pb.settings.normal_stress_relaxation, relax))
+                reaction[offset:offset + len(part.normal_dofs)], x, omega_n, relax))
             offset += len(part.normal_dofs)
         return total

@@ -1,4 +1,4 @@
-r"""The multipliers of the ALG as one vector: the variable of Anderson mixing and of the warm start.
+r"""The multipliers of the ALG as one vector: the variable of Nesterov's extrapolation.
 
 The iteration of Appendix 7.2 is a fixed-point map of
 
@@ -8,9 +8,8 @@ The iteration of Appendix 7.2 is a fixed-point map of
 
 (the multipliers of (33)-(34), in stress units, per Coulomb part, and the
 relaxed pressure of the yield limit).  :class:`MultiplierVector` packs and
-unpacks it; Anderson mixing (:mod:`solver.alg.acceleration`) works on the
-weighted vector, whose Euclidean norm is an L2 norm in Pa m, and the
-``"extrapolated"`` warm start on the unweighted vectors of the last two solves.
+unpacks it; the accelerator (:mod:`solver.alg.acceleration`) works on the
+weighted vector, whose Euclidean norm is an L2 norm in Pa m.
 """
 from __future__ import annotations
 
@@ -18,7 +17,7 @@ import numpy as np
 
 
 class MultiplierVector:
-    """Packing of ``(sigma', r gamma, [sigma_T, r_f delta] per Coulomb part, p_bar)`` and the last two solves' vectors.
+    """Packing of ``(sigma', r gamma, [sigma_T, r_f delta] per Coulomb part, p_bar)``.
 
     Args:
         sigma_dev, gamma: the DG1 functions of sigma' and gamma (read and written in place).
@@ -32,8 +31,6 @@ class MultiplierVector:
     def __init__(self, sigma_dev, gamma, r, coulomb):
         self._sigma_dev, self._gamma, self._r, self._coulomb = sigma_dev, gamma, r, coulomb
         self._weights = None
-        #: unweighted vectors after the last two solves, newest first (warm start)
-        self.solved = []
 
     def update_weights(self, dg_weights):
         """Weights from the lumped DG1 masses and the parts' lumped boundary masses (once per geometry)."""
@@ -62,14 +59,3 @@ class MultiplierVector:
         for part in self._coulomb:
             offset = part.read_multipliers(z, offset)
         p_bar[:] = z[offset:]
-
-    def remember_solved(self, p_bar):
-        """Keep the unweighted ``z`` of a finished solve (and the one before)."""
-        self.solved = [self.vector(p_bar, weighted=False)] + self.solved[:1]
-
-    def extrapolated(self):
-        """``2 z^{k-1} - z^{k-2}`` from the last two solves, or ``None`` before there are two."""
-        if len(self.solved) < 2:
-            return None
-        last, before = self.solved
-        return 2.0 * last - before

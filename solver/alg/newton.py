@@ -53,8 +53,8 @@ below decides convergence.
 
 Convergence (the residual rule of :mod:`solver.alg.residuals`): the largest
 unbalanced force per unit mass of momentum and of the threshold's equation
-below ``tol g``, the compatibility gaps ``h ||D(u) - gamma||`` and ``|u_T -
-delta|`` below ``tol U`` and, in a time step, below ``tol g dt``
+below ``residual_tol g``, the compatibility gaps ``h ||D(u) - gamma||`` and ``|u_T -
+delta|`` below ``residual_tol U`` and, in a time step, below ``residual_tol g dt``
 (:attr:`NewtonStepSolver.gap_bound`); the yield limit is evaluated at the
 iterate's own pressure (its residual is zero).  The
 inner solves stop at :data:`INNER_FRACTION` of the force bound.
@@ -71,7 +71,7 @@ from dolfinx.fem import petsc as fem_petsc
 from solver.alg.newton_system import NewtonMatrix, PointOperators
 from solver.alg.residuals import INCREMENTS, OPTIMALITY_RESIDUALS
 from solver.alg.settings import SolveResult
-from solver.errors import FactorisationError
+from solver.errors import ConvergenceError, FactorisationError
 from solver.physics import proximal
 
 #: beta at the start of each solve, its growth and its bounds (r = beta c of the ALG's local augmentation c).
@@ -126,17 +126,25 @@ class NewtonStepSolver:
         values.destroy()
         self.matrix.set_constraints(dofs)
 
+    def prepare(self):
+        """The step solver's operators on the current geometry, dt and parts (the problem's hook)."""
+        self.update_geometry()
+
+    def boundary_velocity_changed(self):
+        """A Velocity part's data changed: the Dirichlet data again."""
+        self.update_geometry()
+
     def destroy(self):
         self.matrix.destroy()
 
     @property
     def gap_bound(self):
-        """The bound (m/s) of the compatibility gaps: the ALG's ``tol U``, or, in a time step, the velocity
-        ``tol g dt`` that an unbalanced force at the force bound leaves over the step, if smaller.
+        """The bound (m/s) of the compatibility gaps: the ALG's ``residual_tol U``, or, in a time step, the velocity
+        ``residual_tol g dt`` that an unbalanced force at the force bound leaves over the step, if smaller.
 
-        The inner solves balance the forces exactly, so the gaps alone carry a step's error; ``tol U`` is
-        100-300 times ``tol g dt`` at the collapse's steps and let a stuck front creep at it (measured: a
-        film that stops at 0.166 s with the ALG stopped at 0.170 s whatever tol, and a coarse collapse's
+        The inner solves balance the forces exactly, so the gaps alone carry a step's error; ``residual_tol U`` is
+        100-300 times ``residual_tol g dt`` at the collapse's steps and let a stuck front creep at it (measured: a
+        film that stops at 0.166 s with the ALG stopped at 0.170 s whatever residual_tol, and a coarse collapse's
         front 1.4 mm off at tol 1e-3)."""
         pb = self.problem
         if pb.dt is None:
@@ -250,6 +258,13 @@ class NewtonStepSolver:
         result.outer_iterations = outer
         result.inner_lengths = self._inner_lengths
         result.elapsed, result.linear_solves = np.asarray(self._elapsed), np.asarray(self._solves)
+        if not converged and settings.raise_on_failure:
+            raise ConvergenceError(
+                f"Newton step solver did not converge in {result.iterations} Newton steps and "
+                f"{result.outer_iterations} multiplier updates ({pb.tolerance_description()}, "
+                f"{gap_bound:.3g} m/s); final residuals "
+                + ", ".join(f"{k} = {v:.3g}" for k, v in result.final_residuals.items()
+                            if k in ("equilibrium", "friction_threshold", "strain_rate_gap", "slip_gap")), result)
         return result
 
     def _start(self):

@@ -34,7 +34,7 @@ column above the node per unit area).
 - :class:`~solver.alg.forms.Step1Forms`: the forms of (31)-(32), compiled once;
 - :class:`~solver.alg.forms.DG1Projection`: ``D(u)`` and ``p`` at the DG1 nodes, and their quadrature;
 - :class:`~solver.alg.operator.Step1Operator`: the ALG's matrices, factorisation, back-substitutions;
-- :class:`~solver.alg.multipliers.MultiplierVector`: the multipliers as one vector (Anderson, warm start).
+- :class:`~solver.alg.multipliers.MultiplierVector`: the multipliers as one vector (the accelerator's variable).
 """
 from __future__ import annotations
 
@@ -49,7 +49,8 @@ from petsc4py import PETSc
 from solver.alg.arguments import check_arguments, check_prescribed_velocities
 from solver.alg.augmentation import Augmentation
 from solver.alg.constraints import DirichletConstraints
-from solver.alg.coulomb import CoulombBoundary, CoulombState  # noqa: F401  (CoulombState: public)
+from solver.alg.coulomb import CoulombBoundary, CoulombState, NormalStressRelaxation  # noqa: F401  (CoulombState: public)
+from solver.alg.friction_rules import friction_augmentation_for
 from solver.alg.forms import DG1Projection, Step1Forms, velocity_mass_diagonal
 from solver.alg.iteration import AugmentedLagrangianIteration
 from solver.alg.multipliers import MultiplierVector
@@ -62,6 +63,9 @@ from solver.physics.rheology import Rheology
 
 #: The functions that carry a problem's state from one solve to the next.
 _STATE_FUNCTIONS = ("w", "u", "p", "u_old", "sigma_dev", "gamma", "_D_nodes", "_p_nodes", "viscosity_nodes")
+
+#: The step solver of each ``AlgorithmSettings.step_solver``: made with the problem, owning its method.
+STEP_SOLVER_CLASSES = {"alg": AugmentedLagrangianIteration, "newton": NewtonStepSolver}
 
 
 class ViscoplasticProblem:
@@ -87,6 +91,10 @@ class ViscoplasticProblem:
         dt: time step in s for one backward-Euler step (26) with inertia
             ``rho (u - u_old)/dt``; ``None`` for the steady problem.
         settings: :class:`AlgorithmSettings`.
+        normal_stress_relaxation: where each solve reads omega_n of the
+            Coulomb threshold: an object with a method ``omega_n()``
+            (:class:`~solver.alg.coulomb.NormalStressRelaxation`); ``None``:
+            ``settings.normal_stress_relaxation`` at every solve.
 
     The state (``u``, ``p``, ``sigma'``, ``gamma``, ``sigma_T``, ``delta``)
     persists between calls of :meth:`solve`, so each solve warm-starts from
@@ -99,14 +107,20 @@ class ViscoplasticProblem:
 
     def __init__(self, mesh, facet_tags, rheology: Rheology, boundary_conditions, *,
                  density=None, gravity=None, body_force=None, dt=None,
-                 settings: Optional[AlgorithmSettings] = None):
+                 settings: Optional[AlgorithmSettings] = None, normal_stress_relaxation=None):
         # every argument checked before anything is built (solver.alg.arguments)
         gravity = check_arguments(mesh, facet_tags, rheology, boundary_conditions, density, gravity, body_force,
                                   dt, settings)
+        require(normal_stress_relaxation is None or callable(getattr(normal_stress_relaxation, "omega_n", None)),
+                "normal_stress_relaxation", normal_stress_relaxation,
+                "must be None or an object with a method omega_n() (solver.alg.coulomb.NormalStressRelaxation)")
         self.mesh, self.facet_tags, self.rheology = mesh, facet_tags, rheology
         self.density = float(density)
         self.gravity = gravity
         self.settings = settings or AlgorithmSettings()
+        #: where each solve reads omega_n of the Coulomb threshold (a NormalStressRelaxation)
+        self.normal_stress_relaxation = normal_stress_relaxation or NormalStressRelaxation(
+            self.settings.normal_stress_relaxation)
         self.boundary_conditions = dict(boundary_conditions)
 
         cell = mesh.ufl_cell()
@@ -152,9 +166,8 @@ class ViscoplasticProblem:
         free_facets = self.constraints.free_facets()
         self.coulomb_parts = [
             CoulombBoundary(tag, condition, self.constraints.facets(tag), self.constraints.normal_axis[tag],
-                            self.W, self.V, self._V2W, ds, default_r_f=s.r_f, r=self.r,
-                            local=s.augmentation == "local", rule=s.friction_augmentation,
-                            free_facets=free_facets)
+                            self.W, self.V, self._V2W, ds, r=self.r,
+                            friction_augmentation=friction_augmentation_for(condition, s), free_facets=free_facets)
             for tag, condition in self.boundary_conditions.items()
             if isinstance(condition, bc_kinds.CoulombFriction)]
         self.forms = Step1Forms(
@@ -170,11 +183,10 @@ class ViscoplasticProblem:
             self.forms.bilinear, self.forms.rhs, self.constraints,
             reaction_dofs=np.concatenate([part.normal_dofs for part in self.coulomb_parts])
             if self.coulomb_parts else None, factorisation=s.factorisation)
-        #: the Newton step solver (``step_solver = "newton"``, made at the first geometry update: it needs the
-        #: Coulomb parts' boundary matrices), else ``None``; it replaces the ALG's factorisations
-        self.newton = None
-        #: the ALG iteration (``step_solver = "alg"``)
-        self.iteration = AugmentedLagrangianIteration(self)
+        #: the step solver of ``settings.step_solver`` (:data:`STEP_SOLVER_CLASSES`), made at the first geometry
+        #: update (the Newton solver needs the Coulomb parts' boundary matrices): its hooks are ``prepare``,
+        #: ``boundary_velocity_changed``, ``solve``, ``linear_algebra`` and ``destroy``
+        self.step_solver = None
         self.update_geometry()
 
     # ------------------------------------------------------------------ set-up
@@ -198,7 +210,8 @@ class ViscoplasticProblem:
         remesh on a 1 cm mesh, 20 GB after 1100 steps of the 16 deg mu(I) run).
         """
         for owner in (getattr(self, "dg1", None), *getattr(self, "coulomb_parts", ()),
-                      getattr(self, "forms", None), getattr(self, "operator", None), getattr(self, "newton", None)):
+                      getattr(self, "forms", None), getattr(self, "operator", None),
+                      getattr(self, "step_solver", None)):
             if owner is not None:
                 owner.destroy()
 
@@ -230,20 +243,19 @@ class ViscoplasticProblem:
         """Solve the next steps with another step solver (``"alg"`` or ``"newton"``, checked by the settings),
         from the current state; its operators are made on the current geometry."""
         self.settings = dataclasses.replace(self.settings, step_solver=step_solver)
-        if self.newton is not None and step_solver != "newton":
-            self.newton.destroy()
-            self.newton = None
+        if self.step_solver is not None:
+            # its costs so far stay counted (folded into the operator's, which outlives it)
+            self.operator.linear_algebra = self.linear_algebra
+            self.step_solver.destroy()
+            self.step_solver = None
         self._assemble_operators()
 
     def _assemble_operators(self):
         """The step solver's operators on the current geometry, dt and parts: the ALG's step-1 factorisation,
         or the Newton solver's fixed blocks (it factorises at each of its steps)."""
-        if self.settings.step_solver == "alg":
-            self.operator.assemble_and_factorise()
-            return
-        if self.newton is None:
-            self.newton = NewtonStepSolver(self)
-        self.newton.update_geometry()
+        if self.step_solver is None:
+            self.step_solver = STEP_SOLVER_CLASSES[self.settings.step_solver](self)
+        self.step_solver.prepare()
 
     def _update_augmentation(self):
         """r (and r_f) for the next solve from the last viscosity, the geometry and dt (before a factorisation)."""
@@ -276,10 +288,7 @@ class ViscoplasticProblem:
         :class:`~solver.physics.boundary.Velocity`'s rules (two finite numbers, or a callable)."""
         bc_kinds.Velocity(value)
         self.constraints.set_velocity(tag, value)
-        if self.newton is None:
-            self.operator.assemble_lifting()
-        else:
-            self.newton.update_geometry()
+        self.step_solver.boundary_velocity_changed()
 
     def solve(self):
         """Solve one step (or the steady problem) from the current state with the settings' step solver: the
@@ -290,21 +299,7 @@ class ViscoplasticProblem:
         tolerance is not met within ``max_iterations`` and
         ``settings.raise_on_failure`` is true.
         """
-        if self.newton is not None:
-            return self._newton_solve()
-        return self.iteration.solve()
-
-    def _newton_solve(self):
-        """:meth:`solve` with the Newton step solver (:mod:`solver.alg.newton`)."""
-        result = self.newton.solve()
-        if not result.converged and self.settings.raise_on_failure:
-            raise ConvergenceError(
-                f"Newton step solver did not converge in {result.iterations} Newton steps and "
-                f"{result.outer_iterations} multiplier updates (tol = {self.settings.tol:g}: "
-                f"{self.acceleration_tolerance:.3g} m/s^2, {self.velocity_tolerance:.3g} m/s); final residuals "
-                + ", ".join(f"{k} = {v:.3g}" for k, v in result.final_residuals.items()
-                            if k in ("equilibrium", "friction_threshold", "strain_rate_gap", "slip_gap")), result)
-        return result
+        return self.step_solver.solve()
 
     def _multipliers_at_points(self, to_points):
         """Hold sigma' and gamma by their values at the points (``True``) or by their DG1 dofs (``False``)."""
@@ -314,14 +309,22 @@ class ViscoplasticProblem:
 
     @property
     def acceleration_tolerance(self):
-        """The bound (m/s^2) of the optimality residuals (:mod:`solver.alg.residuals`): ``tol`` times
-        ``g`` (``U^2 / L`` without gravity)."""
-        return self.settings.tol * self.acceleration_scale
+        """The bound (m/s^2) of the residual forces per unit mass (:mod:`solver.alg.residuals`):
+        ``residual_tol`` times ``g`` (``U^2 / L`` without gravity)."""
+        return self.settings.residual_tol * self.acceleration_scale
 
     @property
     def velocity_tolerance(self):
-        """The bound (m/s) of the compatibility gaps (:mod:`solver.alg.residuals`): ``tol * U``."""
-        return self.settings.tol * self.velocity_scale
+        """The bound (m/s) of the compatibility gaps (:mod:`solver.alg.residuals`): ``residual_tol * U``."""
+        return self.settings.residual_tol * self.velocity_scale
+
+    def tolerance_description(self):
+        """The stopping rule's tolerance in words, for messages: ``residual_tol = ...: ... m/s^2`` or
+        ``increment_tol = ...``."""
+        s = self.settings
+        if s.stopping == "increments":
+            return f"increment_tol = {s.increment_tol:g}"
+        return f"residual_tol = {s.residual_tol:g}: {self.acceleration_tolerance:.3g} m/s^2"
 
     def _free_velocity_mass(self):
         """The W indices of the velocity dofs without a Dirichlet constraint, and ``rho M_ii`` of each (kg/m)."""
@@ -347,20 +350,17 @@ class ViscoplasticProblem:
             functions={name: getattr(self, name).x.array.copy() for name in _STATE_FUNCTIONS},
             solution=self.x.array.copy(),
             relaxed_pressure=None if self._p_relaxed is None else self._p_relaxed.copy(),
-            solved_multipliers=[z.copy() for z in self.multipliers.solved],
             coulomb={part.tag: part.saved() for part in self.coulomb_parts})
 
     #: Entries of :meth:`state` that are None until the first iteration.
     OPTIONAL_STATE = ("relaxed_pressure",)
 
     def state_template(self):
-        """A :meth:`state` of this problem with every optional part present (the relaxed pressure, the two
-        last solved multipliers), to check a saved state's shapes against (a checkpoint's): a saved state
-        may have None for an entry of :data:`OPTIONAL_STATE` and fewer solved multipliers."""
+        """A :meth:`state` of this problem with every optional part present (the relaxed pressure), to check
+        a saved state's shapes against (a checkpoint's): a saved state may have None for an entry of
+        :data:`OPTIONAL_STATE`."""
         template = self.state()
-        p_nodes = template["functions"]["_p_nodes"]
-        template["relaxed_pressure"] = p_nodes
-        template["solved_multipliers"] = [self.multipliers.vector(p_nodes, weighted=False)] * 2
+        template["relaxed_pressure"] = template["functions"]["_p_nodes"]
         return template
 
     def restore(self, state):
@@ -369,7 +369,6 @@ class ViscoplasticProblem:
             getattr(self, name).x.array[:] = values
         self.x.array[:] = state["solution"]
         self._p_relaxed = None if state["relaxed_pressure"] is None else state["relaxed_pressure"].copy()
-        self.multipliers.solved = [z.copy() for z in state["solved_multipliers"]]
         for tag, saved in state["coulomb"].items():
             self._coulomb_part(tag).restore(saved)
 
@@ -417,16 +416,14 @@ class ViscoplasticProblem:
         """Counts and total wall times (s) of the linear algebra, for the cost floor (assignable): the ALG's
         step-1 factorisations and back-substitutions and the Newton solver's, added."""
         counts = dict(self.operator.linear_algebra)
-        if self.newton is not None:
-            for key, value in self.newton.linear_algebra.items():
-                counts[key] += value
+        for key, value in self.step_solver.linear_algebra.items():
+            counts[key] += value
         return counts
 
     @linear_algebra.setter
     def linear_algebra(self, counts):
         self.operator.linear_algebra = dict(counts)
-        if self.newton is not None:
-            self.newton.linear_algebra.update({key: 0 for key in self.newton.linear_algebra})
+        self.step_solver.linear_algebra.update({key: 0 for key in self.step_solver.linear_algebra})
 
     @property
     def pressure_is_determined(self):

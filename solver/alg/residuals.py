@@ -21,7 +21,7 @@ Each residual is measured as an acceleration, node by node, in the max
 norm (a thin front is a few nodes; a global L2 norm hides it).  A residual
 force ``F_i`` at a free velocity dof ``i`` is divided by the mass ``rho M_ii``
 it acts on (``M_ii`` the diagonal of the P2 mass), so it is the unbalanced
-force per unit mass; a residual velocity is divided by the time step:
+force per unit mass (m/s^2); a compatibility gap is a velocity (m/s):
 
 .. math::
 
@@ -29,25 +29,28 @@ force per unit mass; a residual velocity is divided by the time step:
     a_{\kappa} = \max_i \frac{|S(\Delta\kappa\, \hat\sigma')|_i}{\rho M_{ii}}, \quad
     a_{\sigma_n} = \max_i \frac{|B(\mu_C |R_n - \sigma_n|)|_i}{\rho M_{ii}},
 
-    a_{gap} = \max_n \frac{h_n \|D(u)_n - \gamma_n\|}{\Delta t}, \quad
-    a_{slip} = \max_b \frac{|u_T - \delta|}{\Delta t}
+    v_{gap} = \max_n h_n \|D(u)_n - \gamma_n\|, \quad
+    v_{slip} = \max_b |u_T - \delta|
 
 (``S`` the stress matrix ``tau -> -int tau:D(v)``, ``B`` the boundary
 matrix ``int t v_T ds`` of each Coulomb part, ``Delta kappa = mu_s |p -
 p_bar|`` the error of a yield limit evaluated at the relaxed pressure,
 ``hat sigma'`` the unit direction of sigma', ``h_n`` the smallest altitude
 of the node's cell: a strain-rate error over a cell is a velocity
-difference across it).  The solve has converged when all are below ``tol``
-times the acceleration scale (``g``; ``U^2/L`` without gravity): every node
-balanced to ``tol`` of gravity.  In a steady problem ``Delta t`` is the
-time scale ``L/U``.  The bound is absolute and per unit mass: a film a
+difference across it).  The solve has converged when the forces are below
+``residual_tol`` times the acceleration scale (``g``; ``U^2/L`` without
+gravity), every node balanced to ``residual_tol`` of gravity, and the gaps
+below ``residual_tol`` times the velocity scale ``U``
+(:class:`~solver.alg.settings.AlgorithmSettings`; the Newton step solver
+bounds the gaps of a time step by ``residual_tol g dt`` when that is smaller,
+:mod:`solver.alg.newton`).  The bound is absolute and per unit mass: a film a
 tenth of a millimetre thick is held to the same balance as the bulk (its
 friction is of the order of its weight; a relative or an L2 measure let it
 slide on unconverged friction).
 
 The paper's criterion (Appendix 7.2, "the difference between the iterates
 is small enough") is kept as ``stopping="increments"``: the relative L2
-changes of the previous implementation, for comparison.
+changes of the iterates below ``increment_tol``, for comparison.
 """
 from __future__ import annotations
 
@@ -123,12 +126,13 @@ class ConvergenceMonitor:
         return converged
 
     def _bound(self, name):
-        """The bound of a deciding measure: ``tol`` times the acceleration or velocity scale, or ``tol``."""
+        """The bound of a deciding measure: ``residual_tol`` times the acceleration (forces per unit mass) or
+        the velocity scale (gaps), or ``increment_tol`` (increments)."""
         if name in FORCE_RESIDUALS:
             return self.acceleration_tolerance
         if name in GAP_RESIDUALS:
             return self.velocity_tolerance
-        return self.settings.tol
+        return self.settings.increment_tol
 
     def _per_unit_mass(self, force):
         """max |F_i| / (rho M_ii) over the free velocity dofs (m/s^2)."""

@@ -6,7 +6,7 @@ from typing import Dict, Optional
 
 import numpy as np
 
-from solver.alg.acceleration import ACCELERATORS, WARM_STARTS
+from solver.alg.acceleration import ACCELERATORS
 from solver.errors import require, require_field_types, require_positive
 
 #: Factorisations of the step-1 operator (:mod:`solver.alg.operator`): LDL^T of the symmetric matrix, or LU.
@@ -15,7 +15,7 @@ FACTORISATIONS = ("ldlt", "lu")
 #: The choices of the augmentation parameter field (:mod:`solver.alg.augmentation`).
 AUGMENTATIONS = ("local", "uniform")
 #: Rules of the default r_f (:meth:`solver.alg.coulomb.CoulombBoundary.update_augmentation`).
-FRICTION_AUGMENTATIONS = ("volume", "inertia", "spectral")
+FRICTION_AUGMENTATIONS = ("volume", "spectral")
 #: Stopping rules of one solve (:mod:`solver.alg.residuals`): optimality residuals, or the paper's increments.
 STOPPING_RULES = ("residuals", "increments")
 #: Where the local step acts (:class:`solver.alg.forms.DG1Projection`): a degree-2 rule's points, or the vertices.
@@ -35,10 +35,10 @@ class AlgorithmSettings:
             ``"newton"`` (:mod:`solver.alg.newton`: each augmented Lagrangian
             sub-problem solved by a semismooth Newton method; it solves the
             same discrete problem, needs ``multiplier_points = "gauss"`` and
-            ``stopping = "residuals"``, and uses ``tol``, ``max_iterations``
-            (a cap on its Newton steps) and the local augmentation as the
-            scale of its own; the ALG's ``r``, ``accelerator``,
-            ``anderson_depth``, ``warm_start``, ``pressure_relaxation``,
+            ``stopping = "residuals"``, and uses ``residual_tol``,
+            ``max_iterations`` (a cap on its Newton steps) and the local
+            augmentation as the scale of its own; the ALG's ``r``,
+            ``accelerator``, ``pressure_relaxation``,
             ``normal_stress_relaxation``, ``min_iterations`` and
             ``factorisation`` do not apply to it).
         r: augmentation parameter in Pa s.  ``None``: the rheology's
@@ -54,9 +54,8 @@ class AlgorithmSettings:
             :mod:`solver.alg.augmentation`)
             or ``"uniform"`` (``r`` everywhere, the paper's scheme).
         friction_augmentation: the default r_f of a Coulomb part: ``"volume"``
-            (``r / h_b``, the boundary term weighing like the volume term),
-            ``"inertia"`` (``rho h_c / dt`` of the cell on each facet, the
-            stiffness of a film's block motion) or ``"spectral"`` (facet by
+            (``r / h_b``, the boundary term weighing like the volume term)
+            or ``"spectral"`` (facet by
             facet, the geometric mean of the extreme curvatures of the slip
             velocity's sub-problem from the facet length and the depth of
             material above it: :func:`solver.alg.augmentation.spectral_friction_augmentation`).
@@ -64,11 +63,16 @@ class AlgorithmSettings:
             parts that do not set their own.  ``None``: ``r / h_b`` with
             ``h_b`` the mean boundary facet length of the part, so that the
             boundary term of step 1 weighs like the volume term.
-        tol: tolerance of the stopping rule.  ``stopping="residuals"``: every
-            optimality residual (an acceleration, :mod:`solver.alg.residuals`)
-            is below ``tol * g`` (``tol * U^2 / L`` without gravity): every
-            node balanced to ``tol`` of gravity; ``"increments"``: every
-            relative increment is below ``tol``.
+        residual_tol: the tolerance of ``stopping="residuals"``
+            (dimensionless): every residual force per unit mass
+            (:mod:`solver.alg.residuals`) below ``residual_tol * g``
+            (``residual_tol * U^2 / L`` without gravity), every node balanced
+            to ``residual_tol`` of gravity, and every compatibility gap (a
+            velocity) below ``residual_tol * U`` (m/s, ``U`` the velocity
+            scale below).  Not used by ``"increments"``.
+        increment_tol: the tolerance of ``stopping="increments"``
+            (dimensionless): every relative L2 increment of the iterates
+            below ``increment_tol``.  Not used by ``"residuals"``.
         stopping: ``"residuals"`` (the optimality conditions, node by node)
             or ``"increments"`` (the paper's: relative L2 changes of the
             iterates, Appendix 7.2), see :mod:`solver.alg.residuals`.
@@ -81,17 +85,11 @@ class AlgorithmSettings:
             ``D = U / L``, ``S = rho g L``; with zero gravity from the
             boundary data: ``U`` the largest speed of the ``Velocity``
             parts (required otherwise), ``D = U / L``, ``S = eta D``.
-        accelerator: ``"none"`` (the paper's ALG2, the reference),
-            ``"anderson"`` (Anderson mixing of the multipliers) or
+        accelerator: ``"none"`` (the paper's ALG2, the reference) or
             ``"nesterov"`` (Nesterov's extrapolation of the multipliers with
             adaptive restart, the fast ADMM of Goldstein et al. 2014), see
-            :mod:`solver.alg.acceleration`; the same fixed point.
-        anderson_depth: number of previous iterates of the Anderson mixing.
-        warm_start: initial multipliers of a solve: ``"previous"`` (those of
-            the last solve, the reference) or ``"extrapolated"``
-            (``2 z^{k-1} - z^{k-2}`` from the last two solves on this mesh,
-            which removes the first-order lag of the multipliers behind a
-            smoothly evolving flow when the iterations per step are few).
+            :mod:`solver.alg.acceleration`; the same fixed point.  A solve
+            starts from the multipliers of the last solve.
         factorisation: ``"ldlt"`` (MUMPS LDL^T of the symmetric step-1
             operator: half the cost of LU) or ``"lu"``; the same solution to
             round-off (:mod:`solver.alg.operator`).
@@ -119,7 +117,8 @@ class AlgorithmSettings:
 
     r: Optional[float] = None
     r_f: Optional[float] = None
-    tol: float = 1e-6
+    residual_tol: float = 1e-6
+    increment_tol: float = 1e-6
     stopping: str = "increments"
     max_iterations: int = 5000
     min_iterations: int = 1
@@ -130,8 +129,6 @@ class AlgorithmSettings:
     pressure_relaxation: float = 1.0
     normal_stress_relaxation: float = 1.0
     accelerator: str = "none"
-    anderson_depth: int = 5
-    warm_start: str = "previous"
     factorisation: str = "ldlt"
     multiplier_points: str = "gauss"
     augmentation: str = "uniform"
@@ -144,7 +141,8 @@ class AlgorithmSettings:
             value = getattr(self, key)
             if value is not None:
                 require_positive(key, value)
-        require_positive("tol", self.tol)
+        require_positive("residual_tol", self.residual_tol)
+        require_positive("increment_tol", self.increment_tol)
         require(isinstance(self.max_iterations, int) and self.max_iterations >= 1,
                 "max_iterations", self.max_iterations, "must be an integer >= 1")
         require(isinstance(self.pressure_relaxation, (int, float)) and 0 < self.pressure_relaxation <= 1,
@@ -154,9 +152,6 @@ class AlgorithmSettings:
         require(isinstance(self.min_iterations, int) and 1 <= self.min_iterations <= self.max_iterations,
                 "min_iterations", self.min_iterations, "must be an integer in [1, max_iterations]")
         require(self.accelerator in ACCELERATORS, "accelerator", self.accelerator, f"must be one of {ACCELERATORS}")
-        require(isinstance(self.anderson_depth, int) and self.anderson_depth >= 1,
-                "anderson_depth", self.anderson_depth, "must be an integer >= 1")
-        require(self.warm_start in WARM_STARTS, "warm_start", self.warm_start, f"must be one of {WARM_STARTS}")
         require(self.stopping in STOPPING_RULES, "stopping", self.stopping, f"must be one of {STOPPING_RULES}")
         require(self.multiplier_points in MULTIPLIER_POINTS, "multiplier_points", self.multiplier_points,
                 f"must be one of {MULTIPLIER_POINTS}")
@@ -190,7 +185,7 @@ class SolveResult:
     iterations: int
     residuals: Dict[str, np.ndarray]
     wall_time: float
-    restarts: int = 0   # restarts of the Anderson mixing; for the Newton solver, its reductions of beta
+    restarts: int = 0   # restarts of Nesterov's extrapolation; for the Newton solver, its reductions of beta
     acceleration_tolerance: float = float("nan")
     stopping: str = "increments"
     outer_iterations: int = 0   # the Newton solver's multiplier updates (0 for the ALG)

@@ -45,7 +45,7 @@ from solver.mesh.tags import BED, FREE_SURFACE, GATE, WALL
 #: Format of the checkpoint files (5: an npz archive of arrays and JSON, with the scenario's SHA-256; 4 and
 #: before were pickles: 4 the optimality residuals in the series and the viscosity of the local augmentation;
 #: 3 the fields of RunState and SavedDomain; 2 a list of attributes).
-CHECKPOINT_VERSION = 5
+CHECKPOINT_VERSION = 6
 #: What the file says it is (so that another npz archive is not taken for a checkpoint).
 CHECKPOINT_FORMAT = "granular-collapse checkpoint"
 

@@ -156,8 +156,10 @@ class SavedDomain:
 class MaterialDomain:
     """The material domain between two remeshings (see the module docstring).
 
-    Built at time ``built_at`` with the time step ``dt`` and omega_n
-    ``normal_stress_relaxation``; ``source`` is the mesh's
+    Built at time ``built_at`` with the time step ``dt``; its problem reads
+    omega_n from ``normal_stress_relaxation`` at each solve (a
+    :class:`~solver.alg.coulomb.NormalStressRelaxation`: the run's recovery
+    policy); ``source`` is the mesh's
     :class:`~solver.mesh.generation.MeshSource` (None for a mesh given as
     such: such a domain cannot be checkpointed).  The material coordinates
     are left unset for the caller (:meth:`take_fields_from`, or the identity).
@@ -172,8 +174,8 @@ class MaterialDomain:
         gravity = gravity_vector(s.theta, s.g)
         self.problem = ViscoplasticProblem(
             mesh, tags, s.rheology, self._conditions(built_at), density=s.rho, gravity=gravity, dt=dt,
-            settings=dataclasses.replace(s.algorithm, normal_stress_relaxation=normal_stress_relaxation,
-                                         velocity_scale=math.sqrt(s.g * s.h0),
+            normal_stress_relaxation=normal_stress_relaxation,
+            settings=dataclasses.replace(s.algorithm, velocity_scale=math.sqrt(s.g * s.h0),
                                          strain_rate_scale=math.sqrt(s.g / s.h0),
                                          stress_scale=s.rho * s.g * s.h0))
         P1v = fem.VectorFunctionSpace(mesh, ("Lagrange", 1))

@@ -104,13 +104,19 @@ class RecoveryPolicy:
     ``events`` is the run's dict of counters (:func:`no_events`), kept in the
     run's state so that a checkpoint holds it.  ``normal_stress_relaxation``
     is omega_n of the step being solved: 1 (the paper's scheme) unless the
-    step is being retried.  The limits are read when used, so a test can
+    step is being retried; the run's problems read it at each solve
+    (:meth:`omega_n`: the policy is their
+    :class:`~solver.alg.coulomb.NormalStressRelaxation`).  The limits are read when used, so a test can
     lower them (``monkeypatch.setattr(recovery, "MAX_MOVE_SPLITS", 0)``).
     """
 
     def __init__(self, events: Dict[str, float]):
         self.events = events
         self.normal_stress_relaxation = 1.0
+
+    def omega_n(self):
+        """omega_n of the solve about to run (:class:`~solver.alg.coulomb.NormalStressRelaxation`)."""
+        return self.normal_stress_relaxation
 
     # --------------------------------------------------------- failed solves
     @staticmethod

@@ -32,12 +32,20 @@ DT_CONTROLS = tuple(scenario_properties()["dt_control"]["enum"])
 SCENARIO_LAWS = tuple(scenario_properties()["law"]["enum"])
 
 #: Scenario keys that are fields of :class:`~solver.alg.settings.AlgorithmSettings` (same names, same rules).
-ALGORITHM_KEYS = ("r", "tol", "max_iterations", "min_iterations", "pressure_relaxation", "accelerator",
-                  "anderson_depth", "warm_start", "factorisation", "multiplier_points", "stopping", "augmentation",
+ALGORITHM_KEYS = ("r", "residual_tol", "increment_tol", "max_iterations", "min_iterations", "pressure_relaxation",
+                  "accelerator", "factorisation", "multiplier_points", "stopping", "augmentation",
                   "friction_augmentation", "step_solver")
 
+#: The fields of :class:`~solver.alg.settings.AlgorithmSettings` that are not scenario keys: a collapse sets them
+#: itself (the convergence floors from h0, :class:`~solver.collapse.domain.MaterialDomain`; omega_n from the
+#: recovery policy, :class:`~solver.collapse.recovery.RecoveryPolicy`; r_f from ``friction_augmentation``; a
+#: failed solve raises, for the recovery to retry it).
+NOT_SCENARIO_KEYS = ("r_f", "velocity_scale", "strain_rate_scale", "stress_scale", "raise_on_failure",
+                     "normal_stress_relaxation")
+
 #: The augmented Lagrangian settings of a collapse run (not in the paper; see :class:`Scenario`).
-COLLAPSE_ALGORITHM = AlgorithmSettings(r=100.0, tol=1e-2, max_iterations=1000, min_iterations=1,
+COLLAPSE_ALGORITHM = AlgorithmSettings(r=100.0, residual_tol=1e-2, increment_tol=1e-3, max_iterations=1000,
+                                       min_iterations=1,
                                        pressure_relaxation=0.3, friction_augmentation="spectral",
                                        augmentation="local", stopping="residuals", accelerator="nesterov")
 
@@ -54,8 +62,10 @@ class Scenario(RheologyParameters):
     The augmented Lagrangian settings are not in the paper.  Each step is
     solved to its optimality conditions (``stopping = "residuals"``,
     :mod:`solver.alg.residuals`): every velocity node balanced to
-    ``tol = 1e-2`` of gravity, the compatibility gaps below ``tol`` of the
-    velocity scale; the iterations per step are an output.  Three choices
+    ``residual_tol = 1e-2`` of gravity, the compatibility gaps below
+    ``residual_tol`` of the velocity scale; the iterations per step are an
+    output.  ``increment_tol = 1e-3`` is the bound of the paper's increments
+    (``stopping = "increments"``, the ``paper`` preset).  Three choices
     make that affordable and robust on the thin front (measured in the
     README, Rest and the thin front):
 
@@ -88,14 +98,9 @@ class Scenario(RheologyParameters):
     ``"vertices"``, the coarse 16 deg mu(I) collapse still slides at
     0.46 m/s at 1.6 s).
 
-    Solver variants (``accelerator``, ``anderson_depth``, ``warm_start``;
-    the warm start's default: the previous step's multipliers): measured in
-    the speed-against-error study (``config/config.yaml: speed_vs_error``,
-    README).  ``warm_start = "extrapolated"`` starts each step from
-    ``2 z^{k-1} - z^{k-2}`` of the multipliers; ``accelerator = "anderson"``
-    mixes the iterates of a step (converges in 5 instead of 15-67 iterations
-    on the steady layer; in the collapse it keeps the mu(I) front from stopping
-    at 20 iterations per step).
+    Each step starts from the previous step's multipliers.  The solver
+    variants (``accelerator``, ``stopping``, ...) are measured in the
+    speed-against-error study (``config/config.yaml: speed_vs_error``).
 
     Time-step control (``dt_control``; default ``"courant"``; the paper's
     is ``"fixed"``): ``"courant"`` takes steps of ``2^j dt`` up to ``dt_max``
@@ -147,8 +152,7 @@ class Scenario(RheologyParameters):
     # stop rules (m/s)
     front_stop_speed: float = 0.01
     rest_speed: float = 0.005
-    # augmented Lagrangian (see the docstring): the config's keys r, tol, max_iterations,
-    # min_iterations, pressure_relaxation, accelerator, anderson_depth, warm_start
+    # augmented Lagrangian (see the docstring): the config's keys of ALGORITHM_KEYS
     algorithm: AlgorithmSettings = COLLAPSE_ALGORITHM
 
     def __post_init__(self):

@@ -36,7 +36,6 @@ continues it, step for step as the uninterrupted run.
 """
 from __future__ import annotations
 
-import dataclasses
 import os
 import time
 from dataclasses import dataclass
@@ -88,9 +87,9 @@ class CollapseSimulation:
     ``t``, ``k``, ``series``, ``snapshots``, ``remesh_count``, ... are read
     through it), ``domain`` (:class:`~solver.collapse.domain.MaterialDomain`:
     ``mesh``, ``problem``, ``material_coordinates``), ``gate``, ``recovery``
-    (:class:`~solver.collapse.recovery.RecoveryPolicy`; the counts of
-    :data:`~solver.fields.RUN_EVENTS` are also attributes of the simulation)
-    and ``checkpointer``.
+    (:class:`~solver.collapse.recovery.RecoveryPolicy`: the counts of
+    :data:`~solver.fields.RUN_EVENTS`, :meth:`run_events`, and the omega_n
+    every problem of the run solves with) and ``checkpointer``.
     """
 
     def __init__(self, scenario: Scenario, progress: Optional[Callable[[dict], None]] = None,
@@ -136,7 +135,7 @@ class CollapseSimulation:
         ``previous`` if given, and free its problem."""
         self.domain = MaterialDomain(
             self.scenario, self.gate, mesh, tags, source=source, built_at=self.t if built_at is None else built_at,
-            dt=self.state.step_dt, normal_stress_relaxation=self.recovery.normal_stress_relaxation)
+            dt=self.state.step_dt, normal_stress_relaxation=self.recovery)
         if previous is None:
             self.domain.material_coordinates.interpolate(lambda x: x[:2])
         else:
@@ -218,7 +217,6 @@ class CollapseSimulation:
             self._fail(str(err))
         finally:
             self.recovery.end_step()
-            self._solve_with_recovery_relaxation()
 
     def pose_next_step(self):
         """The problem of the step :meth:`step` takes next, posed (the gate at its end, its dt, the operators
@@ -232,12 +230,6 @@ class CollapseSimulation:
         self.domain.use_time_step(dt)
         self.domain.assemble_if_stale()
         return self.problem, t_end, dt
-
-    def _solve_with_recovery_relaxation(self):
-        """The current problem (and those remeshing builds) solve with the recovery's omega_n
-        (see :data:`~solver.collapse.recovery.RETRY_NORMAL_STRESS_RELAXATION`)."""
-        self.problem.settings = dataclasses.replace(
-            self.problem.settings, normal_stress_relaxation=self.recovery.normal_stress_relaxation)
 
     def _next_step_multiple(self, n):
         """m of the next step m dt (:func:`next_step_multiple`), U the last max |u| or the gate's speed; the
@@ -260,7 +252,6 @@ class CollapseSimulation:
             self.problem.restore(saved)
             self.recovery.applied(remedy)
             if remedy is Remedy.RELAXED_RETRY:
-                self._solve_with_recovery_relaxation()
                 self.remesh()
                 return self._advance(t_end, dt, cuts_left, step_end)
             self._advance(t_end - dt / 2, dt / 2, cuts_left - 1, step_end)
@@ -446,15 +437,6 @@ def next_step_multiple(scenario, n, speed, last_multiple, until=None):
     while 2 * m * s.dt <= limit * (1 + 1e-12) and 2 * m <= remaining:
         m *= 2
     return m
-
-
-def _counter(name):
-    return property(lambda self: self.state.events[name], doc=RUN_EVENTS[name].long_name)
-
-
-# the counts of RUN_EVENTS read as attributes (simulation.touchdowns, ...)
-for _name in RUN_EVENTS:
-    setattr(CollapseSimulation, _name, _counter(_name))
 
 
 def resumable_simulation(scenario: Scenario, checkpoint_path=None, checkpoint_interval=300.0, progress=None,

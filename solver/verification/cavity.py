@@ -52,7 +52,7 @@ VISCOSITY = 1.0     #: eta, Pa s
 #: The Bingham numbers of the verification case.
 BINGHAM_NUMBERS = (0.0, 2.0, 5.0, 20.0)
 #: The ALG's settings of the case: r = 10 eta (converges at every Bi above), a tight residual tolerance.
-ALG_SETTINGS = AlgorithmSettings(r=10.0 * VISCOSITY, tol=1e-5, max_iterations=20000)
+ALG_SETTINGS = AlgorithmSettings(r=10.0 * VISCOSITY, increment_tol=1e-5, max_iterations=20000)
 #: Regularisation of the reference, in units of U/L: below it the profile changes by < 1e-4 m/s (README).
 REFERENCE_EPSILON = 1e-4
 #: Newton's residual bound of the reference, in units of the stress scale times L, (eta U/L + kappa0) L (N/m).

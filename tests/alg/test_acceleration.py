@@ -1,11 +1,11 @@
-"""Anderson mixing and Nesterov's restarted extrapolation of the ALG iteration (solver.alg.acceleration)."""
+"""Nesterov's restarted extrapolation of the ALG iteration (solver.alg.acceleration)."""
 import dataclasses
 
 import numpy as np
 import pytest
 
 from solver import AlgorithmSettings, Rheology
-from solver.alg.acceleration import AndersonAcceleration, NesterovRestart
+from solver.alg.acceleration import NesterovRestart
 from solver.collapse.scenario import Scenario
 from solver.errors import ParameterError
 from solver.verification import cavity, exact
@@ -14,13 +14,14 @@ from solver.verification.layers import uniform_layer_problem
 
 @pytest.mark.verification
 @pytest.mark.parametrize("r", [1.0, 10.0])
-def test_anderson_reaches_the_exact_drucker_prager_layer_in_fewer_iterations(r):
-    """Same fixed point (the exact layer velocity within 1e-5), at most a third of the plain ALG2 iterations."""
+def test_nesterov_reaches_the_exact_drucker_prager_layer_as_the_plain_alg(r):
+    """The same fixed point: the exact layer velocity within 1e-5 with either (measured 17 against 15
+    iterations at r = 1, 38 against 67 at r = 10: on this layer the extrapolation gains little)."""
     H, theta, rho, g, eta = 0.1, 30.0, 1550.0, 9.81, 1.0
     results = {}
-    for accelerator in ("none", "anderson"):
+    for accelerator in ("none", "nesterov"):
         p = uniform_layer_problem(Rheology(law="constant", eta=eta, mu_s=0.48), theta, H, 8, 16,
-                                  AlgorithmSettings(r=r, tol=1e-6, accelerator=accelerator), length=H / 2,
+                                  AlgorithmSettings(r=r, increment_tol=1e-6, accelerator=accelerator), length=H / 2,
                                   rho=rho, g=g)
         result = p.solve()
         xy = p.V.tabulate_dof_coordinates()[:, :2]
@@ -28,7 +29,7 @@ def test_anderson_reaches_the_exact_drucker_prager_layer_in_fewer_iterations(r):
         error = np.abs(p.u.x.array.reshape(-1, 2)[:, 0] - u_exact).max() / u_exact.max()
         results[accelerator] = (result.iterations, error)
         assert error < 1e-5, (accelerator, error)
-    assert results["anderson"][0] <= results["none"][0] / 3, results
+    assert results["nesterov"][0] <= 2 * results["none"][0], results
 
 
 @pytest.mark.verification
@@ -48,22 +49,6 @@ def test_nesterov_reaches_the_plain_alg_cavity_flow_in_fewer_iterations(bingham)
         profiles[accelerator] = (u, result.iterations)
     assert np.abs(profiles["nesterov"][0] - profiles["none"][0]).max() <= 5e-5
     assert profiles["nesterov"][1] <= 0.6 * profiles["none"][1], profiles
-
-
-@pytest.mark.unit
-def test_anderson_solves_a_slow_linear_contraction_like_gmres():
-    """On z = A z + b with spectral radius 0.99 (plain iteration: ~2000 steps to 1e-9), depth >= dim converges at once."""
-    rng = np.random.default_rng(1)
-    Q, _ = np.linalg.qr(rng.normal(size=(6, 6)))
-    A = Q @ np.diag([0.99, 0.9, 0.5, -0.3, 0.1, 0.0]) @ Q.T
-    b = rng.normal(size=6)
-    z_star = np.linalg.solve(np.eye(6) - A, b)
-    mixing, z = AndersonAcceleration(depth=6), np.zeros(6)
-    for n in range(1, 30):
-        z = mixing.update(z, A @ z + b)
-        if np.linalg.norm(z - z_star) < 1e-9 * np.linalg.norm(z_star):
-            break
-    assert n <= 9, n
 
 
 def contraction(eigenvalues, seed=1):
@@ -109,9 +94,9 @@ def test_nesterov_restarts_where_momentum_overshoots_and_still_converges():
 
 
 @pytest.mark.unit
-def test_anderson_rejects_a_bad_depth():
-    with pytest.raises(ParameterError, match="anderson_depth"):
-        AndersonAcceleration(depth=0)
+def test_an_unknown_accelerator_and_a_bad_restart_factor_are_refused():
+    with pytest.raises(ParameterError, match="accelerator"):
+        Scenario(accelerator="anderson")
     with pytest.raises(ParameterError, match="accelerator"):
         Scenario(accelerator="fista")
     with pytest.raises(ParameterError, match="eta"):

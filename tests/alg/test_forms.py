@@ -24,7 +24,7 @@ def test_matrix_right_hand_side_and_strain_rate_equal_the_forms():
     p.forms.assemble_fixed_rhs()
     reference = p.assembled_rhs()
     p._multipliers_at_points(True)
-    p.iteration.stokes_step()
+    p.step_solver.stokes_step()
     p._multipliers_at_points(False)
     assert np.abs(p.operator.b_raw.array - reference).max() <= 1e-12 * np.abs(reference).max()
     D = fem.Function(p.Q)

@@ -8,12 +8,36 @@ import pytest
 import ufl
 
 from solver import CoulombFriction, Rheology, Traction, ViscoplasticProblem, gravity_vector
+from solver.alg import friction_rules
 from solver.alg.augmentation import spectral_friction_augmentation
 from solver.collapse.scenario import COLLAPSE_ALGORITHM
 from solver.mesh import simple as meshes
 from solver.physics.parameters import TABLE1
 
 RHO, G, DT, R = TABLE1["rho"], TABLE1["g"], 1e-3, 100.0
+
+
+@pytest.mark.unit
+@pytest.mark.parametrize("condition_r_f, settings_r_f, rule, augmentation, expected", [
+    (50.0, None, "spectral", "local", ("FixedFrictionAugmentation", 50.0)),
+    (None, 70.0, "spectral", "local", ("FixedFrictionAugmentation", 70.0)),
+    (50.0, 70.0, "volume", "uniform", ("FixedFrictionAugmentation", 50.0)),   # the condition's first
+    (None, None, "spectral", "uniform", ("SpectralFrictionAugmentation", None)),
+    (None, None, "volume", "local", ("LocalVolumeFrictionAugmentation", None)),
+    (None, None, "volume", "uniform", ("VolumeFrictionAugmentation", None)),
+])
+def test_one_rule_of_r_f_per_part_from_the_condition_then_the_settings(condition_r_f, settings_r_f, rule,
+                                                                         augmentation, expected):
+    """The condition's r_f, else the settings' r_f, else the settings' rule; a uniform rule's value for
+    r = 100 Pa s on 2 mm facets: the given one or r / h_b = 50 000 Pa s/m."""
+    condition = CoulombFriction(mu=0.5, r_f=condition_r_f)
+    settings = dataclasses.replace(COLLAPSE_ALGORITHM, r_f=settings_r_f, friction_augmentation=rule,
+                                   augmentation=augmentation)
+    chosen = friction_rules.friction_augmentation_for(condition, settings)
+    assert type(chosen).__name__ == expected[0]
+    assert chosen.local == (expected[0] in ("SpectralFrictionAugmentation", "LocalVolumeFrictionAugmentation"))
+    if not chosen.local:
+        assert chosen.uniform_value(R, 0.002) == pytest.approx(expected[1] or R / 0.002, rel=1e-15)
 
 
 @pytest.mark.unit
@@ -55,7 +79,7 @@ def sliding_layer_step(rule, H=0.004, nx=12, ny=2, length=0.04, u0=0.3):
     conditions = {meshes.LEFT: Traction(ufl.as_vector([p, -tau])), meshes.RIGHT: Traction(ufl.as_vector([-p, tau])),
                   meshes.BOTTOM: CoulombFriction(mu=TABLE1["mu_b"], eta_f=TABLE1["eta_f"])}
     # the uniform r (so that "volume" is one r_f) and the paper's increments
-    settings = dataclasses.replace(COLLAPSE_ALGORITHM, friction_augmentation=rule, tol=1e-9, min_iterations=1,
+    settings = dataclasses.replace(COLLAPSE_ALGORITHM, friction_augmentation=rule, increment_tol=1e-9, min_iterations=1,
                                    max_iterations=5000, raise_on_failure=False, augmentation="uniform",
                                    stopping="increments", accelerator="none")
     problem = ViscoplasticProblem(msh, tags, Rheology(law="constant", eta=1.0), conditions, density=RHO,

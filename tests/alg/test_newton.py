@@ -5,6 +5,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+from solver.alg.iteration import AugmentedLagrangianIteration
 from solver.alg.settings import AlgorithmSettings
 from solver.collapse.scenario import Scenario
 from solver.collapse.simulation import CollapseSimulation
@@ -17,7 +18,7 @@ RHO, G = 1550.0, 9.81
 
 
 def newton_settings(**changes):
-    return AlgorithmSettings(**{**dict(tol=1e-6, stopping="residuals", step_solver="newton", max_iterations=500),
+    return AlgorithmSettings(**{**dict(residual_tol=1e-6, stopping="residuals", step_solver="newton", max_iterations=500),
                                 **changes})
 
 
@@ -39,11 +40,11 @@ def test_the_newton_matrix_is_the_derivative_of_the_residual(law):
     Dirichlet dofs held: relative difference below 1e-4 (measured 1e-8 to 1e-5; the kinks of the proximal
     maps within h of the state are the rest)."""
     scenario = Scenario(name="jacobian", law=law, eta=1.0, h_min=0.02, h_max=0.04, snapshot_times=(),
-                        step_solver="newton", tol=1e-3)
+                        step_solver="newton", residual_tol=1e-3)
     simulation = CollapseSimulation(scenario)
     for _ in range(6):
         simulation.step()
-    solver = simulation.problem.newton
+    solver = simulation.problem.step_solver
     x = simulation.problem.x.array.copy()
     s = np.concatenate([part.sigma_n for part in simulation.problem.coulomb_parts])
     rng = np.random.default_rng(0)
@@ -105,7 +106,7 @@ def test_the_bingham_cavity_at_bi_2_is_the_alg_solution():
     superlinearly (its last ratio below its first)."""
     y, u_alg, _ = cavity.alg_profile(2.0, 16)
     y, u_newton, result = cavity.alg_profile(2.0, 16, settings=dataclasses.replace(
-        cavity.ALG_SETTINGS, stopping="residuals", step_solver="newton", tol=1e-6, max_iterations=500))
+        cavity.ALG_SETTINGS, stopping="residuals", step_solver="newton", residual_tol=1e-6, max_iterations=500))
     assert result.converged
     assert np.abs(u_newton - u_alg).max() < 1e-4
     history, lengths = result.residuals["equilibrium"], result.inner_lengths
@@ -131,7 +132,7 @@ def test_a_coarse_collapse_with_newton_is_the_converged_collapse():
     runs = {}
     for solver, tol in (("alg", 1e-4), ("newton", 1e-2)):
         scenario = Scenario(name=solver, law="constant", eta=1.0, h_min=0.02, h_max=0.04, t_max=0.3,
-                            snapshot_times=(), tol=tol, step_solver=solver, max_iterations=5000)
+                            snapshot_times=(), residual_tol=tol, step_solver=solver, max_iterations=5000)
         runs[solver] = CollapseSimulation(scenario).run()
     front = {k: r.time_series["front_position"][-1] for k, r in runs.items()}
     assert abs(front["alg"] - front["newton"]) < 2e-4
@@ -146,7 +147,7 @@ def test_a_step_posed_then_taken_is_the_step_taken_and_the_solvers_can_be_swappe
     """pose_next_step then step() gives the time series of step() alone, bit for bit; a run switched to the
     Newton solver after 4 ALG steps and back after 4 more keeps the ALG run's front within 0.2 mm at 0.05 s
     (two solutions of the same problem at tol 1e-3)."""
-    scenario = Scenario(name="pose", law="mu_i", h_min=0.02, h_max=0.04, t_max=0.05, snapshot_times=(), tol=1e-3)
+    scenario = Scenario(name="pose", law="mu_i", h_min=0.02, h_max=0.04, t_max=0.05, snapshot_times=(), residual_tol=1e-3)
     plain, posed, swapped = (CollapseSimulation(scenario) for _ in range(3))
     for k in range(12):
         plain.step()
@@ -160,5 +161,6 @@ def test_a_step_posed_then_taken_is_the_step_taken_and_the_solvers_can_be_swappe
     for name, values in plain.series.items():
         if name != "wall_time":
             assert np.array_equal(values, posed.series[name]), name
-    assert swapped.series["step_factorisations"][5] >= 1 and swapped.problem.newton is None
+    assert swapped.series["step_factorisations"][5] >= 1 and swapped.problem.settings.step_solver == "alg"
+    assert isinstance(swapped.problem.step_solver, AugmentedLagrangianIteration)
     assert abs(swapped.series["front_position"][-1] - plain.series["front_position"][-1]) < 2e-4

@@ -20,7 +20,7 @@ def cavity_with_friction(factorisation, nx=6):
         mesh, tags, Rheology(), {meshes.LEFT: CoulombFriction(mu=0.18), meshes.RIGHT: CoulombFriction(mu=0.18),
                                  meshes.BOTTOM: NoSlip()},
         density=1550.0, gravity=(0.0, -9.81), dt=1e-3,
-        settings=AlgorithmSettings(r=100.0, tol=1e-8, factorisation=factorisation))
+        settings=AlgorithmSettings(r=100.0, increment_tol=1e-8, factorisation=factorisation))
     return problem
 
 
@@ -61,7 +61,7 @@ def test_an_undetermined_pressure_is_fixed_by_its_mean_with_ldlt():
             {meshes.LEFT: NoSlip(), meshes.RIGHT: NoSlip(), meshes.BOTTOM: NoSlip(),
              meshes.TOP: Velocity((1.0, 0.0))},
             density=1.0, gravity=(0.0, 0.0),
-            settings=AlgorithmSettings(r=10.0, tol=1e-4, factorisation=factorisation))
+            settings=AlgorithmSettings(r=10.0, increment_tol=1e-4, factorisation=factorisation))
         assert not problem.pressure_is_determined
         problem.solve()
         solutions.append((problem.u.x.array.copy(), problem.p.x.array.copy()))

@@ -32,7 +32,7 @@ def test_drucker_prager_layer_constant_viscosity():
     """Test 1: theta = 30 deg, mu_s = 0.48, eta = 1 Pa s; u quadratic in y."""
     H, theta, eta = 0.1, 30.0, 1.0
     problem = layer_problem(Rheology(law="constant", eta=eta, mu_s=0.48), theta, H, 4, 16,
-                            AlgorithmSettings(r=1.0, tol=1e-8))
+                            AlgorithmSettings(r=1.0, increment_tol=1e-8))
     result = problem.solve()
     xy, u = velocity_at_nodes(problem)
     u_exact = exact.drucker_prager_layer(xy[:, 1], H, np.deg2rad(theta), RHO, G, eta, 0.48)
@@ -52,7 +52,7 @@ def test_bagnold_layer_mu_i():
     """
     H, theta = 0.05, 28.0
     rheology = Rheology(law="mu_i", eta_min=1e-2)
-    problem = layer_problem(rheology, theta, H, 2, 16, AlgorithmSettings(r=1.0, tol=1e-6))
+    problem = layer_problem(rheology, theta, H, 2, 16, AlgorithmSettings(r=1.0, increment_tol=1e-6))
     problem.solve()
     xy, u = velocity_at_nodes(problem)
     u_exact = exact.bagnold_layer(xy[:, 1], H, np.deg2rad(theta), RHO, G,
@@ -69,7 +69,7 @@ def test_bingham_layer_plug_within_one_cell():
     """Test 3: mu_s = 0, kappa0 = 200 Pa, eta = 10 Pa s: sheared base, rigid plug above y_p."""
     H, theta, eta, kappa0, ny = 0.1, 30.0, 10.0, 200.0, 20
     rheology = Rheology(law="constant", eta=eta, mu_s=0.0, kappa0=kappa0)
-    problem = layer_problem(rheology, theta, H, 2, ny, AlgorithmSettings(r=10.0, tol=1e-8))
+    problem = layer_problem(rheology, theta, H, 2, ny, AlgorithmSettings(r=10.0, increment_tol=1e-8))
     problem.solve()
     y_p = exact.bingham_plug_height(H, np.deg2rad(theta), RHO, G, kappa0)
     fields = problem.nodal_fields()
@@ -99,7 +99,8 @@ def test_rigid_block_slides_or_sticks(theta_deg, omega_n):
     problem = ViscoplasticProblem(
         msh, tags, Rheology(law="constant", eta=1.0, mu_s=0.0, kappa0=1e5),
         {meshes.BOTTOM: CoulombFriction(mu=mu_b)}, density=RHO,
-        gravity=gravity_vector(theta_deg, G), dt=dt, settings=AlgorithmSettings(r=100.0, tol=1e-8, normal_stress_relaxation=omega_n))
+        gravity=gravity_vector(theta_deg, G), dt=dt,
+        settings=AlgorithmSettings(r=100.0, increment_tol=1e-8, normal_stress_relaxation=omega_n))
     problem.solve()
     u = problem.u.x.array.reshape(-1, 2)
     theta = np.deg2rad(theta_deg)
@@ -111,6 +112,33 @@ def test_rigid_block_slides_or_sticks(theta_deg, omega_n):
         assert np.abs(u).max() < 1e-7                       # m/s, vs 8e-3 when sliding
 
 
+def test_the_problem_reads_omega_n_from_its_relaxation_object_at_each_solve():
+    """A problem given a NormalStressRelaxation object reads omega_n from it at every iteration (once per
+    friction step) and solves as with the same omega_n in its settings: the same iterates to the last bit."""
+    dt = 0.01
+    msh, tags = meshes.rectangle(0.5, 0.02, 10, 2)
+
+    class Counting:
+        calls = 0
+
+        def omega_n(self):
+            Counting.calls += 1
+            return 0.3
+
+    def solved(**relaxation):
+        problem = ViscoplasticProblem(
+            msh, tags, Rheology(law="constant", eta=1.0, mu_s=0.0, kappa0=1e5),
+            {meshes.BOTTOM: CoulombFriction(mu=0.48)}, density=RHO, gravity=gravity_vector(30.0, G), dt=dt,
+            settings=AlgorithmSettings(r=100.0, increment_tol=1e-6,
+                                       normal_stress_relaxation=0.3 if not relaxation else 1.0), **relaxation)
+        return problem.solve(), problem.u.x.array.copy()
+
+    given, u_given = solved(normal_stress_relaxation=Counting())
+    from_settings, u_settings = solved()
+    assert Counting.calls == given.iterations == from_settings.iterations
+    assert np.array_equal(u_given, u_settings)
+
+
 def test_each_iteration_is_decided_by_its_first_residual_above_the_bound_and_the_last_has_them_all():
     """The sliding block of test 4 (30 deg, a Coulomb bed), stopping on the residuals: in every iteration
     the measures of DECISION_ORDER are computed up to the first above its bound (NaN after it), and the
@@ -120,7 +148,7 @@ def test_each_iteration_is_decided_by_its_first_residual_above_the_bound_and_the
     problem = ViscoplasticProblem(
         msh, tags, Rheology(law="constant", eta=1.0, mu_s=0.0, kappa0=1e5),
         {meshes.BOTTOM: CoulombFriction(mu=0.48)}, density=RHO, gravity=gravity_vector(30.0, G), dt=0.01,
-        settings=AlgorithmSettings(r=100.0, tol=1e-6, stopping="residuals"))
+        settings=AlgorithmSettings(r=100.0, residual_tol=1e-6, stopping="residuals"))
     result = problem.solve()
     history = result.residuals
     bound = {name: problem.acceleration_tolerance if name in FORCE_RESIDUALS else problem.velocity_tolerance
@@ -166,7 +194,7 @@ def _manufactured_errors(n):
         {meshes.LEFT: Velocity(u_exact), meshes.RIGHT: Velocity(u_exact), meshes.BOTTOM: Velocity(u_exact),
          meshes.TOP: Traction(stress * ufl.as_vector([0.0, 1.0]))},
         density=1.0, gravity=(0.0, 0.0), body_force=force,
-        settings=AlgorithmSettings(r=50.0, tol=1e-12, velocity_scale=1.0, strain_rate_scale=1.0,
+        settings=AlgorithmSettings(r=50.0, increment_tol=1e-12, velocity_scale=1.0, strain_rate_scale=1.0,
                                    stress_scale=1.0))
     problem.solve()
     X = ufl.SpatialCoordinate(msh)
@@ -189,7 +217,7 @@ def test_newtonian_manufactured_solution_convergence_orders():
 
 def test_non_convergence_raises_with_the_residuals():
     problem = layer_problem(Rheology(law="constant", eta=1.0), 30.0, 0.1, 2, 4,
-                            AlgorithmSettings(r=1.0, tol=1e-12, max_iterations=3))
+                            AlgorithmSettings(r=1.0, increment_tol=1e-12, max_iterations=3))
     with pytest.raises(ConvergenceError, match="did not converge in 3 iterations") as err:
         problem.solve()
     assert err.value.result.iterations == 3 and not err.value.result.converged
@@ -223,7 +251,7 @@ def test_at_a_node_shared_by_two_dirichlet_parts_the_part_listed_last_wins(lid_l
     problem = ViscoplasticProblem(msh, tags, Rheology(law="bingham", eta=1.0, kappa0=0.0),
                                   {**walls, **lid} if lid_last else {**lid, **walls},
                                   density=1.0, gravity=(0.0, 0.0),
-                                  settings=AlgorithmSettings(r=1.0, tol=1e-12, max_iterations=2,
+                                  settings=AlgorithmSettings(r=1.0, increment_tol=1e-12, max_iterations=2,
                                                              raise_on_failure=False))
     problem.solve()
     xy, u = velocity_at_nodes(problem)
@@ -245,7 +273,7 @@ def _cavity(speed, settings, lid=True):
 @pytest.mark.parametrize("speed", [1e-4, 1.0, 30.0])
 def test_without_gravity_the_convergence_floors_come_from_the_lid_speed(speed):
     """A Bingham cavity at Bn = 2 is the same flow at every lid speed: u / U and the iterations do not depend on U."""
-    settings = AlgorithmSettings(r=10.0, tol=1e-5)
+    settings = AlgorithmSettings(r=10.0, increment_tol=1e-5)
     problem = _cavity(speed, settings)
     assert problem.velocity_scale == speed and problem.strain_rate_scale == speed
     result = problem.solve()

@@ -259,3 +259,31 @@ def test_the_schema_laws_are_the_scenario_laws():
     assert scenario_schema()["law"]["enum"] == list(SCENARIO_LAWS)
     with pytest.raises(ParameterError, match="law = 'bingham': must be one of"):
         Scenario(law="bingham")
+
+
+def test_the_schema_enums_of_the_alg_keys_are_the_solvers_choices():
+    """One owner per choice: each ALG key's enum in config/schema.yaml is the tuple the solver checks."""
+    from solver.alg import settings
+    from solver.alg.acceleration import ACCELERATORS
+    owners = {"accelerator": ACCELERATORS, "factorisation": settings.FACTORISATIONS,
+              "multiplier_points": settings.MULTIPLIER_POINTS, "stopping": settings.STOPPING_RULES,
+              "augmentation": settings.AUGMENTATIONS, "friction_augmentation": settings.FRICTION_AUGMENTATIONS,
+              "step_solver": settings.STEP_SOLVERS}
+    properties = scenario_schema()
+    for key, choices in owners.items():
+        assert sorted(properties[key]["enum"]) == sorted(choices), key
+    with pytest.raises(ParameterError, match="friction_augmentation = 'inertia'"):
+        Scenario(friction_augmentation="inertia")
+    with pytest.raises(ParameterError, match="unknown scenario key"):
+        Scenario(warm_start="previous")
+
+
+def test_every_alg_setting_is_a_scenario_key_or_set_by_the_collapse_itself():
+    """A new AlgorithmSettings field must be classified: a scenario key (schema, archives) or one the collapse
+    sets itself (NOT_SCENARIO_KEYS), not silently left at a default no archive records."""
+    import dataclasses as dc
+    from solver.alg.settings import AlgorithmSettings
+    from solver.collapse.scenario import ALGORITHM_KEYS, NOT_SCENARIO_KEYS
+    fields = {f.name for f in dc.fields(AlgorithmSettings)}
+    assert fields == set(ALGORITHM_KEYS) | set(NOT_SCENARIO_KEYS)
+    assert not set(ALGORITHM_KEYS) & set(NOT_SCENARIO_KEYS)

@@ -11,10 +11,10 @@ from solver.errors import ParameterError
 
 pytestmark = pytest.mark.unit
 
-#: The paper's scheme, as Section 3 and Appendix 7.2 describe it (tol: ours; the paper says "small enough").
+#: The paper's scheme, as Section 3 and Appendix 7.2 describe it (increment_tol: ours; the paper says "small enough").
 PAPER = dict(multiplier_points="vertices", stopping="increments", min_iterations=60, augmentation="uniform",
              r=100.0, friction_augmentation="volume", accelerator="none", pressure_relaxation=1.0,
-             dt_control="fixed", dt=1e-3, tol=1e-3)
+             dt_control="fixed", dt=1e-3, increment_tol=1e-3)
 
 
 def values(scenario, keys):

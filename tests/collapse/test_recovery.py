@@ -84,14 +84,15 @@ def test_a_step_whose_operator_cannot_be_factorised_is_retried_not_fatal(monkeyp
 
 @pytest.mark.verification
 def test_an_unrecoverable_solve_stops_naming_scenario_step_time_and_remedy():
-    sim = CollapseSimulation(Scenario(**{**COARSE, "tol": 1e-14, "min_iterations": 2, "max_iterations": 2},
+    sim = CollapseSimulation(Scenario(**{**COARSE, "residual_tol": 1e-14, "min_iterations": 2, "max_iterations": 2},
                                       name="stuck"))
     with pytest.raises(SimulationError) as err:
         sim.run()
     message = str(err.value)
     assert "scenario 'stuck', step 1, t = 0.0000 s" in message
     assert "did not converge" in message and "after a relaxed retry on a fresh mesh and cutting the time step 3 times to dt = 0.00025 s" in message
-    assert sim.relaxed_retries == 1 and sim.time_step_cuts == 3 and sim.partial_result("x") is None
+    events = sim.run_events()
+    assert events["relaxed_retries"] == 1 and events["time_step_cuts"] == 3 and sim.partial_result("x") is None
 
 
 def forced_inversion(monkeypatch, sim, step, full_step_only):

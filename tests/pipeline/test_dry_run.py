@@ -19,7 +19,7 @@ SNAKEMAKE = os.path.join(os.path.dirname(sys.executable), "snakemake")
 ENV = {**os.environ, "PYTHONPATH": ROOT}
 QUICK = ["--configfile", "config/quick.yaml"]
 #: a flow mapping left open on line 3: the parser stops at line 4, column 4
-BROKEN = "scenarios:\n  # one scenario\n  a: {dt: 1.0e-3\n  b: {}\nverification: {ny: 4, tol: 1.0e-3}\n"
+BROKEN = "scenarios:\n  # one scenario\n  a: {dt: 1.0e-3\n  b: {}\nverification: {ny: 4, increment_tol: 1.0e-3}\n"
 
 
 def snakemake(workdir, *args):

@@ -181,7 +181,7 @@ def test_speed_against_error_table_figure_and_report_section(workdir):
     text = (workdir / "paper_figures/REPORT.md").read_text()
     assert "## Speed against error" in text and "](speed_vs_error.png)" in text
     assert "Least costly run with the runout within 1 % of the reference (other than the reference)" in text
-    assert "| tolerance | ALG tolerance tol | 0.1 / 0.01 / 0.001 |" in text     # its observed order
+    assert "| tolerance | residual tolerance residual_tol | 0.1 / 0.01 / 0.001 |" in text     # its observed order
 
 
 def test_hard_cases_table_figure_and_report_section(workdir):

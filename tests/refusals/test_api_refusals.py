@@ -60,9 +60,11 @@ def _nan_callable_lid():
 #: case -> (the call, the exception, what its message must name)
 CASES = {
     # ViscoplasticProblem(...)
-    "problem_settings_a_dict": (_lazy(lambda: _problem(settings={"tol": 1e-3})), ParameterError,
-                                ["settings = {'tol': 0.001}", "AlgorithmSettings"]),
+    "problem_settings_a_dict": (_lazy(lambda: _problem(settings={"residual_tol": 1e-3})), ParameterError,
+                                ["settings = {'residual_tol': 0.001}", "AlgorithmSettings"]),
     "problem_mesh_none": (_lazy(lambda: _problem(mesh=None)), ParameterError, ["mesh = None", "dolfinx.mesh.Mesh"]),
+    "problem_relaxation_a_number": (_lazy(lambda: _problem(normal_stress_relaxation=0.5)), ParameterError,
+                                    ["normal_stress_relaxation = 0.5", "omega_n()"]),
     "problem_gravity_a_word": (_lazy(lambda: _problem(gravity="down")), ParameterError,
                                ["gravity = 'down'", "two finite numbers (m/s^2)"]),
     "problem_gravity_nan": (_lazy(lambda: _problem(gravity=(math.nan, -9.81))), ParameterError, ["gravity", "nan"]),
@@ -121,7 +123,7 @@ CASES = {
     "gravity_vector_theta_90": (lambda: gravity_vector(90.0), ParameterError, ["theta = 90.0", "(-90, 90)"]),
     "gravity_vector_theta_a_bool": (lambda: gravity_vector(True), ParameterError, ["theta = True"]),
     "gravity_vector_g_negative": (lambda: gravity_vector(16.0, g=-9.81), ParameterError, ["g = -9.81"]),
-    "settings_tol_nan": (lambda: AlgorithmSettings(tol=math.nan), ParameterError, ["tol = nan", "finite"]),
+    "settings_tol_nan": (lambda: AlgorithmSettings(residual_tol=math.nan), ParameterError, ["residual_tol = nan", "finite"]),
     "settings_max_iterations_zero": (lambda: AlgorithmSettings(max_iterations=0), ParameterError,
                                      ["max_iterations = 0", ">= 1"]),
     "settings_step_solver": (lambda: AlgorithmSettings(step_solver="newtonian"), ParameterError,
@@ -137,7 +139,7 @@ CASES = {
                                                               "at most 200 numbers > 0"]),
     "scenario_unknown_key": (lambda: Scenario(viscosity=1.0), ParameterError,
                              ["viscosity = 1.0", "unknown scenario key"]),
-    "scenario_tol_over_one": (lambda: Scenario(tol=5.0), ParameterError, ["tol = 5.0", "<= 1"]),
+    "scenario_tol_over_one": (lambda: Scenario(residual_tol=5.0), ParameterError, ["residual_tol = 5.0", "<= 1"]),
     "scenario_law_bingham": (lambda: Scenario(law="bingham"), ParameterError,
                              ["law = 'bingham'", "('constant', 'mu_i')"]),
     "scenario_mu_b_over_the_limit": (lambda: Scenario(mu_b=200.0), ParameterError, ["mu_b = 200.0", "<= 100"]),

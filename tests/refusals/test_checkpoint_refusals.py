@@ -119,8 +119,6 @@ TREE_CASES = [
      ["domain.problem_state.functions.u", "finite"]),
     ("a NaN stress multiplier", ("domain", "problem_state", "functions", "sigma_dev"), NAN_FIRST,
      ["domain.problem_state.functions.sigma_dev", "finite"]),
-    ("three solved multipliers", ("domain", "problem_state", "solved_multipliers"), lambda v: v * 3,
-     ["domain.problem_state.solved_multipliers", "at most 2"]),
     ("a Coulomb part missing", ("domain", "problem_state", "coulomb"), lambda d: dict(list(d.items())[1:]),
      ["domain.problem_state.coulomb", "keys"]),
     ("material coordinates halved", ("domain", "material_coordinates"), HALF, ["domain.material_coordinates"]),

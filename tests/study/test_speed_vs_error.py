@@ -71,29 +71,29 @@ def _levels(*settings):
 def test_refined_setting_is_the_one_setting_divided_by_a_fixed_ratio():
     mesh = _levels(*({"h_min": h, "h_max": 3 * h} for h in (0.0132, 0.0066, 0.0033)))
     assert speed_vs_error.refined_setting(mesh) == ("h_min", pytest.approx(2.0, rel=1e-12))
-    tolerance = _levels({"tol": 0.1}, {"tol": 0.01}, {"tol": 0.001})
-    assert speed_vs_error.refined_setting(tolerance) == ("tol", pytest.approx(10.0, rel=1e-12))
+    tolerance = _levels({"residual_tol": 0.1}, {"residual_tol": 0.01}, {"residual_tol": 0.001})
+    assert speed_vs_error.refined_setting(tolerance) == ("residual_tol", pytest.approx(10.0, rel=1e-12))
     assert speed_vs_error.refined_setting(tolerance[:2]) is None                       # two levels: no order
     assert speed_vs_error.refined_setting(_levels({"dt": 4e-3}, {"dt": 2e-3}, {"dt": 0.5e-3})) is None   # ratios 2, 4
     assert speed_vs_error.refined_setting(_levels({"dt": 1e-3}, {"dt": 2e-3}, {"dt": 4e-3})) is None    # coarsened
-    both = _levels({"dt": 4e-3, "tol": 0.1}, {"dt": 2e-3, "tol": 0.05}, {"dt": 1e-3, "tol": 0.025})
+    both = _levels({"dt": 4e-3, "residual_tol": 0.1}, {"dt": 2e-3, "residual_tol": 0.05}, {"dt": 1e-3, "residual_tol": 0.025})
     assert speed_vs_error.refined_setting(both) is None                                # two settings at once
 
 
 @pytest.mark.unit
 def test_observed_orders_of_every_sweep_that_refines_one_setting():
-    """A second-order r_f in dt and a first-order one in tol are recovered; a sweep of variants has no order."""
+    """A second-order r_f in dt and a first-order one in residual_tol are recovered; a sweep of variants has no order."""
     import json
     import xarray as xr
 
     section = dict(cases={"eta1": {"law": "constant", "eta": 1.0}}, base={"h_min": 0.02, "h_max": 0.04}, reference="dt",
                    sweeps={"dt": [{"dt": d, "dt_control": "fixed"} for d in (4e-3, 2e-3, 1e-3)],
-                           "tol": [{"tol": t} for t in (0.1, 0.01, 0.001)],
-                           "variants": [{"accelerator": a} for a in ("none", "nesterov", "anderson")]})
+                           "tol": [{"residual_tol": t} for t in (0.1, 0.01, 0.001)],
+                           "variants": [{"accelerator": a} for a in ("none", "nesterov")]})
     runs, membership = speed_vs_error.sweep_runs(section)
     datasets = {}
     for name, scenario in runs.items():
-        runout = 0.2 + 1e3 * scenario.dt ** 2 + 0.05 * scenario.tol * (scenario.dt_control == "courant")
+        runout = 0.2 + 1e3 * scenario.dt ** 2 + 0.05 * scenario.residual_tol * (scenario.dt_control == "courant")
         datasets[name] = xr.Dataset({"runout": runout, "final_height": 0.14, "front_stop_time": 0.5},
                                     attrs={"scenario": json.dumps(scenario.as_dict()), "stop_reason": "at rest"})
     orders = speed_vs_error.observed_orders(datasets, membership)

@@ -64,7 +64,7 @@ rule profile_collapse:
 
 
 rule benchmark_nonlinear_solvers:
-    """Plain against Anderson-accelerated ALG2 on the same time steps of the collapse (iterations, wall, answer)."""
+    """Plain ALG2 against ALG2 with Nesterov's extrapolation on the same time steps of the collapse (iterations, wall, answer)."""
     output:
         "results/benchmarks/nonlinear_solvers_{law}.csv",
     wildcard_constraints:

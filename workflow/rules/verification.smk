@@ -5,7 +5,7 @@ rule verification_layers:
         png="paper_figures/verification_layers.png",
     params:
         ny=config["verification"]["ny"],
-        tol=config["verification"]["tol"],
+        increment_tol=config["verification"]["increment_tol"],
     log:
         "logs/verification_layers.log",
     benchmark:
@@ -18,4 +18,4 @@ rule verification_layers:
         runtime=15,
     shell:
         "OMP_NUM_THREADS={threads} python workflow/scripts/verification_layers.py "
-        "--ny {params.ny} --tol {params.tol} --csv {output.csv} --png {output.png} > {log} 2>&1"
+        "--ny {params.ny} --increment-tol {params.increment_tol} --csv {output.csv} --png {output.png} > {log} 2>&1"

@@ -12,14 +12,17 @@ from solver import runtime  # first: thread variables, netCDF4 before dolfinx, l
 
 runtime.configure()
 
+from solver.collapse.schema import schema  # noqa: E402
 from study.outputs import CSV_BYTES, FIGURE_BYTES, check_outputs  # noqa: E402
 from study.verification_layers import verification  # noqa: E402
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--ny", type=int, default=16)
-    parser.add_argument("--tol", type=float, default=1e-6)
+    # the defaults are the config schema's (its verification section): one owner
+    defaults = schema()["properties"]["verification"]["properties"]
+    parser.add_argument("--ny", type=int, default=defaults["ny"]["default"])
+    parser.add_argument("--increment-tol", type=float, default=defaults["increment_tol"]["default"])
     parser.add_argument("--csv", required=True)
     parser.add_argument("--png", required=True)
     args = parser.parse_args(argv)
@@ -28,7 +31,7 @@ def main(argv=None):
     except OSError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
-    table = verification(args.ny, args.tol, args.csv, args.png)
+    table = verification(args.ny, args.increment_tol, args.csv, args.png)
     print(table.to_string(index=False))
     return 0
 
