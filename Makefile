@@ -4,7 +4,7 @@ export OMP_NUM_THREADS := 1
 export OPENBLAS_NUM_THREADS := 1
 export MKL_NUM_THREADS := 1
 
-.PHONY: setup test figures paper benchmark lint
+.PHONY: setup test figures paper benchmark lint docs
 
 setup:
 	bash tools/setup.sh
@@ -24,6 +24,10 @@ paper: setup
 ## benchmark: timings of the solver core (not a test)
 benchmark: setup
 	.venv/bin/snakemake -j2 --forcerun benchmark_alg_core benchmark_collapse_paper -- results/benchmarks/alg_core.csv results/benchmarks/collapse_paper_constant.json
+
+## docs: the documentation (docs/, with the API reference) into docs/_build/html; warnings are errors
+docs: setup
+	$(PY) -m sphinx -E -W -n --keep-going -b html docs docs/_build/html
 
 lint: setup
 	.venv/bin/snakemake --lint

@@ -5,7 +5,7 @@ import math
 
 
 def cell(text):
-    """Markdown table cell: pipes in the text (|u|, ||D||) escaped."""
+    """Markdown table cell: pipes in the text (``|u|``, ``||D||``) escaped."""
     return str(text).replace("|", "\\|")
 
 

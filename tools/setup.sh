@@ -40,7 +40,7 @@ echo "setup: installing Python packages into .venv (pip)" >&2
 # the project's package on the venv's path (no build step needed)
 site=$(.venv/bin/python -c "import sysconfig; print(sysconfig.get_paths()['purelib'])")
 echo "$root" > "$site/granular_collapse.pth"
-.venv/bin/python -c "import numpy, dolfinx, gmsh, snakemake, xarray, netCDF4, solver; assert numpy.__version__ == '1.24.2', numpy.__version__"
+.venv/bin/python -c "import numpy, dolfinx, gmsh, snakemake, xarray, netCDF4, sphinx, myst_parser, solver; assert numpy.__version__ == '1.24.2', numpy.__version__"
 # which BLAS numpy and PETSc load (one library in the process: both link libblas.so.3)
 .venv/bin/python -c "
 from solver import runtime

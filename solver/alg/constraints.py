@@ -84,7 +84,7 @@ class DirichletConstraints:
         return self.velocity_functions[tag].x.array.reshape(-1, 2)[dofs]
 
     def largest_prescribed_speed(self):
-        """max |u| (m/s) of the ``Velocity`` parts' data at their nodes; 0 without a ``Velocity`` part."""
+        """``max |u|`` (m/s) of the ``Velocity`` parts' data at their nodes; 0 without a ``Velocity`` part."""
         return max((float(np.linalg.norm(self.velocity_values(tag), axis=1).max(initial=0.0))
                     for tag in self.velocity_functions), default=0.0)
 

@@ -49,7 +49,7 @@ class FrictionResiduals(NamedTuple):
     """The convergence measures of the Coulomb parts at one iteration (:mod:`solver.alg.residuals`).
 
     ``change2``, ``norm2``, ``length``: ``int change(sigma_T)^2``, ``int sigma_T^2`` and the parts'
-    length (lumped; the paper's increment); ``slip_gap`` = max |u_T - delta| (m/s).
+    length (lumped; the paper's increment); ``slip_gap`` = ``max |u_T - delta|`` (m/s).
     """
 
     change2: float = 0.0

@@ -113,7 +113,7 @@ class AlgorithmSettings:
             paper's scheme) uses the reaction itself.  Either way a node whose
             residual ``R_n - sigma_n`` changed sign takes a secant step
             (:func:`solver.alg.coulomb.threshold_normal_stress`: the cycle of
-            a front node under a high mu_C, where the threshold mu_C |sigma_n|
+            a front node under a high mu_C, where the threshold ``mu_C |sigma_n|``
             amplifies each swing of the reaction); below 1 the other nodes are damped.
     """
 

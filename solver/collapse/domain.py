@@ -239,7 +239,7 @@ class MaterialDomain:
         return float(np.abs(geometry.signed_areas(self.mesh)).sum())
 
     def kinetic_energy(self):
-        """E_k = int_Omega rho |u|^2 / 2 dx (J per metre of channel width)."""
+        """``E_k = int_Omega rho |u|^2 / 2 dx`` (J per metre of channel width)."""
         return float(fem.assemble_scalar(self._kinetic_energy))
 
     def potential_energy(self):

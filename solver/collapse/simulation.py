@@ -18,7 +18,7 @@ each owned by a collaborator of :class:`CollapseSimulation`:
    (:mod:`solver.collapse.domain`).
 
 After the step its diagnostics are recorded (:mod:`solver.collapse.diagnostics`).
-The run ends when the whole mass is at rest (max |u| below ``rest_speed``
+The run ends when the whole mass is at rest (``max |u|`` below ``rest_speed``
 after the flow has started) or at ``t_max``.  With ``dt_control =
 "courant"`` a step is a power-of-two multiple of ``dt`` (see
 :func:`next_step_multiple`).

@@ -66,7 +66,7 @@ class Proximal(NamedTuple):
     ``stress``: sigma' = T - r gamma (Pa, (n, 2)); ``strain_rate``: gamma (1/s, (n, 2));
     ``tangent``: d sigma' / d T ((n, 2, 2), dimensionless); ``pressure_derivative``:
     d sigma' / d p ((n, 2), the yield limit's and the viscosity's dependence on p);
-    ``plastic``: |T| > kappa (n,); ``norm``: |gamma| (1/s).
+    ``plastic``: ``|T| > kappa`` (n,); ``norm``: ``|gamma|`` (1/s).
     """
 
     stress: np.ndarray
@@ -148,7 +148,7 @@ class FrictionProximal(NamedTuple):
     """The proximal map of the regularised friction (25) at ``n`` nodes.
 
     ``stress``: sigma_T = S + r_f delta (Pa); ``slip_rate``: delta (m/s); ``shear_derivative``:
-    d sigma_T / d S; ``normal_derivative``: d sigma_T / d sigma_n; ``slip``: |S| > tau.
+    d sigma_T / d S; ``normal_derivative``: d sigma_T / d sigma_n; ``slip``: ``|S| > tau``.
     """
 
     stress: np.ndarray
