@@ -16,7 +16,7 @@ from solver.collapse.config import check_config, read_config_file
 # names neither), and what Snakemake's loader accepts silently is refused naming the line: a key or
 # a scenario name given twice (it keeps the last one), an alias bomb (the check below would walk it).
 # A --configfile is parsed by Snakemake before this file runs, so its syntax errors and undecodable
-# bytes get Snakemake's message (README: The study pipeline).
+# bytes get Snakemake's message (docs/pipeline.md: The pipeline).
 try:
     for _path in workflow.configfiles or ["config/config.yaml"]:
         if os.path.exists(_path):  # a missing one: Snakemake's own message below

@@ -22,7 +22,7 @@ Subpackages, each importing only those before it:
 Importing :mod:`solver` loads nothing heavy (the names above are imported
 on first use) and changes no process state: scripts call
 :func:`solver.runtime.configure` first (thread variables, the netCDF4 /
-DOLFINx load order, logging).  See README.md for an example on a user's own mesh.
+DOLFINx load order, logging).  See README.md ("Using the solver on your own mesh") for an example on a user's own mesh.
 """
 import importlib as _importlib
 

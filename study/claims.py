@@ -75,7 +75,7 @@ def relative(a, b):
 
 
 def flowing_thickness(ds, times):
-    """Largest thickness (m) of the layer where |u| > FLOWING_SPEED, over vertical lines and ``times``."""
+    """Largest thickness (m) of the layer where ``|u| > FLOWING_SPEED``, over vertical lines and ``times``."""
     best = 0.0
     for t in times:
         snap = state(ds, t)
@@ -268,8 +268,9 @@ CLAIMS = [
           "experiments (where the thickness at the wall stays h0)", {"run": {}}, _height_loss,
           lambda v: -0.15 <= v <= -0.05, "h_f / h0 - 1 in [-15 %, -5 %]",
           departure=("h_f is the height at the upper wall, where the column's corner stays at rest with the "
-                     "stable-rest numerics (README: Rest and the thin front); the paper's 10 % loss is that of its "
-                     "simulations, which creep (claim 1), not of the experiments, where the wall thickness stays h0.")),
+                     "stable-rest numerics (docs/numerics.md: Rest and the thin front); the paper's 10 % loss is "
+                     "that of its simulations, which creep (claim 1), not of the experiments, where the wall "
+                     "thickness stays h0.")),
     Claim("viscosity_range", "3.1", "mu(I): the viscosity varies from 0.1 Pa s (the floor) at the free surface to "
           "about 1.5 Pa s at the base", {"run": {}}, _viscosity_range,
           lambda v: v[0] <= 0.11 and 1.0 <= v[1] <= 2.25, "min <= 0.11 Pa s and max in [1.0, 2.25] Pa s"),
@@ -294,7 +295,8 @@ CLAIMS = [
     _ratio_claim("eta1_runout", "3.1", "eta = 1 Pa s: the final runout is 5 % smaller than with mu(I)", ETA1,
                  -0.10, 0.0,
           departure=("A property of the model as discretised, not of convergence: the difference is the same with the"
-                     " paper's stopping on increments and under mesh refinement (README: Rest and the thin front).")),
+                     " paper's stopping on increments and under mesh refinement (docs/measurements.md: mu(I) against"
+                     " eta = 1).")),
     _ratio_claim("eta0p1_runout", "3.1", "eta = 0.1 Pa s: the final runout is about 5 % larger than with mu(I)",
                  dict(law="constant", eta=0.1), 0.0, 0.10),
     Claim("eta10_different", "3.1", "eta = 10 Pa s: viscous effects strongly change the flow",
@@ -336,8 +338,8 @@ CLAIMS = [
                  dict(ETA1, gate=False, bed="adherence"), -0.15, -0.05, reference=dict(ETA1, gate=False),
           departure=("Fronts on a no-slip bed stop short in this model: against contact dynamics the front stops "
                      "short by more than the tolerance of the validation, converged in mesh, tolerance and time step "
-                     "(the validation section; README: Fronts on a no-slip bed). A larger shortening by adherence is "
-                     "consistent with that.")),
+                     "(the validation section; docs/validation.md: Fronts on a no-slip bed). A larger shortening by "
+                     "adherence is consistent with that.")),
     Claim("high_friction_between", "4.2", "mu_b = 4.8: runout in between adherence and mu_b = 0.48",
           {"adherence": dict(ETA1, gate=False, bed="adherence"), "high": dict(ETA1, mu_b=4.8), "friction": ETA1},
           _between, lambda v: bool(v), "r_f(adherence) <= r_f(4.8) <= r_f(0.48)",

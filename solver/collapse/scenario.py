@@ -56,8 +56,8 @@ class Scenario(RheologyParameters):
     :mod:`solver.alg.residuals`): every velocity node balanced to
     ``tol = 1e-2`` of gravity, the compatibility gaps below ``tol`` of the
     velocity scale; the iterations per step are an output.  Three choices
-    make that affordable and robust on the thin front (measured in the
-    README, Rest and the thin front):
+    make that affordable and robust on the thin front (measured in
+    docs/numerics.md, Rest and the thin front):
 
     - ``augmentation = "local"``: r set cell by cell from the viscosity,
       the cell height and dt (:mod:`solver.alg.augmentation`), instead of
@@ -91,7 +91,7 @@ class Scenario(RheologyParameters):
     Solver variants (``accelerator``, ``anderson_depth``, ``warm_start``;
     the warm start's default: the previous step's multipliers): measured in
     the speed-against-error study (``config/config.yaml: speed_vs_error``,
-    README).  ``warm_start = "extrapolated"`` starts each step from
+    docs/performance.md).  ``warm_start = "extrapolated"`` starts each step from
     ``2 z^{k-1} - z^{k-2}`` of the multipliers; ``accelerator = "anderson"``
     mixes the iterates of a step (converges in 5 instead of 15-67 iterations
     on the steady layer; in the collapse it keeps the mu(I) front from stopping
@@ -106,8 +106,8 @@ class Scenario(RheologyParameters):
     1 ms steps while the mass is fast and 2-4 ms while it spreads and
     stops: 26-29 % fewer steps than ``"fixed"`` for a runout within 0.2 %
     of it.  ``courant = 0.5`` halves the steps for 0.25 % of runout, but the
-    refined mu_b = 4.8 hard case blows up with it at 0.2 s (README, The cost
-    of a step).
+    refined mu_b = 4.8 hard case blows up with it at 0.2 s (docs/measurements.md,
+    Steps by the Courant control).
     """
 
     name: str = "collapse"

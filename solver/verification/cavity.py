@@ -30,8 +30,8 @@ P2-P1 spaces:
   regularised solve by Newton's method (:mod:`solver.verification.regularised`),
   with the same fixed corners, on a finer mesh.
 
-The test (tests/verification/test_cavity.py) and README.md give the measured
-numbers.
+The test (tests/verification/test_cavity.py) and docs/validation.md (The Bingham
+lid-driven cavity) give the measured numbers.
 """
 from __future__ import annotations
 
@@ -53,7 +53,7 @@ VISCOSITY = 1.0     #: eta, Pa s
 BINGHAM_NUMBERS = (0.0, 2.0, 5.0, 20.0)
 #: The ALG's settings of the case: r = 10 eta (converges at every Bi above), a tight residual tolerance.
 ALG_SETTINGS = AlgorithmSettings(r=10.0 * VISCOSITY, tol=1e-5, max_iterations=20000)
-#: Regularisation of the reference, in units of U/L: below it the profile changes by < 1e-4 m/s (README).
+#: Regularisation of the reference, in units of U/L: below it the profile changes by < 1e-4 m/s (docs/validation.md).
 REFERENCE_EPSILON = 1e-4
 #: Newton's residual bound of the reference, in units of the stress scale times L, (eta U/L + kappa0) L (N/m).
 REFERENCE_RESIDUAL = 1e-9

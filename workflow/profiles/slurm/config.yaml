@@ -1,4 +1,4 @@
-# Snakemake profile for a SLURM cluster (one job per rule instance; README, "On a SLURM cluster"):
+# Snakemake profile for a SLURM cluster (one job per rule instance; docs/pipeline.md, "On a SLURM cluster"):
 #
 #   .venv/bin/snakemake --profile workflow/profiles/slurm
 #
