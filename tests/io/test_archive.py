@@ -14,7 +14,9 @@ from solver.collapse.scenario import Scenario
 
 pytestmark = pytest.mark.unit
 
-README = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))), "README.md")
+#: the page that documents the archive (its section "The archive")
+ARCHIVE_DOCS = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))), "docs",
+                            "pipeline.md")
 
 
 @pytest.fixture(scope="module")
@@ -51,16 +53,16 @@ def test_time_series_and_metrics_carry_registry_units(archived):
     assert row["scenario"] == "tiny" and row["steps"] == 15
 
 
-def readme_standard_names():
-    """The variables the README says carry a CF standard name (``mesh<k>_time`` for every snapshot's)."""
-    text = open(README).read()
+def documented_standard_names():
+    """The variables docs/pipeline.md says carry a CF standard name (``mesh<k>_time`` for every snapshot's)."""
+    text = open(ARCHIVE_DOCS, encoding="utf-8").read()
     sentence = re.search(r"\*\*CF standard names\*\*: only (.*?) carry one", text, re.S)
-    assert sentence, "README: the paragraph '**CF standard names**: only ... carry one' is missing"
+    assert sentence, "docs/pipeline.md: the paragraph '**CF standard names**: only ... carry one' is missing"
     return set(re.findall(r"`([^`]+)`", sentence.group(1)))
 
 
-def test_cf_standard_names_exactly_where_the_readme_says(archived):
-    """``time`` on the times since release; every other variable none (the README and solver/fields.py say why)."""
+def test_cf_standard_names_exactly_where_the_docs_say(archived):
+    """``time`` on the times since release; every other variable none (docs/pipeline.md and solver/fields.py say why)."""
     _, path = archived
     ds = open_result(path)
     named = {}
@@ -68,7 +70,7 @@ def test_cf_standard_names_exactly_where_the_readme_says(archived):
         if "standard_name" in variable.attrs:
             named.setdefault(re.sub(r"^mesh\d+_", "mesh<k>_", name), set()).add(variable.attrs["standard_name"])
     assert named == {"time": {"time"}, "snapshot_time": {"time"}, "mesh<k>_time": {"time"}}
-    assert set(named) == readme_standard_names()
+    assert set(named) == documented_standard_names()
     assert all(f"mesh{k}_time" in ds.variables for k in range(ds.sizes["snapshot"]))
 
 

@@ -103,7 +103,7 @@ def test_a_syntax_error_in_the_default_config_names_the_file_line_and_column(tmp
 
 
 def test_a_syntax_error_in_a_configfile_gets_snakemakes_message_and_verbose_locates_it(tmp_path):
-    """Snakemake parses a --configfile before the Snakefile runs: the README documents what it prints."""
+    """Snakemake parses a --configfile before the Snakefile runs: docs/pipeline.md documents what it prints."""
     (tmp_path / "bad.yaml").write_text(BROKEN)
     run = snakemake(tmp_path, "-n", "--snakefile", os.path.join(ROOT, "Snakefile"), "--configfile", "bad.yaml")
     assert run.returncode != 0 and "Config file is not valid JSON or YAML" in run.stdout + run.stderr

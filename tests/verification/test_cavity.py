@@ -1,7 +1,7 @@
 """The Bingham lid-driven cavity (solver/verification/cavity.py): the ALG against the project's regularised reference.
 
 Profiles are the vertical centreline u_x(0.5, y) at 201 points (m/s, lid speed U = 1 m/s).  Measured
-(README.md, "Verification: the Bingham lid-driven cavity"): at Bi = 0 both solvers solve the same
+(docs/validation.md, "The Bingham lid-driven cavity"): at Bi = 0 both solvers solve the same
 discrete Stokes problem and agree to 1e-14 m/s on the same mesh; at Bi = 2 the ALG on 16 x 16 differs
 from the regularised solve on 32 x 32 (epsilon = 1e-4 U/L) by at most 5.2e-4 m/s, and at Bi = 0 by
 2.5e-4 m/s (the 16 x 16 discretisation error).
