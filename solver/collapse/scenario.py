@@ -66,8 +66,8 @@ class Scenario(RheologyParameters):
     ``residual_tol`` of the velocity scale; the iterations per step are an
     output.  ``increment_tol = 1e-3`` is the bound of the paper's increments
     (``stopping = "increments"``, the ``paper`` preset).  Three choices
-    make that affordable and robust on the thin front (measured in the
-    README, Rest and the thin front):
+    make that affordable and robust on the thin front (measured in
+    docs/numerics.md, Rest and the thin front):
 
     - ``augmentation = "local"``: r set cell by cell from the viscosity,
       the cell height and dt (:mod:`solver.alg.augmentation`), instead of
@@ -100,7 +100,8 @@ class Scenario(RheologyParameters):
 
     Each step starts from the previous step's multipliers.  The solver
     variants (``accelerator``, ``stopping``, ...) are measured in the
-    speed-against-error study (``config/config.yaml: speed_vs_error``).
+    speed-against-error study (``config/config.yaml: speed_vs_error``,
+    docs/performance.md).
 
     Time-step control (``dt_control``; default ``"courant"``; the paper's
     is ``"fixed"``): ``"courant"`` takes steps of ``2^j dt`` up to ``dt_max``
@@ -111,8 +112,8 @@ class Scenario(RheologyParameters):
     1 ms steps while the mass is fast and 2-4 ms while it spreads and
     stops: 26-29 % fewer steps than ``"fixed"`` for a runout within 0.2 %
     of it.  ``courant = 0.5`` halves the steps for 0.25 % of runout, but the
-    refined mu_b = 4.8 hard case blows up with it at 0.2 s (README, The cost
-    of a step).
+    refined mu_b = 4.8 hard case blows up with it at 0.2 s (docs/measurements.md,
+    Steps by the Courant control).
     """
 
     name: str = "collapse"

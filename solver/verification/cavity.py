@@ -30,8 +30,8 @@ P2-P1 spaces:
   regularised solve by Newton's method (:mod:`solver.verification.regularised`),
   with the same fixed corners, on a finer mesh.
 
-The test (tests/verification/test_cavity.py) and README.md give the measured
-numbers.
+The test (tests/verification/test_cavity.py) and docs/validation.md (The Bingham
+lid-driven cavity) give the measured numbers.
 """
 from __future__ import annotations
 
@@ -51,9 +51,10 @@ LID_SPEED = 1.0     #: U, m/s
 VISCOSITY = 1.0     #: eta, Pa s
 #: The Bingham numbers of the verification case.
 BINGHAM_NUMBERS = (0.0, 2.0, 5.0, 20.0)
-#: The ALG's settings of the case: r = 10 eta (converges at every Bi above), a tight residual tolerance.
+#: The ALG's settings of the case: r = 10 eta (converges at every Bi above), the relative increments of the
+#: iterates below 1e-5 (the default stopping rule; on the residuals at 1e-5: 18 917 iterations, -0.20998).
 ALG_SETTINGS = AlgorithmSettings(r=10.0 * VISCOSITY, increment_tol=1e-5, max_iterations=20000)
-#: Regularisation of the reference, in units of U/L: below it the profile changes by < 1e-4 m/s (README).
+#: Regularisation of the reference, in units of U/L: below it the profile changes by < 1e-4 m/s (docs/validation.md).
 REFERENCE_EPSILON = 1e-4
 #: Newton's residual bound of the reference, in units of the stress scale times L, (eta U/L + kappa0) L (N/m).
 REFERENCE_RESIDUAL = 1e-9
