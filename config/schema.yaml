@@ -168,7 +168,7 @@ $defs:
       residual_tol: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.01, description: "tolerance of stopping: residuals (dimensionless): every residual force per unit mass below residual_tol g, every compatibility gap below residual_tol U (m/s; U = sqrt(g h0)); unused by stopping: increments"}
       increment_tol: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.001, description: "tolerance of stopping: increments (dimensionless): every relative L2 increment of the iterates below increment_tol (the paper's rule; its value is ours); unused by stopping: residuals"}
       max_iterations: {type: integer, minimum: 1, default: 1000, description: "ALG iterations per step at most"}
-      min_iterations: {type: integer, minimum: 1, default: 1, description: "ALG iterations per step at least (the paper's increments need about 60: see the README)"}
+      min_iterations: {type: integer, minimum: 1, default: 1, description: "ALG iterations per step at least (the paper's increments need about 60: docs/numerics.md)"}
       pressure_relaxation: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.3, description: "relaxation of the pressure in kappa(p)"}
       accelerator: {type: string, enum: [none, nesterov], default: nesterov, description: "nonlinear solver: the paper's ALG2 (none), or ALG2 with Nesterov's extrapolation of the multipliers and adaptive restart (nesterov)"}
       factorisation: {type: string, enum: [ldlt, lu], default: ldlt, description: "factorisation of the step-1 operator: MUMPS LDL^T of the symmetric matrix, or LU (the same solution to round-off)"}
