@@ -1,14 +1,15 @@
 """What a run of the study cost, part by part, from the Snakemake `benchmark:` records of its jobs.
 
-Every rule writes ``logs/**/<job>.tsv`` (Snakemake's benchmark record: wall time ``s``, ``cpu_time``, peak
-memory ``max_rss``); the file's modification time is when the job ended, so ``end - s`` is when it
-started. A part of the study is a set of jobs by the folder or name of their records:
+Every job writes ``logs/<rule>.tsv``, or ``logs/<rule>/<wildcards>.tsv`` (Snakemake's benchmark record: wall
+time ``s``, ``cpu_time``, peak memory ``max_rss``; workflow/rules/common.smk, ``benchmark_of``); the file's
+modification time is when the job ended, so ``end - s`` is when it started. A part of the study is a file of
+rules in ``workflow/rules/``, and a job belongs to the part of its rule:
 
-- ``speed_vs_error``: ``logs/speed_vs_error/*`` and the summary ``logs/speed_vs_error.tsv``;
-- ``hard_cases``: ``logs/hard_cases/*`` and ``logs/hard_cases.tsv``;
-- ``validation``: ``logs/validation/*`` and ``logs/validation.tsv``;
-- ``benchmarks``: ``logs/benchmarks/*`` (not part of ``all``);
-- ``paper``: everything else (the paper's scenarios, their figures, the metrics, the report, the
+- ``speed_vs_error``: the rules of ``speed_vs_error.smk`` (the runs of the sweeps, their summary);
+- ``hard_cases``: those of ``hard_cases.smk``;
+- ``validation``: those of ``validation.smk``;
+- ``benchmarks``: those of ``benchmarks.smk`` (not part of ``all``);
+- ``paper``: every other job (the paper's scenarios, their figures, the metrics, the report, the
   verification layers).
 
 For each part: the jobs, the sum of their wall times (the part's cost on one core), the sum of their CPU
@@ -21,17 +22,31 @@ from __future__ import annotations
 
 import argparse
 import csv
+import functools
 import os
+import re
 import sys
 
 PARTS = ("paper", "speed_vs_error", "hard_cases", "validation", "benchmarks")
+RULES = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "workflow", "rules")
+
+
+@functools.lru_cache(maxsize=None)
+def rule_parts():
+    """``{rule: part}`` of the rules of each part beyond the paper's: those of ``workflow/rules/<part>.smk``."""
+    out = {}
+    for part in PARTS[1:]:
+        with open(os.path.join(RULES, f"{part}.smk")) as handle:
+            out.update({rule: part for rule in re.findall(r"^rule (\w+):", handle.read(), re.M)})
+    return out
 
 
 def part_of(relative_path):
-    """The part of the study a benchmark record belongs to, from its path relative to the logs folder."""
+    """The part of the study a benchmark record belongs to, from its path relative to the logs folder (whose first
+    name is the job's rule)."""
     head = relative_path.replace(os.sep, "/").split("/")[0]
-    name = head[:-len(".tsv")] if head.endswith(".tsv") else head
-    return name if name in PARTS[1:] else "paper"
+    rule = head[:-len(".tsv")] if head.endswith(".tsv") else head
+    return rule_parts().get(rule, "paper")
 
 
 def read_records(logs):

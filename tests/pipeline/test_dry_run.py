@@ -12,6 +12,8 @@ import sys
 
 import pytest
 
+from declared_rules import declared_rules
+
 pytestmark = pytest.mark.pipeline
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -157,3 +159,52 @@ def test_every_job_is_given_every_setting_of_its_scenario(tmp_path):
     given = json.loads(words[words.index("--scenario-json") + 1])
     assert set(given) == set(Scenario.defaults())
     assert given["law"] == "constant" and given["accelerator"] == Scenario.defaults()["accelerator"]
+
+
+def undeclared(rules):
+    """What the rules that run a command leave out of the block every job declares (workflow/rules/common.smk):
+    its log and Snakemake's benchmark record beside it (``logs/<rule>[/{<wildcard>}]`` .log and .tsv), the
+    study's environment, its memory and wall time; one line per omission, naming the rule."""
+    missing = []
+    for name, rule in rules.items():
+        if not rule["runs"]:
+            continue
+        stem = "/".join(["logs", name, *(f"{{{wildcard}}}" for wildcard in rule["wildcards"])])
+        if rule["log"] != [stem + ".log"]:
+            missing.append(f"{name}: log {rule['log']}, not [{stem}.log]")
+        if rule["benchmark"] != stem + ".tsv":
+            missing.append(f"{name}: benchmark {rule['benchmark']}, not {stem}.tsv")
+        if rule["conda"] != "../envs/study.yaml":
+            missing.append(f"{name}: conda {rule['conda']}, not ../envs/study.yaml")
+        missing += [f"{name}: no {key}" for key in ("mem_mb", "runtime") if not (rule[key] or 0) > 0]
+    return missing
+
+
+BARE_RULE = 'rule bare:\n    output:\n        "results/bare.txt",\n    shell:\n        "touch {output}"\n'
+
+
+def test_every_rule_declares_its_log_benchmark_environment_memory_and_time(tmp_path):
+    """As Snakemake loads them (every rule file), with the default config; a rule added bare is caught."""
+    work = copy_tree(tmp_path)
+    rules = declared_rules(work)
+    assert len(rules) >= 18 and {"simulate_collapse", "paper_figure", "profile_collapse", "validation"} <= set(rules)
+    assert undeclared(rules) == []
+    assert rules["simulate_hard_case"]["runtime"] == 240 and rules["mesh_column"]["mem_mb"] == 2000  # per rule
+    with open(work / "workflow" / "rules" / "verification.smk", "a") as handle:
+        handle.write("\n\n" + BARE_RULE)
+    assert undeclared(declared_rules(work)) == ["bare: log [], not [logs/bare.log]",
+                                                "bare: benchmark None, not logs/bare.tsv",
+                                                "bare: conda None, not ../envs/study.yaml",
+                                                "bare: no mem_mb", "bare: no runtime"]
+
+
+def test_a_rule_asking_for_an_unknown_kind_of_job_is_refused_naming_it(tmp_path):
+    work = copy_tree(tmp_path)
+    rules = work / "workflow" / "rules" / "postprocess.smk"
+    rules.write_text(rules.read_text().replace('resources_of("small")', 'resources_of("huge")'))
+    run = snakemake(work, "-n")
+    assert run.returncode != 0
+    text = run.stdout + run.stderr
+    assert ("workflow/rules/common.smk: resources_of('huge'): no such kind of job (JOB_KINDS: small, figures, "
+            "benchmark, simulation)") in text
+    assert 'rules/postprocess.smk", line ' in text                     # where the rule asks for it

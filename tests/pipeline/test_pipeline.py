@@ -71,11 +71,11 @@ def quick_scenarios():
 def test_every_rule_left_its_log_and_benchmark(workdir):
     for name in quick_scenarios()["scenarios"]:
         for rule in ("mesh_column", "simulate_collapse"):
-            assert (workdir / f"logs/{name}/{rule}.log").exists()
-            table = pd.read_csv(workdir / f"logs/{name}/{rule}.tsv", sep="\t")
+            assert (workdir / f"logs/{rule}/{name}.log").exists()
+            table = pd.read_csv(workdir / f"logs/{rule}/{name}.tsv", sep="\t")
             assert table["s"].iloc[0] > 0
     rules = ["metrics_table", "deposits_figure", "verification_layers", "benchmark_alg_core", "reproduction_report"]
-    rules += [f"paper_figure_{figure.name}" for figure in FIGURES]
+    rules += [f"paper_figure/{figure.name}" for figure in FIGURES]
     for rule in rules:
         assert (workdir / f"logs/{rule}.log").exists(), rule
         assert (workdir / f"logs/{rule}.tsv").exists(), rule
@@ -305,7 +305,7 @@ def test_an_interrupted_job_is_rerun_and_resumes_from_its_checkpoint(workdir):
     assert job_counts(dry.stdout + dry.stderr) == {"simulate_collapse": 1}
     run = snakemake(workdir, "-j1", target, *QUICK)
     assert run.returncode == 0, run.stderr[-3000:]
-    log = (workdir / f"logs/{scenario}/simulate_collapse.log").read_text()
+    log = (workdir / f"logs/simulate_collapse/{scenario}.log").read_text()
     assert "resumed from" in log and "1 restarts" in log and not checkpoint.exists()
     with xr.open_dataset(workdir / target) as ds:
         assert {name: float(ds[name]) for name in names} == before

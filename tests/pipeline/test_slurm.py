@@ -20,6 +20,8 @@ import pandas as pd
 import pytest
 import yaml
 
+from declared_rules import declared_rules
+
 pytestmark = [pytest.mark.pipeline, pytest.mark.slurm]
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -81,16 +83,10 @@ def sacct(*args):
     return list(csv.reader(io.StringIO(out), delimiter="|"))
 
 
-def declared_resources():
-    """``{rule: (threads, mem_mb, runtime)}`` as the rule files declare them."""
-    text = "".join(open(os.path.join(ROOT, "workflow", "rules", name)).read()
-                   for name in os.listdir(os.path.join(ROOT, "workflow", "rules")))
-    declared = {}
-    for rule in RULES:
-        block = re.search(rf"^rule {rule}:\n(.*?)(?=^rule |\Z)", text, re.M | re.S).group(1)
-        declared[rule] = tuple(int(re.search(pattern, block).group(1))
-                               for pattern in (r"threads:\s*(\d+)", r"mem_mb=(\d+)", r"runtime=(\d+)"))
-    return declared
+def declared_resources(work):
+    """``{rule: (threads, mem_mb, runtime)}`` as the workflow in ``work`` declares them (Snakemake's rule objects)."""
+    rules = declared_rules(work)
+    return {rule: (rules[rule]["threads"], rules[rule]["mem_mb"], rules[rule]["runtime"]) for rule in RULES}
 
 
 def workdir(path):
@@ -181,11 +177,11 @@ def test_every_job_ran_as_a_slurm_job(slurm_run):
     assert "Execute 0 jobs" not in slurm_run["output"] and "Finished jobid" in slurm_run["output"]
     for name in SCENARIOS:   # the rules' own logs and benchmark records were written on the node
         for rule in ("mesh_column", "simulate_collapse"):
-            assert (slurm_run["work"] / f"logs/{name}/{rule}.tsv").exists()
+            assert (slurm_run["work"] / f"logs/{rule}/{name}.tsv").exists()
 
 
 def test_declared_threads_memory_and_runtime_reached_slurm(slurm_run):
-    declared = declared_resources()
+    declared = declared_resources(slurm_run["work"])
     for jobid, state, comment, cpus, mem, limit in jobs_of(slurm_run):
         rule = re.match(r"rule_(\w+?)(_wildcards_|$)", comment).group(1)
         threads, mem_mb, runtime = declared[rule]
@@ -218,7 +214,7 @@ def test_a_cancelled_job_is_retried_and_resumes_from_its_checkpoint(slurm_run):
     assert int(retried[0]) > int(slurm_run["cancelled"])
     others = [state for jobid, (state, comment) in states.items() if jobid != slurm_run["cancelled"]]
     assert others == ["COMPLETED"] * len(others)
-    log = (slurm_run["work"] / f"logs/{KILLED}/simulate_collapse.log").read_text()
+    log = (slurm_run["work"] / f"logs/simulate_collapse/{KILLED}.log").read_text()
     step = int(re.search(r"resumed from \S+ at step (\d+)", log).group(1))
     steps = int(re.search(r"(\d+) steps, \d+ \w+ iterations", log).group(1))
     assert 0 < step < steps and "1 restarts" in log

@@ -22,15 +22,26 @@ def _record(logs, path, wall, cpu, end):
 @pytest.mark.unit
 def test_records_are_summed_by_part_with_the_span_of_each(tmp_path):
     logs = tmp_path / "logs"
-    _record(logs, "mu_i_theta0/simulate_collapse.tsv", 100.0, 95.0, end=1100.0)       # 1000 -> 1100
-    _record(logs, "paper_figure_fig02_mu_i_speed_theta0.tsv", 5.0, 4.0, end=1200.0)    # 1195 -> 1200
-    _record(logs, "speed_vs_error/eta1_h6p6mm.tsv", 50.0, 48.0, end=1050.0)           # 1000 -> 1050
+    _record(logs, "simulate_collapse/mu_i_theta0.tsv", 100.0, 95.0, end=1100.0)       # 1000 -> 1100
+    _record(logs, "paper_figure/fig02_mu_i_speed_theta0.tsv", 5.0, 4.0, end=1200.0)    # 1195 -> 1200
+    _record(logs, "simulate_sweep_run/eta1_h6p6mm.tsv", 50.0, 48.0, end=1050.0)       # 1000 -> 1050
     _record(logs, "speed_vs_error.tsv", 2.0, 2.0, end=1300.0)
-    _record(logs, "hard_cases/hard_mu_i.tsv", 30.0, 29.0, end=1400.0)
+    _record(logs, "simulate_hard_case/hard_mu_i.tsv", 30.0, 29.0, end=1400.0)
     rows = {row["part"]: row for row in study_cost.summary(study_cost.read_records(logs))}
     assert sorted(rows) == ["all", "hard_cases", "paper", "speed_vs_error"]
     assert rows["paper"]["jobs"] == 2 and rows["paper"]["wall_sum"] == pytest.approx(105.0)
     assert rows["paper"]["cpu_sum"] == pytest.approx(99.0) and rows["paper"]["span"] == pytest.approx(200.0)
     assert rows["speed_vs_error"]["wall_sum"] == pytest.approx(52.0) and rows["speed_vs_error"]["span"] == 300.0
     assert rows["all"]["jobs"] == 5 and rows["all"]["span"] == pytest.approx(400.0)      # 1000 -> 1400
-    assert rows["all"]["longest_job"] == os.path.join("mu_i_theta0", "simulate_collapse.tsv")
+    assert rows["all"]["longest_job"] == os.path.join("simulate_collapse", "mu_i_theta0.tsv")
+
+
+@pytest.mark.unit
+@pytest.mark.parametrize("record, part", [
+    ("mesh_column/mu_i_theta0.tsv", "paper"), ("reproduction_report.tsv", "paper"),
+    ("simulate_validation/validation_lagree2011_a142_0.tsv", "validation"), ("validation.tsv", "validation"),
+    ("hard_cases.tsv", "hard_cases"), ("benchmark_alg_core.tsv", "benchmarks"),
+    ("profile_collapse/mu_i.tsv", "benchmarks"),
+])
+def test_a_record_belongs_to_the_part_whose_rule_file_has_its_rule(record, part):
+    assert study_cost.part_of(record) == part

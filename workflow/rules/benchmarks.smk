@@ -6,15 +6,13 @@ rule benchmark_alg_core:
         nx=config["benchmark"]["nx"],
         ny=config["benchmark"]["ny"],
     log:
-        "logs/benchmark_alg_core.log",
+        log_of("benchmark_alg_core"),
     benchmark:
-        "logs/benchmark_alg_core.tsv"
+        benchmark_of("benchmark_alg_core")
     conda:
-        "../envs/study.yaml"
-    threads: 1
+        STUDY_ENV
     resources:
-        mem_mb=4000,
-        runtime=30,
+        **resources_of("benchmark"),
     shell:
         "OMP_NUM_THREADS={threads} python benchmarks/alg_core.py --nx {params.nx} --ny {params.ny} "
         "--out {output} > {log} 2>&1"
@@ -26,17 +24,14 @@ rule benchmark_collapse_paper:
         "results/benchmarks/collapse_paper_{law}.json",
     wildcard_constraints:
         law="constant|mu_i",
-    params:
     log:
-        "logs/benchmark_collapse_paper_{law}.log",
+        log_of("benchmark_collapse_paper", "law"),
     benchmark:
-        "logs/benchmark_collapse_paper_{law}.tsv"
+        benchmark_of("benchmark_collapse_paper", "law")
     conda:
-        "../envs/study.yaml"
-    threads: 1
+        STUDY_ENV
     resources:
-        mem_mb=4000,
-        runtime=30,
+        **resources_of("benchmark"),
     shell:
         "OMP_NUM_THREADS={threads} python benchmarks/collapse_paper.py --law {wildcards.law} "
         "--out {output} > {log} 2>&1"
@@ -49,15 +44,13 @@ rule profile_collapse:
     wildcard_constraints:
         law="constant|mu_i",
     log:
-        "logs/profile_collapse_{law}.log",
+        log_of("profile_collapse", "law"),
     benchmark:
-        "logs/benchmark_profile_{law}.tsv"
+        benchmark_of("profile_collapse", "law")
     conda:
-        "../envs/study.yaml"
-    threads: 1
+        STUDY_ENV
     resources:
-        mem_mb=4000,
-        runtime=60,
+        **resources_of("benchmark", runtime=60),
     shell:
         "OMP_NUM_THREADS={threads} python benchmarks/profile_collapse.py --law {wildcards.law} --h-min 0.0033 "
         "--h-max 0.01 --t-max 2.0 --out {output} > {log} 2>&1"
@@ -70,15 +63,13 @@ rule benchmark_nonlinear_solvers:
     wildcard_constraints:
         law="constant|mu_i",
     log:
-        "logs/benchmark_nonlinear_solvers_{law}.log",
+        log_of("benchmark_nonlinear_solvers", "law"),
     benchmark:
-        "logs/benchmark_nonlinear_solvers_{law}.tsv"
+        benchmark_of("benchmark_nonlinear_solvers", "law")
     conda:
-        "../envs/study.yaml"
-    threads: 1
+        STUDY_ENV
     resources:
-        mem_mb=4000,
-        runtime=60,
+        **resources_of("benchmark", runtime=60),
     shell:
         "OMP_NUM_THREADS={threads} python benchmarks/nonlinear_solvers.py --law {wildcards.law} --out {output} "
         "> {log} 2>&1"

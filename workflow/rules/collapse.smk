@@ -8,15 +8,13 @@ rule mesh_column:
     params:
         scenario=scenario_json,
     log:
-        "logs/{scenario}/mesh_column.log",
+        log_of("mesh_column", "scenario"),
     benchmark:
-        "logs/{scenario}/mesh_column.tsv"
+        benchmark_of("mesh_column", "scenario")
     conda:
-        "../envs/study.yaml"
-    threads: 1
+        STUDY_ENV
     resources:
-        mem_mb=2000,
-        runtime=10,
+        **resources_of("small"),
     shell:
         "python workflow/scripts/mesh_column.py --scenario-json {params.scenario:q} --out {output.mesh} > {log} 2>&1"
 
@@ -32,15 +30,13 @@ rule simulate_collapse:
         checkpoint="results/{scenario}/checkpoint.npz",
         checkpoint_every=CHECKPOINT_EVERY,
     log:
-        "logs/{scenario}/simulate_collapse.log",
+        log_of("simulate_collapse", "scenario"),
     benchmark:
-        "logs/{scenario}/simulate_collapse.tsv"
+        benchmark_of("simulate_collapse", "scenario")
     conda:
-        "../envs/study.yaml"
-    threads: 1
+        STUDY_ENV
     resources:
-        mem_mb=6000,
-        runtime=180,
+        **resources_of("simulation", runtime=180),
     shell:
         "OMP_NUM_THREADS={threads} python workflow/scripts/simulate_collapse.py --scenario-json {params.scenario:q} "
         "--mesh {input.mesh} --checkpoint {params.checkpoint} "

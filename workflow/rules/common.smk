@@ -92,3 +92,49 @@ wildcard_constraints:
     run="|".join(SWEEP_RUNS) or "no_sweep_run",
     hard_run="|".join(HARD_RUNS) or "no_hard_run",
     validation_run="|".join(VALIDATION_RUNS) or "no_validation_run",
+
+
+# The block every job declares besides its work:
+# its log and Snakemake's benchmark record (wall time, memory) beside it, the study's software environment, its
+# memory and wall time; threads are Snakemake's default, 1 (each job on one core, OMP_NUM_THREADS={threads}).
+# tests/pipeline/test_dry_run.py checks that every one declares them all.
+
+#: the software of every job with --sdm conda (a path from workflow/rules/, where the rules are)
+STUDY_ENV = "../envs/study.yaml"
+
+
+def log_of(rule, *wildcards):
+    """The log of a job of ``rule``: ``logs/<rule>.log``, or ``logs/<rule>/{<wildcard>}.log`` for a rule with
+    wildcards (``log_of("mesh_column", "scenario")``: ``logs/mesh_column/{scenario}.log``)."""
+    return _job_record(rule, wildcards) + ".log"
+
+
+def benchmark_of(rule, *wildcards):
+    """Snakemake's benchmark record of the same job, beside its log: ``logs/<rule>[/{<wildcard>}].tsv``."""
+    return _job_record(rule, wildcards) + ".tsv"
+
+
+def _job_record(rule, wildcards):
+    return os.path.join("logs", rule, *(f"{{{name}}}" for name in wildcards))
+
+
+#: memory (MB) and wall time (minutes) of a job by its kind; SLURM gets them as --mem and --time
+JOB_KINDS = {
+    "small": {"mem_mb": 2000, "runtime": 10},         # a mesh, a table or a figure of the metrics
+    "figures": {"mem_mb": 3000, "runtime": 10},       # figures and summaries of several runs, the report
+    "benchmark": {"mem_mb": 4000, "runtime": 30},
+    "simulation": {"mem_mb": 6000, "runtime": 120},
+}
+
+
+def resources_of(kind, **changed):
+    """``resources: **resources_of("simulation", runtime=180)``: the memory and wall time of a job of this kind
+    (JOB_KINDS), with what the rule changes of them."""
+    if kind not in JOB_KINDS:
+        raise WorkflowError(f"workflow/rules/common.smk: resources_of({kind!r}): no such kind of job "
+                            f"(JOB_KINDS: {', '.join(JOB_KINDS)})")
+    unknown = sorted(set(changed) - set(JOB_KINDS[kind]))
+    if unknown:
+        raise WorkflowError(f"workflow/rules/common.smk: resources_of({kind!r}, {unknown[0]}=...): "
+                            f"only {' and '.join(JOB_KINDS[kind])} can be changed")
+    return {**JOB_KINDS[kind], **changed}

@@ -12,15 +12,13 @@ rule paper_figure:
         runs=lambda wildcards, input: " ".join(f"--run {role}={path}" for role, path in input.items()),
         dpi=DPI,
     log:
-        "logs/paper_figure_{figure}.log",
+        log_of("paper_figure", "figure"),
     benchmark:
-        "logs/paper_figure_{figure}.tsv"
+        benchmark_of("paper_figure", "figure")
     conda:
-        "../envs/study.yaml"
-    threads: 1
+        STUDY_ENV
     resources:
-        mem_mb=3000,
-        runtime=10,
+        **resources_of("figures"),
     shell:
         "python workflow/scripts/paper_figure.py --figure {wildcards.figure} {params.runs} --dpi {params.dpi} "
         "--out {output.png} > {log} 2>&1"
@@ -35,15 +33,13 @@ rule deposits_figure:
     params:
         dpi=DPI,
     log:
-        "logs/deposits_figure.log",
+        log_of("deposits_figure"),
     benchmark:
-        "logs/deposits_figure.tsv"
+        benchmark_of("deposits_figure")
     conda:
-        "../envs/study.yaml"
-    threads: 1
+        STUDY_ENV
     resources:
-        mem_mb=2000,
-        runtime=10,
+        **resources_of("small"),
     shell:
         "python workflow/scripts/deposits_figure.py --dpi {params.dpi} --out {output.png} {input.nc} > {log} 2>&1"
 
@@ -62,15 +58,13 @@ rule reproduction_report:
     params:
         sections=lambda wildcards, input: " ".join(f"--section {path}" for path in input.sections),
     log:
-        "logs/reproduction_report.log",
+        log_of("reproduction_report"),
     benchmark:
-        "logs/reproduction_report.tsv"
+        benchmark_of("reproduction_report")
     conda:
-        "../envs/study.yaml"
-    threads: 1
+        STUDY_ENV
     resources:
-        mem_mb=3000,
-        runtime=10,
+        **resources_of("figures"),
     shell:
         "python workflow/scripts/report.py --figures paper_figures --out {output.report} "
         "{params.sections} {input.nc} > {log} 2>&1"

@@ -11,15 +11,13 @@ rule simulate_hard_case:
         checkpoint="results/hard_cases/{hard_run}/checkpoint.npz",
         checkpoint_every=CHECKPOINT_EVERY,
     log:
-        "logs/hard_cases/{hard_run}.log",
+        log_of("simulate_hard_case", "hard_run"),
     benchmark:
-        "logs/hard_cases/{hard_run}.tsv"
+        benchmark_of("simulate_hard_case", "hard_run")
     conda:
-        "../envs/study.yaml"
-    threads: 1
+        STUDY_ENV
     resources:
-        mem_mb=6000,
-        runtime=240,
+        **resources_of("simulation", runtime=240),
     shell:
         "OMP_NUM_THREADS={threads} python workflow/scripts/simulate_collapse.py --scenario-json {params.scenario:q} "
         "--keep-failed --checkpoint {params.checkpoint} --checkpoint-every {params.checkpoint_every} --out {output.nc} > {log} 2>&1"
@@ -38,15 +36,13 @@ rule hard_cases:
         section=json.dumps(config.get("hard_cases", {})),  # in config order: the table follows it
         dpi=DPI,
     log:
-        "logs/hard_cases.log",
+        log_of("hard_cases"),
     benchmark:
-        "logs/hard_cases.tsv"
+        benchmark_of("hard_cases")
     conda:
-        "../envs/study.yaml"
-    threads: 1
+        STUDY_ENV
     resources:
-        mem_mb=3000,
-        runtime=10,
+        **resources_of("figures"),
     shell:
         "python workflow/scripts/hard_cases.py --section-json {params.section:q} --csv {output.csv} "
         "--nc {output.nc} --figure {output.png} --section {output.section} --dpi {params.dpi} {input.nc} > {log} 2>&1"

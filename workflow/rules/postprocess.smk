@@ -9,14 +9,12 @@ rule metrics_table:
         csv="results/metrics.csv",
         nc="results/metrics.nc",
     log:
-        "logs/metrics_table.log",
+        log_of("metrics_table"),
     benchmark:
-        "logs/metrics_table.tsv"
+        benchmark_of("metrics_table")
     conda:
-        "../envs/study.yaml"
-    threads: 1
+        STUDY_ENV
     resources:
-        mem_mb=2000,
-        runtime=10,
+        **resources_of("small"),
     shell:
         "python workflow/scripts/metrics_table.py --csv {output.csv} --nc {output.nc} {input.nc} > {log} 2>&1"

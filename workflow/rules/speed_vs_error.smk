@@ -9,15 +9,13 @@ rule simulate_sweep_run:
     params:
         scenario=lambda wildcards: json.dumps(SWEEP_RUNS[wildcards.run].as_dict(), sort_keys=True),
     log:
-        "logs/speed_vs_error/{run}.log",
+        log_of("simulate_sweep_run", "run"),
     benchmark:
-        "logs/speed_vs_error/{run}.tsv"
+        benchmark_of("simulate_sweep_run", "run")
     conda:
-        "../envs/study.yaml"
-    threads: 1
+        STUDY_ENV
     resources:
-        mem_mb=6000,
-        runtime=120,
+        **resources_of("simulation"),
     shell:
         "OMP_NUM_THREADS={threads} python workflow/scripts/simulate_collapse.py --scenario-json {params.scenario:q} "
         "--keep-failed --out {output.nc} > {log} 2>&1"
@@ -36,15 +34,13 @@ rule speed_vs_error:
         section=json.dumps(config.get("speed_vs_error", {}), sort_keys=True),
         dpi=DPI,
     log:
-        "logs/speed_vs_error.log",
+        log_of("speed_vs_error"),
     benchmark:
-        "logs/speed_vs_error.tsv"
+        benchmark_of("speed_vs_error")
     conda:
-        "../envs/study.yaml"
-    threads: 1
+        STUDY_ENV
     resources:
-        mem_mb=3000,
-        runtime=10,
+        **resources_of("figures"),
     shell:
         "python workflow/scripts/speed_vs_error.py --section-json {params.section:q} --csv {output.csv} "
         "--nc {output.nc} --figure {output.png} --section {output.section} --dpi {params.dpi} {input.nc} > {log} 2>&1"

@@ -11,15 +11,13 @@ rule simulate_validation:
         checkpoint="results/validation/{validation_run}/checkpoint.npz",
         checkpoint_every=CHECKPOINT_EVERY,
     log:
-        "logs/validation/{validation_run}.log",
+        log_of("simulate_validation", "validation_run"),
     benchmark:
-        "logs/validation/{validation_run}.tsv"
+        benchmark_of("simulate_validation", "validation_run")
     conda:
-        "../envs/study.yaml"
-    threads: 1
+        STUDY_ENV
     resources:
-        mem_mb=6000,
-        runtime=120,
+        **resources_of("simulation"),
     shell:
         "OMP_NUM_THREADS={threads} python workflow/scripts/simulate_collapse.py --scenario-json {params.scenario:q} "
         "--keep-failed --checkpoint {params.checkpoint} --checkpoint-every {params.checkpoint_every} --out {output.nc} > {log} 2>&1"
@@ -39,15 +37,13 @@ rule validation:
         section=json.dumps(config.get("validation", {})),
         dpi=DPI,
     log:
-        "logs/validation.log",
+        log_of("validation"),
     benchmark:
-        "logs/validation.tsv"
+        benchmark_of("validation")
     conda:
-        "../envs/study.yaml"
-    threads: 1
+        STUDY_ENV
     resources:
-        mem_mb=3000,
-        runtime=10,
+        **resources_of("figures"),
     shell:
         "python workflow/scripts/validation.py --section-json {params.section:q} --csv {output.csv} "
         "--nc {output.nc} --figure {output.png} --section {output.section} --dpi {params.dpi} {input.nc} > {log} 2>&1"

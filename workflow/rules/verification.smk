@@ -7,15 +7,13 @@ rule verification_layers:
         ny=config["verification"]["ny"],
         tol=config["verification"]["tol"],
     log:
-        "logs/verification_layers.log",
+        log_of("verification_layers"),
     benchmark:
-        "logs/verification_layers.tsv"
+        benchmark_of("verification_layers")
     conda:
-        "../envs/study.yaml"
-    threads: 1
+        STUDY_ENV
     resources:
-        mem_mb=2000,
-        runtime=15,
+        **resources_of("small", runtime=15),
     shell:
         "OMP_NUM_THREADS={threads} python workflow/scripts/verification_layers.py "
         "--ny {params.ny} --tol {params.tol} --csv {output.csv} --png {output.png} > {log} 2>&1"

@@ -3,8 +3,8 @@
 #   .venv/bin/snakemake --profile workflow/profiles/slurm
 #
 # The executor plugin (snakemake-executor-plugin-slurm) is in requirements.txt.
-# Every rule declares threads, mem_mb and runtime (minutes); SLURM gets them as
-# --cpus-per-task, --mem and --time. Set your partition and account below (or
+# Every rule declares mem_mb and runtime (minutes; workflow/rules/common.smk, resources_of) and
+# runs on one thread; SLURM gets them as --mem, --time and --cpus-per-task. Set your partition and account below (or
 # with --default-resources on the command line). The venv of tools/setup.sh
 # must be on a file system the compute nodes share; jobs run its `python`.
 # Tested on a one-node cluster (tools/slurm-local.sh, tests/pipeline/test_slurm.py).
