@@ -4,7 +4,7 @@ export OMP_NUM_THREADS := 1
 export OPENBLAS_NUM_THREADS := 1
 export MKL_NUM_THREADS := 1
 
-.PHONY: setup test figures paper benchmark lint
+.PHONY: setup test figures paper report benchmark lint
 
 setup:
 	bash tools/setup.sh
@@ -20,6 +20,11 @@ figures: setup
 ## paper: the paper's scenarios, Figures 1-21 and the report only (no sweep, hard cases or validation)
 paper: setup
 	.venv/bin/snakemake -j2 --config paper_only=True
+
+## report: Snakemake's report of the study, paper_figures/report.html (every figure with its caption, the config,
+## the code version); runs what the figures still need first
+report: figures
+	.venv/bin/snakemake --report paper_figures/report.html
 
 ## benchmark: timings of the solver core (not a test)
 benchmark: setup

@@ -34,6 +34,11 @@ class PaperFigure:
     def name(self):
         return f"fig{self.number:02d}_{self.topic}"
 
+    @property
+    def title(self):
+        """The title drawn over the figure, its caption in Snakemake's report."""
+        return f"Figure {self.number}. {self.caption}"
+
 
 FIGURES = [
     PaperFigure(1, "setup", "setup", "Set-up: the column, the gate, the bed and the measured r_f, h_f",
@@ -84,6 +89,22 @@ FIGURES = [
 
 BY_NAME = {f.name: f for f in FIGURES}
 
+#: the study's own figures (paper_figures/<name>.png, beside the paper's): name -> caption in Snakemake's report
+STUDY_FIGURES = {
+    "deposits": "Final deposits: the free surface h(x) at the end of every run, one panel per slope angle (equal "
+                "scales), with r_f and h_f listed",
+    "verification_layers": "Verification: uniform layers (Drucker-Prager, mu(I), Bingham), the exact profile and "
+                           "the numerical nodes",
+    "speed_vs_error": "Speed against error: the errors of the runout r_f and of the deposit h(x) against wall time, "
+                      "log-log, one row per case, one curve per sweep of one setting of the base run, the Pareto "
+                      "front in grey",
+    "hard_cases": "Hard cases: the final free surface of every case on the base mesh (dashed) and the refined one "
+                  "(solid), its checks (mass, energy) in the panel title; red: a check fails",
+    "validation": "Validation against contact dynamics (Lagree, Staron & Popinet 2011) and Basilisk: per case, "
+                  "h(x)/h0 at t = k T and the front x_f(t)/h0, this model on each of its meshes (dashed: the "
+                  "coarser)",
+}
+
 
 def runs_of(figure: PaperFigure, scenarios) -> Optional[Dict[str, str]]:
     """``{role: scenario name}`` for a figure (the first match of each role), or None if one is missing."""
@@ -98,7 +119,7 @@ def runs_of(figure: PaperFigure, scenarios) -> Optional[Dict[str, str]]:
 
 def draw(figure: PaperFigure, datasets: Dict[str, object], path: str, dpi=150):
     """Draw ``figure`` from ``{role: xarray dataset}`` into ``path``."""
-    title = f"Figure {figure.number}. {figure.caption}"
+    title = figure.title
     if figure.kind == "setup":
         from solver.io.archive import scenario_of
         plots.setup_figure([scenario_of(datasets[r]) for r in figure.roles], title, path, dpi)

@@ -1,4 +1,5 @@
 """Pipeline smoke test: the quick config through every rule kind, outputs read back and checked."""
+import json
 import os
 import re
 import shutil
@@ -13,7 +14,7 @@ import yaml
 
 from study.claims import CLAIMS, MASS_CLAIM
 from solver.fields import METRICS, NODE_FIELDS
-from study.figures import FIGURES
+from study.figures import FIGURES, STUDY_FIGURES
 
 pytestmark = pytest.mark.pipeline
 
@@ -278,6 +279,38 @@ def test_exponent_numbers_in_the_config_are_the_same_numbers(workdir, tmp_path):
     dry = snakemake(workdir, "-n", "--configfile", str(path))
     assert dry.returncode == 0, dry.stderr[-2000:]
     assert job_counts(dry.stdout + dry.stderr) == {}
+
+
+def report_data(text, script):
+    """The data of one script of Snakemake's HTML report (``<script id="results"> var results = <JSON>;``)."""
+    return json.loads(re.search(rf'<script id="{script}">\s*var \w+ = (.*);\s*</script>', text).group(1))
+
+
+def test_snakemakes_report_holds_every_figure_drawn_with_its_caption(workdir, tmp_path):
+    """`snakemake --report` (`make report`): one HTML file with every figure of the run embedded, each captioned
+    from study/figures.py, and the description page with the code version and the config."""
+    import html
+
+    from solver.io.archive import code_version
+
+    report = tmp_path / "report.html"
+    run = snakemake(workdir, "--report", str(report), *QUICK)
+    assert run.returncode == 0, run.stderr[-3000:]
+    text = report.read_text()
+    drawn = sorted(f"paper_figures/{path.name}" for path in (workdir / "paper_figures").glob("*.png"))
+    assert len(drawn) == len(FIGURES) + len(STUDY_FIGURES)          # the quick config draws every figure
+    results = report_data(text, "results")
+    assert sorted(results) == drawn
+    captions = {**{f"paper_figures/{f.name}.png": f.title for f in FIGURES},
+                **{f"paper_figures/{name}.png": caption for name, caption in STUDY_FIGURES.items()}}
+    for path, result in results.items():
+        assert html.unescape(result["caption"]) == f"<p>{captions[path]}</p>", path
+        assert re.match(r"data:image/png;.*base64,iVBOR", result["data_uri"]), path       # embedded, not linked
+    assert {path for figures in report_data(text, "categories")["1. Paper figures"].values()
+            for path in figures} == {f"paper_figures/{f.name}.png" for f in FIGURES} | {"paper_figures/deposits.png"}
+    description = html.unescape(re.sub(r"<[^>]+>", "", report_data(text, "workflow-desc")))
+    assert f"Code version\n{code_version()}: the git commit" in description
+    assert '"figures": {\n    "dpi": 60\n  }' in description                  # the config it ran with
 
 
 # Last in the file: it reruns one simulation, so later dry runs would see downstream jobs to redo.

@@ -74,7 +74,7 @@ HARD_RUNS = part_runs("hard_cases", hard_case_runs)
 VALIDATION_RUNS = part_runs("validation", validation_runs)
 VALIDATION_REFERENCES = reference_paths(study_part("validation"))
 
-from study.figures import FIGURES, runs_of  # noqa: E402
+from study.figures import BY_NAME, FIGURES, STUDY_FIGURES, runs_of  # noqa: E402
 
 #: figure name -> {role: scenario}, for the figures whose runs are in the config (study/figures.py)
 PAPER_FIGURES = {f.name: runs for f in FIGURES if (runs := runs_of(f, SCENARIOS))}
@@ -138,3 +138,29 @@ def resources_of(kind, **changed):
         raise WorkflowError(f"workflow/rules/common.smk: resources_of({kind!r}, {unknown[0]}=...): "
                             f"only {' and '.join(JOB_KINDS[kind])} can be changed")
     return {**JOB_KINDS[kind], **changed}
+
+
+# Snakemake's report (`snakemake --report report.html`, `make report`): every figure in its category with its
+# caption (study/figures.py; workflow/report/caption.rst renders the job's params.caption), and a description
+# page (workflow/report/workflow.rst) with the code version and the config, which Snakemake renders with the
+# config alone: the code version goes in with it, under a key no rule reads (check_config refuses it in a file).
+report: "../report/workflow.rst"
+
+
+from solver.io.archive import code_version  # noqa: E402
+
+config["code_version"] = code_version()
+
+
+#: the categories of the report's figures, in the order of its menu (which sorts them by name: hence numbered)
+REPORT_CATEGORIES = ("Paper figures", "Verification", "Speed against error", "Hard cases", "Validation")
+
+
+def report_figure(path, category):
+    """A figure output, in Snakemake's report under ``category`` (REPORT_CATEGORIES), captioned by its job's
+    ``params.caption``."""
+    if category not in REPORT_CATEGORIES:
+        raise WorkflowError(f"workflow/rules/common.smk: report_figure({path!r}, {category!r}): no such category "
+                            f"(REPORT_CATEGORIES: {', '.join(REPORT_CATEGORIES)})")
+    number = REPORT_CATEGORIES.index(category) + 1
+    return report(path, caption="../report/caption.rst", category=f"{number}. {category}")

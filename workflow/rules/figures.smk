@@ -5,10 +5,11 @@ rule paper_figure:
     input:
         unpack(figure_runs),
     output:
-        png="paper_figures/{figure}.png",
+        png=report_figure("paper_figures/{figure}.png", "Paper figures"),
     wildcard_constraints:
         figure="fig[0-9]{2}_[a-z0-9_]+",
     params:
+        caption=lambda wildcards: BY_NAME[wildcards.figure].title,  # drawn as its title
         runs=lambda wildcards, input: " ".join(f"--run {role}={path}" for role, path in input.items()),
         dpi=DPI,
     log:
@@ -29,8 +30,9 @@ rule deposits_figure:
     input:
         nc=expand("results/{scenario}/collapse.nc", scenario=SCENARIOS),
     output:
-        png="paper_figures/deposits.png",
+        png=report_figure("paper_figures/deposits.png", "Paper figures"),
     params:
+        caption=STUDY_FIGURES["deposits"],
         dpi=DPI,
     log:
         log_of("deposits_figure"),

@@ -30,9 +30,10 @@ rule hard_cases:
     output:
         csv="results/hard_cases/table.csv",
         nc="results/hard_cases/table.nc",
-        png="paper_figures/hard_cases.png",
+        png=report_figure("paper_figures/hard_cases.png", "Hard cases"),
         section="results/hard_cases/section.md",
     params:
+        caption=STUDY_FIGURES["hard_cases"],
         section=json.dumps(config.get("hard_cases", {})),  # in config order: the table follows it
         dpi=DPI,
     log:

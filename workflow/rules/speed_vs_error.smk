@@ -28,9 +28,10 @@ rule speed_vs_error:
     output:
         csv="results/speed_vs_error/table.csv",
         nc="results/speed_vs_error/table.nc",
-        png="paper_figures/speed_vs_error.png",
+        png=report_figure("paper_figures/speed_vs_error.png", "Speed against error"),
         section="results/speed_vs_error/section.md",
     params:
+        caption=STUDY_FIGURES["speed_vs_error"],
         section=json.dumps(config.get("speed_vs_error", {}), sort_keys=True),
         dpi=DPI,
     log:

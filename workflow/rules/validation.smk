@@ -31,9 +31,10 @@ rule validation:
     output:
         csv="results/validation/table.csv",
         nc="results/validation/table.nc",
-        png="paper_figures/validation.png",
+        png=report_figure("paper_figures/validation.png", "Validation"),
         section="results/validation/section.md",
     params:
+        caption=STUDY_FIGURES["validation"],
         section=json.dumps(config.get("validation", {})),
         dpi=DPI,
     log:

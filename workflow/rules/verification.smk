@@ -2,8 +2,9 @@ rule verification_layers:
     """Uniform layers (Drucker–Prager, mu(I), Bingham) against their exact profiles."""
     output:
         csv="results/verification/layers.csv",
-        png="paper_figures/verification_layers.png",
+        png=report_figure("paper_figures/verification_layers.png", "Verification"),
     params:
+        caption=STUDY_FIGURES["verification_layers"],
         ny=config["verification"]["ny"],
         tol=config["verification"]["tol"],
     log:
