@@ -64,9 +64,12 @@ class NesterovRestart:
         return extrapolated
 
 
+#: The accelerator of each name of :data:`ACCELERATORS` (``None``: the plain ALG2).
+ACCELERATOR_CLASSES = {"none": None, "nesterov": NesterovRestart}
+
+
 def accelerator_for(settings):
-    """The accelerator of one solve for ``settings.accelerator`` (:data:`ACCELERATORS`):
+    """The accelerator of one solve for ``settings.accelerator`` (:data:`ACCELERATOR_CLASSES`):
     a fresh :class:`NesterovRestart`, or ``None`` for the plain ALG."""
-    if settings.accelerator == "nesterov":
-        return NesterovRestart()
-    return None
+    accelerator = ACCELERATOR_CLASSES[settings.accelerator]
+    return None if accelerator is None else accelerator()

@@ -96,17 +96,18 @@ def threshold_normal_stress(sigma_n, reaction_stress, last, omega=1.0):
     return sigma_n + step, (sigma_n, residual)
 
 
-class NormalStressRelaxation:
-    """omega_n of the fixed point of the Coulomb threshold's normal stress (34), read at each solve
-    (:meth:`omega_n`).  This one is constant: ``AlgorithmSettings.normal_stress_relaxation``; a collapse
-    run passes its recovery policy instead (:class:`solver.collapse.recovery.RecoveryPolicy`: 1 but
-    while a failed step is retried)."""
+class SettingsNormalStressRelaxation:
+    """omega_n of the fixed point of the Coulomb threshold's normal stress (34), read once per solve
+    (:meth:`omega_n`): this one is a problem's ``settings.normal_stress_relaxation`` at that solve.  Any
+    object with a method ``omega_n()`` may take its place (the ``normal_stress_relaxation`` argument of
+    :class:`~solver.alg.problem.ViscoplasticProblem`): a collapse run passes its recovery policy
+    (:class:`solver.collapse.recovery.RecoveryPolicy`: 1 but while a failed step is retried)."""
 
-    def __init__(self, value):
-        self.value = value
+    def __init__(self, problem):
+        self._problem = problem
 
     def omega_n(self):
-        return self.value
+        return self._problem.settings.normal_stress_relaxation
 
 
 class CoulombBoundary:

@@ -92,15 +92,16 @@ class SpectralFrictionAugmentation(LocalVolumeFrictionAugmentation):
         return values
 
 
+#: The rule of each ``(AlgorithmSettings.friction_augmentation, AlgorithmSettings.augmentation)``.
+RULE_CLASSES = {("volume", "uniform"): VolumeFrictionAugmentation, ("volume", "local"): LocalVolumeFrictionAugmentation,
+                ("spectral", "uniform"): SpectralFrictionAugmentation,
+                ("spectral", "local"): SpectralFrictionAugmentation}
+
+
 def friction_augmentation_for(condition, settings):
-    """The rule of a Coulomb part's r_f: the condition's value, else the settings' ``r_f``, else
-    ``settings.friction_augmentation`` (``"spectral"``; ``"volume"``: cell by cell with the local
-    augmentation, else uniform)."""
+    """The rule of a Coulomb part's r_f: the condition's value, else the settings' ``r_f``, else the rule of
+    ``(settings.friction_augmentation, settings.augmentation)`` (:data:`RULE_CLASSES`)."""
     given = condition.r_f or settings.r_f
     if given:
         return FixedFrictionAugmentation(given)
-    if settings.friction_augmentation == "spectral":
-        return SpectralFrictionAugmentation()
-    if settings.augmentation == "local":
-        return LocalVolumeFrictionAugmentation()
-    return VolumeFrictionAugmentation()
+    return RULE_CLASSES[settings.friction_augmentation, settings.augmentation]()

@@ -52,6 +52,7 @@ problem's collaborators each own one role:
 from __future__ import annotations
 
 import time
+from types import MappingProxyType
 
 import numpy as np
 import ufl
@@ -61,7 +62,7 @@ from solver.alg.acceleration import accelerator_for
 from solver.alg.coulomb import FrictionResiduals
 from solver.alg.residuals import ConvergenceMonitor
 from solver.alg.settings import SolveResult
-from solver.errors import ConvergenceError
+from solver.errors import ConvergenceError, require
 from solver.physics import constitutive as law
 
 
@@ -71,7 +72,7 @@ class AugmentedLagrangianIteration:
     its factorised step-1 operator."""
 
     #: the ALG factorises through the problem's step-1 operator, whose counts the problem adds itself
-    linear_algebra = {}
+    linear_algebra = MappingProxyType({})
 
     def __init__(self, problem):
         self.problem = problem
@@ -106,6 +107,10 @@ class AugmentedLagrangianIteration:
         converged, n, r = False, 0, pb.augmentation.nodes
         pb.forms.assemble_fixed_rhs()
         mixing = accelerator_for(s)
+        # omega_n of the Coulomb threshold, once per solve (its owner may change it between solves)
+        omega_n = pb.normal_stress_relaxation.omega_n()
+        require(isinstance(omega_n, (int, float)) and 0 < omega_n <= 1, "normal_stress_relaxation.omega_n()",
+                omega_n, "must be a number in (0, 1]")
         for part in pb.coulomb_parts:
             part.begin_solve()
         for n in range(1, s.max_iterations + 1):
@@ -127,7 +132,7 @@ class AugmentedLagrangianIteration:
             sigma += r[:, None] * (D - gamma_new)
             gamma[:] = gamma_new
             # step 2 (34) and step 3 on the Coulomb parts
-            friction = self.friction_step(relax)
+            friction = self.friction_step(relax, omega_n)
             if z is not None:
                 pb.multipliers.set(mixing.update(z, pb.multipliers.vector(pb._p_relaxed)), pb._p_relaxed)
             if monitor.record(D=D, gamma=gamma, gamma_change=gamma_change, sigma=sigma, eta=eta, p=pb._p_nodes.x.array,
@@ -173,16 +178,16 @@ class AugmentedLagrangianIteration:
             self._p_mass = fem.assemble_vector(fem.form(ufl.TestFunction(self.problem.P) * ufl.dx)).array.copy()
         return float(self._p_mass @ p / self._p_mass.sum())
 
-    def friction_step(self, relax):
+    def friction_step(self, relax, omega_n):
         """Steps 2-3 on the Coulomb parts: (34) and the sigma_T update; returns their :class:`FrictionResiduals`.
 
-        ``relax``: relax sigma_n (omega_n of ``problem.normal_stress_relaxation``) from its last value."""
+        ``relax``: relax sigma_n from its last value with the factor ``omega_n``."""
         pb = self.problem
         total = FrictionResiduals()
         if not pb.coulomb_parts:
             return total
         reaction, x = pb.operator.reaction(), pb.operator.x.array
-        offset, omega_n = 0, pb.normal_stress_relaxation.omega_n()
+        offset = 0
         for part in pb.coulomb_parts:
             total = total.combined(part.local_step(
                 reaction[offset:offset + len(part.normal_dofs)], x, omega_n, relax))

@@ -145,7 +145,7 @@ class NewtonStepSolver:
         The inner solves balance the forces exactly, so the gaps alone carry a step's error; ``residual_tol U`` is
         100-300 times ``residual_tol g dt`` at the collapse's steps and let a stuck front creep at it (measured: a
         film that stops at 0.166 s with the ALG stopped at 0.170 s whatever residual_tol, and a coarse collapse's
-        front 1.4 mm off at tol 1e-3)."""
+        front 1.4 mm off at residual_tol 1e-3)."""
         pb = self.problem
         if pb.dt is None:
             return pb.velocity_tolerance

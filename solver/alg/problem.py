@@ -49,7 +49,7 @@ from petsc4py import PETSc
 from solver.alg.arguments import check_arguments, check_prescribed_velocities
 from solver.alg.augmentation import Augmentation
 from solver.alg.constraints import DirichletConstraints
-from solver.alg.coulomb import CoulombBoundary, CoulombState, NormalStressRelaxation  # noqa: F401  (CoulombState: public)
+from solver.alg.coulomb import CoulombBoundary, CoulombState, SettingsNormalStressRelaxation  # noqa: F401  (CoulombState: public)
 from solver.alg.friction_rules import friction_augmentation_for
 from solver.alg.forms import DG1Projection, Step1Forms, velocity_mass_diagonal
 from solver.alg.iteration import AugmentedLagrangianIteration
@@ -92,9 +92,10 @@ class ViscoplasticProblem:
             ``rho (u - u_old)/dt``; ``None`` for the steady problem.
         settings: :class:`AlgorithmSettings`.
         normal_stress_relaxation: where each solve reads omega_n of the
-            Coulomb threshold: an object with a method ``omega_n()``
-            (:class:`~solver.alg.coulomb.NormalStressRelaxation`); ``None``:
-            ``settings.normal_stress_relaxation`` at every solve.
+            Coulomb threshold, once: an object with a method ``omega_n()``
+            (then ``settings.normal_stress_relaxation`` must stay 1); ``None``:
+            ``settings.normal_stress_relaxation`` at each solve
+            (:class:`~solver.alg.coulomb.SettingsNormalStressRelaxation`).
 
     The state (``u``, ``p``, ``sigma'``, ``gamma``, ``sigma_T``, ``delta``)
     persists between calls of :meth:`solve`, so each solve warm-starts from
@@ -102,7 +103,9 @@ class ViscoplasticProblem:
 
     Collaborators (see the module docstring): ``constraints``,
     ``coulomb_parts`` (in the order of ``boundary_conditions``), ``forms``,
-    ``dg1``, ``operator``, ``multipliers``.
+    ``dg1``, ``operator``, ``multipliers``, ``step_solver`` (the ALG
+    iteration or the Newton step solver, :data:`STEP_SOLVER_CLASSES`) and
+    ``normal_stress_relaxation`` (where omega_n comes from).
     """
 
     def __init__(self, mesh, facet_tags, rheology: Rheology, boundary_conditions, *,
@@ -113,14 +116,17 @@ class ViscoplasticProblem:
                                   dt, settings)
         require(normal_stress_relaxation is None or callable(getattr(normal_stress_relaxation, "omega_n", None)),
                 "normal_stress_relaxation", normal_stress_relaxation,
-                "must be None or an object with a method omega_n() (solver.alg.coulomb.NormalStressRelaxation)")
+                "must be None or an object with a method omega_n() returning omega_n in (0, 1]")
+        require(normal_stress_relaxation is None or settings is None or settings.normal_stress_relaxation == 1.0,
+                "settings.normal_stress_relaxation", getattr(settings, "normal_stress_relaxation", None),
+                "must stay 1 when a normal_stress_relaxation object gives omega_n (one owner of omega_n)")
         self.mesh, self.facet_tags, self.rheology = mesh, facet_tags, rheology
         self.density = float(density)
         self.gravity = gravity
         self.settings = settings or AlgorithmSettings()
-        #: where each solve reads omega_n of the Coulomb threshold (a NormalStressRelaxation)
-        self.normal_stress_relaxation = normal_stress_relaxation or NormalStressRelaxation(
-            self.settings.normal_stress_relaxation)
+        #: where each solve reads omega_n of the Coulomb threshold (an object with a method omega_n())
+        self.normal_stress_relaxation = (SettingsNormalStressRelaxation(self) if normal_stress_relaxation is None
+                                         else normal_stress_relaxation)
         self.boundary_conditions = dict(boundary_conditions)
 
         cell = mesh.ufl_cell()
@@ -243,8 +249,9 @@ class ViscoplasticProblem:
         """Solve the next steps with another step solver (``"alg"`` or ``"newton"``, checked by the settings),
         from the current state; its operators are made on the current geometry."""
         self.settings = dataclasses.replace(self.settings, step_solver=step_solver)
-        if self.step_solver is not None:
-            # its costs so far stay counted (folded into the operator's, which outlives it)
+        if self.step_solver is not None and not isinstance(self.step_solver, STEP_SOLVER_CLASSES[step_solver]):
+            # its costs so far stay counted (folded into the operator's, which outlives it; before this the
+            # Newton solver's were dropped when a run swapped back to the ALG)
             self.operator.linear_algebra = self.linear_algebra
             self.step_solver.destroy()
             self.step_solver = None
@@ -423,7 +430,9 @@ class ViscoplasticProblem:
     @linear_algebra.setter
     def linear_algebra(self, counts):
         self.operator.linear_algebra = dict(counts)
-        self.step_solver.linear_algebra.update({key: 0 for key in self.step_solver.linear_algebra})
+        own = self.step_solver.linear_algebra     # the ALG's is empty: its costs are the operator's
+        for key in own:
+            own[key] = 0
 
     @property
     def pressure_is_determined(self):

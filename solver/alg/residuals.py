@@ -61,7 +61,8 @@ import numpy as np
 
 from solver.physics import constitutive as law
 
-#: The optimality residuals (m/s^2, max norms) of :mod:`solver.alg.residuals`, in the order of the history.
+#: The optimality residuals (max norms: forces per unit mass in m/s^2, gaps in m/s) of :mod:`solver.alg.residuals`,
+#: in the order of the history.
 OPTIMALITY_RESIDUALS = ("equilibrium", "yield_limit", "friction_threshold", "strain_rate_gap", "slip_gap")
 #: The residual forces per unit mass (m/s^2) and the compatibility gaps (m/s) among them.
 FORCE_RESIDUALS, GAP_RESIDUALS = OPTIMALITY_RESIDUALS[:3], OPTIMALITY_RESIDUALS[3:]

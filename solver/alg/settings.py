@@ -14,7 +14,7 @@ FACTORISATIONS = ("ldlt", "lu")
 
 #: The choices of the augmentation parameter field (:mod:`solver.alg.augmentation`).
 AUGMENTATIONS = ("local", "uniform")
-#: Rules of the default r_f (:meth:`solver.alg.coulomb.CoulombBoundary.update_augmentation`).
+#: Rules of the default r_f (:mod:`solver.alg.friction_rules`).
 FRICTION_AUGMENTATIONS = ("volume", "spectral")
 #: Stopping rules of one solve (:mod:`solver.alg.residuals`): optimality residuals, or the paper's increments.
 STOPPING_RULES = ("residuals", "increments")
@@ -53,16 +53,18 @@ class AlgorithmSettings:
             viscosity, the cell height and dt, constant on each cell;
             :mod:`solver.alg.augmentation`)
             or ``"uniform"`` (``r`` everywhere, the paper's scheme).
-        friction_augmentation: the default r_f of a Coulomb part: ``"volume"``
-            (``r / h_b``, the boundary term weighing like the volume term)
-            or ``"spectral"`` (facet by
-            facet, the geometric mean of the extreme curvatures of the slip
-            velocity's sub-problem from the facet length and the depth of
-            material above it: :func:`solver.alg.augmentation.spectral_friction_augmentation`).
-        r_f: default friction augmentation parameter in Pa s/m for Coulomb
-            parts that do not set their own.  ``None``: ``r / h_b`` with
-            ``h_b`` the mean boundary facet length of the part, so that the
-            boundary term of step 1 weighs like the volume term.
+        friction_augmentation: the rule of the r_f of a Coulomb part that
+            neither its condition nor ``r_f`` sets (:mod:`solver.alg.friction_rules`):
+            ``"volume"`` (the boundary term weighing like the volume term:
+            ``r / h_b`` with a uniform ``r``, ``h_b`` the mean facet length of
+            the part; ``r_c / h_c`` cell by cell with the local augmentation)
+            or ``"spectral"`` (facet by facet, the geometric mean of the
+            extreme curvatures of the slip velocity's sub-problem from the
+            facet length and the depth of material above it:
+            :func:`solver.alg.augmentation.spectral_friction_augmentation`).
+        r_f: friction augmentation parameter in Pa s/m for the Coulomb
+            parts that do not set their own; ``None``: the rule of
+            ``friction_augmentation``.
         residual_tol: the tolerance of ``stopping="residuals"``
             (dimensionless): every residual force per unit mass
             (:mod:`solver.alg.residuals`) below ``residual_tol * g``

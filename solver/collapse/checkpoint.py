@@ -42,7 +42,9 @@ from solver.errors import ParameterError
 from solver.fields import TIME_SERIES
 from solver.mesh.tags import BED, FREE_SURFACE, GATE, WALL
 
-#: Format of the checkpoint files (5: an npz archive of arrays and JSON, with the scenario's SHA-256; 4 and
+#: Format of the checkpoint files (6: no solved multipliers, the extrapolated warm start removed, and the
+#: scenario keys residual_tol and increment_tol for tol; 5: an npz archive of arrays and JSON, with the
+#: scenario's SHA-256; 4 and
 #: before were pickles: 4 the optimality residuals in the series and the viscosity of the local augmentation;
 #: 3 the fields of RunState and SavedDomain; 2 a list of attributes).
 CHECKPOINT_VERSION = 6

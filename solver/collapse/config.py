@@ -42,7 +42,7 @@ import yaml
 from solver.errors import ParameterError
 from solver.collapse.scenario import Scenario
 # the schema's path and reader live in solver.collapse.schema, which Scenario also reads for its per-key rules
-from solver.collapse.schema import SCHEMA_PATH, schema  # noqa: F401  (both still public here: common.smk)
+from solver.collapse.schema import SCHEMA_PATH, retired_key_hint, schema  # noqa: F401  (SCHEMA_PATH, schema: public here, common.smk)
 from solver.collapse.schema import short
 from solver.yamlfile import ConfigLoader, RefusedYAML, load_yaml, numbers_from_strings, read_text
 
@@ -227,7 +227,7 @@ def _validate(instance, schema_, source):
         known = error.schema.get("properties", {})
         extra = next(k for k in error.instance if k not in known)
         close = difflib.get_close_matches(str(extra), list(known), n=1)
-        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        hint = retired_key_hint(str(extra)) or (f" (did you mean {close[0]!r}?)" if close else "")
         raise ParameterError(f"{source}: {where}[{extra!r}]", short(error.instance[extra]),
                              f"unknown key{hint}; the keys and their limits are in config/schema.yaml")
     value = short(error.instance)

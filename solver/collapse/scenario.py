@@ -18,7 +18,7 @@ from typing import Optional
 
 from solver.alg.settings import AlgorithmSettings
 from solver.collapse.presets import PRESET_KEYS, presets
-from solver.collapse.schema import check_scenario_value, scenario_properties, short
+from solver.collapse.schema import check_scenario_value, retired_key_hint, scenario_properties, short
 from solver.errors import ParameterError, require, require_field_types
 from solver.physics.parameters import TABLE1
 from solver.physics.boundary import CoulombFriction, NoSlip
@@ -172,6 +172,13 @@ class Scenario(RheologyParameters):
         require(self.h_max >= self.h_min, "h_max", self.h_max, f"must be >= h_min = {self.h_min} m")
         require(self.h_min <= min(self.r0, self.h0) / 4, "h_min", self.h_min,
                 "must resolve the column: h_min <= min(r0, h0)/4")
+        # a tolerance the stopping rule does not use would be silently ignored: it stays at its default
+        unused = {"residuals": "increment_tol", "increments": "residual_tol"}[self.stopping]
+        default = getattr(COLLAPSE_ALGORITHM, unused)
+        require(getattr(self, unused) == default, unused, getattr(self, unused),
+                f"unused by stopping = {self.stopping!r} (numerics: {self.numerics}): leave it at its default "
+                f"{default:g}, or set the tolerance of that rule, "
+                f"{'residual_tol' if unused == 'increment_tol' else 'increment_tol'}")
         require(self.dt < self.t_max, "dt", self.dt, f"must be smaller than t_max = {self.t_max} s")
         require(self.dt_max >= self.dt, "dt_max", self.dt_max, f"must be >= dt = {self.dt} s")
         times = tuple(sorted(float(t) for t in self.snapshot_times))
@@ -264,7 +271,7 @@ def _init(self, *args, **entries):
     known = {f.name for f in fields(Scenario)} | set(ALGORITHM_KEYS)
     for key in entries:
         if key not in known:
-            raise ParameterError(key, short(entries[key]), "unknown scenario key; known keys: "
+            raise ParameterError(key, short(entries[key]), f"unknown scenario key{retired_key_hint(key)}; known keys: "
                                  + ", ".join(sorted(Scenario.keys())))
     if "algorithm" not in entries:      # built from entries (not a copy of a whole scenario): apply the preset
         numerics = entries.get("numerics", "default")

@@ -22,6 +22,20 @@ SCHEMA_PATH = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.pa
 #: A value whose repr is longer is shown by its type and length in a message (the rule is always kept).
 SHORT_VALUE = 80
 
+#: Keys that existed once, and what became of them (a config written for an older version is told, not just
+#: refused): key -> what to write instead.
+RETIRED_KEYS = {
+    "tol": "split by meaning: residual_tol (stopping: residuals) and increment_tol (stopping: increments)",
+    "warm_start": "removed: each step starts from the previous step's multipliers",
+    "anderson_depth": "removed with accelerator: anderson (accelerator: none or nesterov)",
+}
+
+
+def retired_key_hint(key):
+    """`` (key: what became of it)`` for a retired key, else ``""``."""
+    return f" ({key}: {RETIRED_KEYS[key]})" if key in RETIRED_KEYS else ""
+
+
 _LIMITS = (("exclusiveMinimum", ">"), ("minimum", ">="), ("exclusiveMaximum", "<"), ("maximum", "<="))
 _NOUNS = {"number": ("a number", "numbers"), "integer": ("an integer", "integers"),
           "boolean": ("true or false", "booleans"), "string": ("a string", "strings"), "null": ("null", "null")}

@@ -101,3 +101,17 @@ def test_a_facet_by_facet_r_f_does_not_change_the_solution():
     spectral, r_f_spectral = sliding_layer_step("spectral")
     assert np.ptp(r_f_uniform) == 0.0 and np.ptp(r_f_spectral) > 0.3 * r_f_spectral.mean()
     assert np.abs(spectral - uniform).max() < 1e-7
+
+
+@pytest.mark.unit
+def test_every_choice_of_the_settings_has_its_class():
+    """The registries of the strategies cover the settings' choices exactly (a new choice cannot fall through
+    to another's class)."""
+    import itertools
+
+    from solver.alg import acceleration, settings
+    from solver.alg.problem import STEP_SOLVER_CLASSES
+    assert set(friction_rules.RULE_CLASSES) == set(itertools.product(settings.FRICTION_AUGMENTATIONS,
+                                                                      settings.AUGMENTATIONS))
+    assert set(acceleration.ACCELERATOR_CLASSES) == set(acceleration.ACCELERATORS)
+    assert set(STEP_SOLVER_CLASSES) == set(settings.STEP_SOLVERS)

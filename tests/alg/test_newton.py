@@ -18,8 +18,8 @@ RHO, G = 1550.0, 9.81
 
 
 def newton_settings(**changes):
-    return AlgorithmSettings(**{**dict(residual_tol=1e-6, stopping="residuals", step_solver="newton", max_iterations=500),
-                                **changes})
+    return AlgorithmSettings(**{**dict(residual_tol=1e-6, stopping="residuals", step_solver="newton",
+                                       max_iterations=500), **changes})
 
 
 def first_inner_ratios(result):
@@ -86,7 +86,7 @@ def test_a_drucker_prager_layer_in_three_newton_steps_exact_and_quadratic():
 
 
 def test_a_bingham_plug_layer_converges_quadratically_and_as_accurately_as_the_alg():
-    """kappa0 = 20 Pa (a rigid plug over a sheared base), 30 deg, 2 x 16 cells, steady, tol 1e-6: error to the
+    """kappa0 = 20 Pa (a rigid plug over a sheared base), 30 deg, 2 x 16 cells, steady, residual_tol 1e-6: error to the
     exact profile 1.1e-5 m/s (the ALG's 1.2e-5: the discretisation's), in 30 Newton steps (the ALG: 1 093
     iterations); the first inner solve's ratios fall below 1e-3 (measured 0.33, 1.2e-3, 1.1e-4, 4.6e-5)."""
     rheology = Rheology(law="bingham", eta=1.0, kappa0=20.0)
@@ -126,8 +126,8 @@ def test_the_newton_solver_refuses_the_vertex_points_and_the_increments():
 
 def test_a_coarse_collapse_with_newton_is_the_converged_collapse():
     """The horizontal collapse, eta = 1 Pa s, h_min 2 cm, to t = 0.3 s: the front of the Newton solver at the
-    collapse's tol 1e-2 within 0.2 mm of the ALG's at tol 1e-4 (measured: Newton 0.36980 / 0.36982 / 0.36977 m
-    at tol 1e-2 / 1e-3 / 1e-4, the ALG 0.36969 / 0.36970 / 0.36984 m), and the per-step counts recorded (a
+    collapse's residual_tol 1e-2 within 0.2 mm of the ALG's at 1e-4 (measured: Newton 0.36980 / 0.36982 / 0.36977 m
+    at residual_tol 1e-2 / 1e-3 / 1e-4, the ALG 0.36969 / 0.36970 / 0.36984 m), and the per-step counts recorded (a
     factorisation at least at each step with a Newton step, a back-substitution at least per Newton step)."""
     runs = {}
     for solver, tol in (("alg", 1e-4), ("newton", 1e-2)):
@@ -146,8 +146,9 @@ def test_a_coarse_collapse_with_newton_is_the_converged_collapse():
 def test_a_step_posed_then_taken_is_the_step_taken_and_the_solvers_can_be_swapped():
     """pose_next_step then step() gives the time series of step() alone, bit for bit; a run switched to the
     Newton solver after 4 ALG steps and back after 4 more keeps the ALG run's front within 0.2 mm at 0.05 s
-    (two solutions of the same problem at tol 1e-3)."""
-    scenario = Scenario(name="pose", law="mu_i", h_min=0.02, h_max=0.04, t_max=0.05, snapshot_times=(), residual_tol=1e-3)
+    (two solutions of the same problem at residual_tol 1e-3)."""
+    scenario = Scenario(name="pose", law="mu_i", h_min=0.02, h_max=0.04, t_max=0.05, snapshot_times=(),
+                        residual_tol=1e-3)
     plain, posed, swapped = (CollapseSimulation(scenario) for _ in range(3))
     for k in range(12):
         plain.step()

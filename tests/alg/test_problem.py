@@ -112,9 +112,9 @@ def test_rigid_block_slides_or_sticks(theta_deg, omega_n):
         assert np.abs(u).max() < 1e-7                       # m/s, vs 8e-3 when sliding
 
 
-def test_the_problem_reads_omega_n_from_its_relaxation_object_at_each_solve():
-    """A problem given a NormalStressRelaxation object reads omega_n from it at every iteration (once per
-    friction step) and solves as with the same omega_n in its settings: the same iterates to the last bit."""
+def test_the_problem_reads_omega_n_from_its_relaxation_object_once_per_solve():
+    """A problem given an object with a method omega_n() reads omega_n from it once per solve and solves as
+    with the same omega_n in its settings: the same iterates to the last bit; a value out of (0, 1] is refused."""
     dt = 0.01
     msh, tags = meshes.rectangle(0.5, 0.02, 10, 2)
 
@@ -135,8 +135,14 @@ def test_the_problem_reads_omega_n_from_its_relaxation_object_at_each_solve():
 
     given, u_given = solved(normal_stress_relaxation=Counting())
     from_settings, u_settings = solved()
-    assert Counting.calls == given.iterations == from_settings.iterations
+    assert Counting.calls == 1 and given.iterations == from_settings.iterations > 1
     assert np.array_equal(u_given, u_settings)
+
+    class OutOfRange:
+        def omega_n(self):
+            return 1.5
+    with pytest.raises(ParameterError, match=r"normal_stress_relaxation.omega_n\(\) = 1.5: must be a number in"):
+        solved(normal_stress_relaxation=OutOfRange())
 
 
 def test_each_iteration_is_decided_by_its_first_residual_above_the_bound_and_the_last_has_them_all():

@@ -122,9 +122,9 @@ def test_a_sliding_film_stops_at_the_exact_time(law, step_solver):
     assert max(after) < resolved
 
 
-def test_a_tenth_of_a_millimetre_film_gets_its_friction_with_the_inertial_r_f():
+def test_a_tenth_of_a_millimetre_film_gets_its_friction_with_the_spectral_r_f():
     """A 0.05 mm film (cells 250 times longer than thick) sliding at 0.3 m/s.  In the paper's scheme (60
-    iterations per step, uniform r): with r_f = rho h / dt or the spectral r_f its velocity after 60 steps
+    iterations per step, uniform r): with the spectral r_f its velocity after 60 steps
     equals the converged one (r = 1 Pa s, increments of 1e-8) to 0.1 %; with the paper's r_f = r / h_b it is
     38 % too fast (measured 0.238 against 0.1725 m/s).  The collapse's default (steps solved to their
     residuals, local r, spectral r_f) also gives it to 0.1 %."""

@@ -10,16 +10,20 @@ from solver.mesh.tags import FREE_SURFACE
 from solver.collapse.simulation import CollapseSimulation, SimulationError
 from solver.alg.operator import Step1Operator
 from solver.errors import ConvergenceError, FactorisationError
+from solver.collapse.recovery import RETRY_NORMAL_STRESS_RELAXATION
 from solver.collapse.scenario import Scenario
 from solver.alg.problem import ViscoplasticProblem
 
 
-def failing_solve(step, before, discarded):
+def failing_solve(step, before, discarded, omegas=None):
     """A ViscoplasticProblem.solve that fails at ``step`` whenever it is tried with the full dt (on the mesh
-    of the step and on the fresh one), before or after solving (iterations of those solves in ``discarded``)."""
+    of the step and on the fresh one), before or after solving (iterations of those solves in ``discarded``;
+    ``(step, dt, omega_n)`` of every solve in ``omegas``)."""
     real = ViscoplasticProblem.solve
 
     def solve(problem, simulation):
+        if omegas is not None:
+            omegas.append((simulation.k, problem.dt, problem.normal_stress_relaxation.omega_n()))
         if simulation.k == step and problem.dt == simulation.scenario.dt:
             result = None if before else real(problem)
             discarded.append(result.iterations if result else 0)
@@ -30,12 +34,16 @@ def failing_solve(step, before, discarded):
 
 def run_with_failure(monkeypatch, before):
     sim = CollapseSimulation(Scenario(**COARSE))
-    discarded = []
-    solve = failing_solve(5, before, discarded)
+    discarded, omegas = [], []
+    solve = failing_solve(5, before, discarded, omegas)
     monkeypatch.setattr(ViscoplasticProblem, "solve", lambda problem: solve(problem, sim))
     result = sim.run()
-    # the relaxed normal stress is for the failed step only: the run goes on with the paper's scheme
-    assert sim.problem.settings.normal_stress_relaxation == 1.0 and sim.recovery.normal_stress_relaxation == 1.0
+    # every problem of the run reads omega_n from the recovery policy: the relaxed normal stress
+    # (RETRY_NORMAL_STRESS_RELAXATION = 0.3) for the failed step's retries only, then the paper's scheme
+    assert sim.problem.normal_stress_relaxation is sim.recovery and sim.recovery.omega_n() == 1.0
+    at_step = {k: [omega for step, _, omega in omegas if step == k] for k in (4, 5, 6)}
+    assert at_step[4] == [1.0] and at_step[6] == [1.0]
+    assert at_step[5][0] == 1.0 and len(at_step[5]) == 4 and set(at_step[5][1:]) == {RETRY_NORMAL_STRESS_RELAXATION}
     return result, discarded
 
 

@@ -1,6 +1,6 @@
 # Software of every rule, for `snakemake --sdm conda` on machines without Debian's
 # python3-dolfinx (e.g. a cluster). The tested route is the Debian 12 venv of
-# scripts/setup.sh, which provides the same versions; this file pins the same
+# tools/setup.sh, which provides the same versions; this file pins the same
 # DOLFINx release from conda-forge. It could not be resolved on the development
 # machines (no conda channel reachable there): see docs/pipeline.md, "On a cluster".
 channels:

@@ -3,7 +3,8 @@
     python workflow/scripts/verification_layers.py --ny 16 --csv out.csv --png out.png
 
 Drucker–Prager, mu(I) Bagnold and Bingham layers against their exact
-profiles (study/verification_layers.py).
+profiles (study/verification_layers.py).  ``--ny`` and ``--increment-tol``
+default to the config schema's ``verification`` values (32 cells, 1e-7).
 """
 import argparse
 import sys
