@@ -63,6 +63,7 @@ rule all:
         expand("results/speed_vs_error/{run}/collapse.nc", run=SWEEP_RUNS),
         expand("results/hard_cases/{hard_run}/collapse.nc", hard_run=HARD_RUNS),
         expand("results/validation/{validation_run}/collapse.nc", validation_run=VALIDATION_RUNS),
+        expand("results/peer_deposits/{peer_run}/collapse.nc", peer_run=PEER_RUNS),
         "results/metrics.csv",
         "results/metrics.nc",
         "paper_figures/deposits.png",
@@ -73,3 +74,4 @@ rule all:
         ["paper_figures/speed_vs_error.png", "results/speed_vs_error/table.nc"] if SWEEP_RUNS else [],
         ["paper_figures/hard_cases.png", "results/hard_cases/table.nc"] if HARD_RUNS else [],
         ["paper_figures/validation.png", "results/validation/table.nc"] if VALIDATION_RUNS else [],
+        ["paper_figures/peer_deposits.png", "results/peer_deposits/table.nc"] if PEER_RUNS else [],

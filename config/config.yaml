@@ -99,6 +99,23 @@ validation:
     scenario: {<<: *lagree, viscosity_floor: total}
     meshes: *lagree_meshes
 
+# Final deposits against an independent code (study/peer_deposits.py; `snakemake -j2 peer_deposits`): the
+# paper's column as Basilisk ran it (config/reference/basilisk_noslip/README.md: no-slip bed, free-slip wall,
+# no gate, a domain 4 h0 long), one run per law on the paper's mesh, against the peer's levels 7 and 8.
+peer_deposits:
+  basilisk_noslip:
+    peer: Basilisk (granular.h of Lagrée, Staron & Popinet 2011), no-slip bed, free-slip wall, no gate
+    reference: config/reference/basilisk_noslip/{law}_level{level}.dat
+    length_unit: 0.14       # the files' x and h are in units of h0 (m)
+    levels: [7, 8]          # cells of 4.4 and 2.2 mm
+    reference_law: mui
+    base: {bed: adherence, mu_w: 0.0, gate: false, bed_length: 0.56, t_max: 2.0}
+    laws:
+      mui: {law: mu_i}
+      eta0p1: {law: constant, eta: 0.1}
+      eta1: {law: constant, eta: 1.0}
+      eta10: {law: constant, eta: 10.0}
+
 figures:
   dpi: 150
 

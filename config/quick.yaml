@@ -73,6 +73,19 @@ hard_cases:
     tall_a4: {law: mu_i, r0: 0.07, h0: 0.28, h_min: 0.015, h_max: 0.03}
     no_gate_dt4ms: {law: mu_i, gate: false, dt: 0.004}
 
+# a coarse, short peer comparison (two laws; the numbers say nothing about the peer's agreement)
+peer_deposits:
+  basilisk_noslip:
+    peer: Basilisk (granular.h of Lagrée, Staron & Popinet 2011), no-slip bed, free-slip wall, no gate
+    reference: config/reference/basilisk_noslip/{law}_level{level}.dat
+    length_unit: 0.14
+    levels: [7, 8]
+    reference_law: mui
+    base: {bed: adherence, mu_w: 0.0, gate: false, bed_length: 0.56, h_min: 0.03, h_max: 0.06, t_max: 0.2}
+    laws:
+      mui: {law: mu_i}
+      eta1: {law: constant, eta: 1.0}
+
 validation:
   lagree2011_a142:
     reference: config/reference/lagree2011/staron_cd_a1.42.dat

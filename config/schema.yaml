@@ -102,6 +102,28 @@ properties:
         peers: {type: string, description: "CSV of the front x_f / h0 of other codes at t = k T (column t_over_T, one per code)"}
         scenario: {description: "the case's scenario settings", $ref: "#/$defs/scenario"}
         meshes: {type: array, minItems: 1, items: {$ref: "#/$defs/scenario"}, description: "mesh settings (h_min, h_max) of each run, coarse to fine"}
+  peer_deposits:
+    description: "final deposits against an independent code (study/peer_deposits.py): case name -> peer, reference, levels, laws"
+    type: object
+    minProperties: 1
+    propertyNames: {$ref: "#/$defs/scenario_name"}
+    additionalProperties:
+      type: object
+      additionalProperties: false
+      required: [peer, reference, length_unit, levels, laws, reference_law]
+      properties:
+        peer: {type: string, minLength: 1, maxLength: 200, description: "the other code and its case, in words (its first word names it in the figure)"}
+        reference: {type: string, pattern: "^[^{}]*[{]law[}][^{}]*[{]level[}][^{}]*$", description: "path of the peer's deposit files with {law} and {level}: two columns x (from the upper wall) and h"}
+        length_unit: {$ref: "#/$defs/positive", description: "the peer files' unit of length, m"}
+        levels: {type: array, minItems: 1, maxItems: 6, items: {type: integer, minimum: 0, maximum: 20}, description: "the peer's resolutions (its refinement levels), coarse to fine"}
+        reference_law: {type: string, description: "the law the others' runouts are taken relative to (one of laws)"}
+        base: {description: "scenario settings of every law's run (the peer's case: bed, wall, gate, bed length)", $ref: "#/$defs/scenario"}
+        laws:
+          type: object
+          minProperties: 1
+          propertyNames: {$ref: "#/$defs/scenario_name"}
+          additionalProperties: {$ref: "#/$defs/scenario"}
+          description: "law name (as in the peer's file names) -> its scenario settings"
 $defs:
   # a pattern is matched against the whole string (ECMA-262's `$`; solver.collapse.config checks with re.fullmatch,
   # since Python's `$` also matches before a trailing newline): keep every pattern anchored ^...$

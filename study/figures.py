@@ -100,6 +100,8 @@ STUDY_FIGURES = {
                       "front in grey",
     "hard_cases": "Hard cases: the final free surface of every case on the base mesh (dashed) and the refined one "
                   "(solid), its checks (mass, energy) in the panel title; red: a check fails",
+    "peer_deposits": "Final deposits against an independent code (Basilisk, no-slip bed, free-slip wall, no gate): "
+                     "h(x)/h0 of this model and of the peer's levels, one panel per law, the runouts A marked",
     "validation": "Validation against contact dynamics (Lagree, Staron & Popinet 2011) and Basilisk: per case, "
                   "h(x)/h0 at t = k T and the front x_f(t)/h0, this model on each of its meshes (dashed: the "
                   "coarser)",

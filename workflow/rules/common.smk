@@ -68,11 +68,14 @@ def part_runs(key, runs_of):
 from study.speed_vs_error import sweep_runs  # noqa: E402
 from study.hard_cases import hard_case_runs  # noqa: E402
 from study.validation import reference_paths, validation_runs  # noqa: E402
+from study import peer_deposits  # noqa: E402
 
 SWEEP_RUNS = part_runs("speed_vs_error", sweep_runs)
 HARD_RUNS = part_runs("hard_cases", hard_case_runs)
 VALIDATION_RUNS = part_runs("validation", validation_runs)
 VALIDATION_REFERENCES = reference_paths(study_part("validation"))
+PEER_RUNS = part_runs("peer_deposits", peer_deposits.peer_runs)
+PEER_REFERENCES = peer_deposits.reference_paths(study_part("peer_deposits"))
 
 from study.figures import BY_NAME, FIGURES, STUDY_FIGURES, runs_of  # noqa: E402
 
@@ -92,6 +95,7 @@ wildcard_constraints:
     run="|".join(SWEEP_RUNS) or "no_sweep_run",
     hard_run="|".join(HARD_RUNS) or "no_hard_run",
     validation_run="|".join(VALIDATION_RUNS) or "no_validation_run",
+    peer_run="|".join(PEER_RUNS) or "no_peer_run",
 
 
 # The block every job declares besides its work:

@@ -54,7 +54,8 @@ rule reproduction_report:
         deposits="paper_figures/deposits.png",
         sections=(["results/speed_vs_error/section.md"] if SWEEP_RUNS else [])
         + (["results/hard_cases/section.md"] if HARD_RUNS else [])
-        + (["results/validation/section.md"] if VALIDATION_RUNS else []),
+        + (["results/validation/section.md"] if VALIDATION_RUNS else [])
+        + (["results/peer_deposits/section.md"] if PEER_RUNS else []),
     output:
         report="paper_figures/REPORT.md",
     params:

@@ -48,3 +48,52 @@ rule validation:
     shell:
         "python workflow/scripts/validation.py --section-json {params.section:q} --csv {output.csv} "
         "--nc {output.nc} --figure {output.png} --section {output.section} --dpi {params.dpi} {input.nc} > {log} 2>&1"
+
+
+rule simulate_peer:
+    """One run of a peer comparison (study/peer_deposits.py; a failure is archived as a result)."""
+    output:
+        nc="results/peer_deposits/{peer_run}/collapse.nc",
+    params:
+        scenario=lambda wildcards: json.dumps(PEER_RUNS[wildcards.peer_run].as_dict(), sort_keys=True),
+        checkpoint="results/peer_deposits/{peer_run}/checkpoint.npz",
+        checkpoint_every=CHECKPOINT_EVERY,
+    log:
+        log_of("simulate_peer", "peer_run"),
+    benchmark:
+        benchmark_of("simulate_peer", "peer_run")
+    conda:
+        STUDY_ENV
+    resources:
+        **resources_of("simulation"),
+    shell:
+        "OMP_NUM_THREADS={threads} python workflow/scripts/simulate_collapse.py --scenario-json {params.scenario:q} "
+        "--keep-failed --checkpoint {params.checkpoint} --checkpoint-every {params.checkpoint_every} --out {output.nc} > {log} 2>&1"
+
+
+rule peer_deposits:
+    """Every peer comparison: the table, the figure of the deposits, the report section."""
+    input:
+        nc=expand("results/peer_deposits/{peer_run}/collapse.nc", peer_run=PEER_RUNS),
+        references=PEER_REFERENCES,
+    output:
+        csv="results/peer_deposits/table.csv",
+        nc="results/peer_deposits/table.nc",
+        png=report_figure("paper_figures/peer_deposits.png", "Validation"),
+        section="results/peer_deposits/section.md",
+    params:
+        caption=STUDY_FIGURES["peer_deposits"],
+        # a function: the section holds the braces of {law} and {level}, which Snakemake would expand
+        section=lambda wildcards: json.dumps(config.get("peer_deposits", {})),
+        dpi=DPI,
+    log:
+        log_of("peer_deposits"),
+    benchmark:
+        benchmark_of("peer_deposits")
+    conda:
+        STUDY_ENV
+    resources:
+        **resources_of("figures"),
+    shell:
+        "python workflow/scripts/peer_deposits.py --section-json {params.section:q} --csv {output.csv} "
+        "--nc {output.nc} --figure {output.png} --section {output.section} --dpi {params.dpi} {input.nc} > {log} 2>&1"
