@@ -113,7 +113,10 @@ properties:
       required: [peer, reference, length_unit, levels, laws, reference_law]
       properties:
         peer: {type: string, minLength: 1, maxLength: 200, description: "the other code and its case, in words (its first word names it in the figure)"}
-        reference: {type: string, pattern: "^[^{}]*[{]law[}][^{}]*[{]level[}][^{}]*$", description: "path of the peer's deposit files with {law} and {level}: two columns x (from the upper wall) and h"}
+        reference:
+          type: string
+          description: "path of the peer's deposit files with {law} and {level}: two columns x (from the upper wall) and h"
+          pattern: "^[^{}]*[{]law[}][^{}]*[{]level[}][^{}]*$"
         length_unit: {$ref: "#/$defs/positive", description: "the peer files' unit of length, m"}
         levels: {type: array, minItems: 1, maxItems: 6, items: {type: integer, minimum: 0, maximum: 20}, description: "the peer's resolutions (its refinement levels), coarse to fine"}
         reference_law: {type: string, description: "the law the others' runouts are taken relative to (one of laws)"}

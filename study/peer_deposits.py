@@ -36,7 +36,7 @@ import numpy as np
 from solver.collapse.config import scenario_from_entries
 from solver.errors import ParameterError
 from solver.io.archive import scenario_of
-from study.markdown import header, percent, row as table_row
+from study.markdown import cell, header, percent, row as table_row
 from study.sampling import final_surface
 from study.summaries import figure_link
 
@@ -45,7 +45,8 @@ FRONT_THICKNESS = 0.0028
 #: Measure B: the x holding this fraction of the deposit's area.
 VOLUME_FRACTION = 0.995
 #: The claims of the paper a case speaks to: claim key -> (law, the law it is compared with), or (law, None)
-#: for h_f of that law.
+#: for h_f of that law; the laws by their names in a case's ``laws`` (the peer's file names: mui, eta0p1,
+#: eta1, eta10); a case without one of them says nothing of that claim.
 PEER_CLAIMS = {"eta1_runout": ("eta1", "mui"), "eta0p1_runout": ("eta0p1", "mui"), "eta10_different": ("eta10", "mui"),
                "height_loss": ("mui", None)}
 #: Fewest rows of a peer's deposit file (a profile, not a stub).
@@ -146,8 +147,9 @@ def summary_table(datasets, cases) -> List[Dict]:
             sources = {"ours": final_surface(ds), **{f"level {level}": deposit
                                                      for level, deposit in described["deposits"].items()}}
             for source, (x, h) in sources.items():
-                row = dict(case=case, law=law, source=source, run=described["run"], **_measures(x, h, s.r0, s.h0))
-                if source == "ours":
+                row = dict(case=case, law=law, source=source, run=described["run"], **_measures(x, h, s.r0, s.h0),
+                           end_time=float("nan"), stop_reason="", wall_time=float("nan"), h_min=float("nan"))
+                if source == "ours":     # the run's end and cost (the peer's are in its README)
                     row.update(end_time=float(ds["end_time"]), stop_reason=ds.attrs.get("stop_reason", ""),
                                wall_time=float(ds["wall_time"]), h_min=s.h_min)
                 rows.append(row)
@@ -165,8 +167,8 @@ def figure(rows, datasets, cases, path, dpi=150):
 
     panels = [(case, law) for case, entry in cases.items() for law in entry["laws"]]
     columns = 2
-    fig, axes = plt.subplots(math.ceil(len(panels) / columns), columns, figsize=(PAGE_WIDTH, 1.9 * len(panels) / 2 + 0.6),
-                             squeeze=False, sharex=True, sharey=True)
+    fig, axes = plt.subplots(math.ceil(len(panels) / columns), columns, squeeze=False, sharex=True, sharey=True,
+                             figsize=(PAGE_WIDTH, 1.9 * len(panels) / 2 + 0.6))
     for ax, (case, law) in zip(axes.flat, panels):
         entry = cases[case]
         described = entry["laws"][law]
@@ -239,14 +241,16 @@ def report_section(rows, cases, figure_path=None):
         lines += ["", "What the peer says of the paper's claims it can speak to (A / B against mu(I), or h_f):", "",
                   *header("claim", "the paper", *("this model (no-slip)" if s == "ours" else f"peer, {s}"
                                                   for s in sources))]
-        for claim in PEER_CLAIMS:
+        for claim, (law, compared) in PEER_CLAIMS.items():
+            if law not in entry["laws"] or compared not in (None, *entry["laws"]):
+                continue            # a case without those laws says nothing of the claim
             values = peer_values(rows, case, claim)
-            lines.append(table_row(f"`{claim}`", statements[claim], *(values[s] for s in sources)))
+            lines.append(table_row(f"`{claim}`", cell(statements[claim]), *(values[s] for s in sources)))
         ours = [r for r in rows if r["case"] == case and r["source"] == "ours"]
         lines += ["", *header("run", "h_min (mm)", "end (s)", "stop", "wall (s)")]
         for r in ours:
-            lines.append(table_row(f"`{r['run']}`", f"{1e3 * r['h_min']:g}", f"{r['end_time']:.3f}", r["stop_reason"],
-                                   f"{r['wall_time']:.0f}"))
+            lines.append(table_row(f"`{r['run']}`", f"{1e3 * r['h_min']:g}", f"{r['end_time']:.3f}",
+                                   cell(r["stop_reason"]), f"{r['wall_time']:.0f}"))
         lines.append("")
     return "\n".join(lines) + "\n"
 

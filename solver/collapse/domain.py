@@ -157,9 +157,9 @@ class MaterialDomain:
     """The material domain between two remeshings (see the module docstring).
 
     Built at time ``built_at`` with the time step ``dt``; its problem reads
-    omega_n from ``normal_stress_relaxation`` at each solve (a
-    :class:`~solver.alg.coulomb.NormalStressRelaxation`: the run's recovery
-    policy); ``source`` is the mesh's
+    omega_n from ``normal_stress_relaxation`` once per solve (an object
+    with a method ``omega_n()``: the run's recovery policy); ``source`` is
+    the mesh's
     :class:`~solver.mesh.generation.MeshSource` (None for a mesh given as
     such: such a domain cannot be checkpointed).  The material coordinates
     are left unset for the caller (:meth:`take_fields_from`, or the identity).

@@ -104,9 +104,9 @@ class RecoveryPolicy:
     ``events`` is the run's dict of counters (:func:`no_events`), kept in the
     run's state so that a checkpoint holds it.  ``normal_stress_relaxation``
     is omega_n of the step being solved: 1 (the paper's scheme) unless the
-    step is being retried; the run's problems read it at each solve
-    (:meth:`omega_n`: the policy is their
-    :class:`~solver.alg.coulomb.NormalStressRelaxation`).  The limits are read when used, so a test can
+    step is being retried; the run's problems read it once per solve
+    (:meth:`omega_n`: the policy takes the place of their
+    :class:`~solver.alg.coulomb.SettingsNormalStressRelaxation`).  The limits are read when used, so a test can
     lower them (``monkeypatch.setattr(recovery, "MAX_MOVE_SPLITS", 0)``).
     """
 
@@ -115,7 +115,8 @@ class RecoveryPolicy:
         self.normal_stress_relaxation = 1.0
 
     def omega_n(self):
-        """omega_n of the solve about to run (:class:`~solver.alg.coulomb.NormalStressRelaxation`)."""
+        """omega_n of the solve about to run (the ``normal_stress_relaxation`` of
+        :class:`~solver.alg.problem.ViscoplasticProblem`)."""
         return self.normal_stress_relaxation
 
     # --------------------------------------------------------- failed solves

@@ -201,6 +201,23 @@ def test_hard_cases_table_figure_and_report_section(workdir):
     assert "## Hard cases (numerical stability)" in text and f"**{len(table)} of {len(table)} runs pass" in text
 
 
+def test_peer_deposits_table_and_section(workdir):
+    """The quick config's coarse peer comparison (two laws against Basilisk's two levels): measures for every
+    source, the peer's runouts of its README (A: mu(I) 0.231 / 0.274 m, eta = 1 0.192 / 0.217 m), ratios to mu(I)
+    zero for mu(I) itself, and the report's section with the claims the peer speaks to."""
+    table = pd.read_csv(workdir / "results/peer_deposits/table.csv")
+    assert sorted(set(table["source"])) == ["level 7", "level 8", "ours"] and len(table) == 6
+    peer = table[table["source"] != "ours"].set_index(["law", "source"])["runout_a"]
+    assert peer[("mui", "level 7")] == pytest.approx(0.231, abs=6e-4) and peer[("eta1", "level 8")] == pytest.approx(
+        0.217, abs=6e-4)
+    assert (table[table["law"] == "mui"]["runout_a_ratio"] == 0.0).all()
+    ours = table[table["source"] == "ours"]
+    assert np.isfinite(ours["runout_a"]).all() and (ours["runout_a"] > 0).all() and (ours["wall_time"] > 0).all()
+    assert png_ok(workdir / "paper_figures/peer_deposits.png")
+    text = (workdir / "paper_figures/REPORT.md").read_text()
+    assert "## Final deposits against an independent code" in text and "| `eta1_runout` |" in text
+
+
 def test_verification_layers_table(workdir):
     table = pd.read_csv(workdir / "results/verification/layers.csv")
     assert list(table["case"]) == ["drucker_prager", "bagnold", "bingham"]

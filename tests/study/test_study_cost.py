@@ -40,6 +40,7 @@ def test_records_are_summed_by_part_with_the_span_of_each(tmp_path):
 @pytest.mark.parametrize("record, part", [
     ("mesh_column/mu_i_theta0.tsv", "paper"), ("reproduction_report.tsv", "paper"),
     ("simulate_validation/validation_lagree2011_a142_0.tsv", "validation"), ("validation.tsv", "validation"),
+    ("simulate_peer/peer_basilisk_noslip_mui.tsv", "validation"), ("peer_deposits.tsv", "validation"),
     ("hard_cases.tsv", "hard_cases"), ("benchmark_alg_core.tsv", "benchmarks"),
     ("profile_collapse/mu_i.tsv", "benchmarks"),
 ])
