@@ -38,7 +38,7 @@ from solver.errors import ParameterError
 from solver.io.archive import scenario_of
 from study.markdown import cell, header, percent, row as table_row
 from study.sampling import final_surface
-from study.summaries import figure_link
+from study.summaries import section_cases, summarise_with
 
 #: Measure A: the last x where h exceeds this (m; 4 grain diameters of the paper's beads).
 FRONT_THICKNESS = 0.0028
@@ -104,16 +104,9 @@ def runout_b(x, h, r0):
 def peer_runs(section, source="config: peer_deposits"):
     """``(runs, cases)``: ``{run name: Scenario}`` and ``{case: dict(peer=..., levels=[...], reference_law=...,
     laws={law: dict(run=name, deposits={level: (x, h)})})}``; every peer file is read and checked here."""
-    if not isinstance(section, dict) or not section:
-        raise ParameterError(source, section, "must be a non-empty mapping case -> peer, reference, levels, laws")
     runs, cases = {}, {}
-    for case, entry in section.items():
-        where = f"{source}: {case}"
-        if not isinstance(entry, dict):
-            raise ParameterError(where, entry, "must be a mapping with peer, reference, length_unit, levels, laws")
-        for key in ("peer", "reference", "length_unit", "levels", "laws", "reference_law"):
-            if key not in entry:
-                raise ParameterError(f"{where}: {key}", None, "is required")
+    for case, where, entry in section_cases(section, source,
+                                            ("peer", "reference", "length_unit", "levels", "laws", "reference_law")):
         laws, levels = entry["laws"], entry["levels"]
         if not isinstance(laws, dict) or entry["reference_law"] not in laws:
             raise ParameterError(f"{where}: reference_law", entry["reference_law"], "must be one of the case's laws")
@@ -255,11 +248,8 @@ def report_section(rows, cases, figure_path=None):
     return "\n".join(lines) + "\n"
 
 
-def summarise(args, section, cases, datasets):
-    """The peer summary (:func:`study.summaries.summary_main`): the table, the figure, the report section."""
-    rows = summary_table(datasets, cases)
-    figure(rows, datasets, cases, args.figure, args.dpi)
-    return rows, report_section(rows, cases, figure_link(args)), "Final deposits against an independent code", {}
+#: The peer summary (:func:`study.summaries.summary_main`): the table, the figure, the report section.
+summarise = summarise_with(summary_table, figure, report_section, "Final deposits against an independent code")
 
 
 def reference_paths(section):

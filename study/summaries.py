@@ -84,6 +84,34 @@ def figure_link(args):
     return os.path.relpath(os.path.abspath(args.figure), os.path.abspath("paper_figures"))
 
 
+def section_cases(section, source, required):
+    """``(case, where, entry)`` of each case of a config section of named cases (validation, peer_deposits):
+    the section a non-empty mapping, each entry a mapping holding every key of ``required``; ``where`` names
+    the case in messages.  Raises :class:`ParameterError` naming the section, the case or the key."""
+    if not isinstance(section, dict) or not section:
+        raise ParameterError(source, section, "must be a non-empty mapping case -> " + ", ".join(required))
+    for case, entry in section.items():
+        where = f"{source}: {case}"
+        if not isinstance(entry, dict):
+            raise ParameterError(where, entry, "must be a mapping with " + ", ".join(required))
+        for key in required:
+            if key not in entry:
+                raise ParameterError(f"{where}: {key}", None, "is required")
+        yield case, where, entry
+
+
+def summarise_with(summary_table, figure, report_section, title):
+    """The ``summarise(args, section, grouping, datasets)`` of :func:`summary_main` for a part whose table
+    (``summary_table(datasets, grouping)``), figure (``figure(rows, datasets, grouping, path, dpi)``) and report
+    section (``report_section(rows, grouping, figure_path)``) take its runs' grouping: the table, the figure,
+    then ``(rows, section text, title, {})``."""
+    def summarise(args, section, grouping, datasets):
+        rows = summary_table(datasets, grouping)
+        figure(rows, datasets, grouping, args.figure, args.dpi)
+        return rows, report_section(rows, grouping, figure_link(args)), title, {}
+    return summarise
+
+
 def summary_main(argv, description, section_name, reader, summarise):
     """The whole summary script: arguments, inputs, then ``summarise(args, section, grouping, datasets)``,
     which draws the figure and returns ``(rows, report text, table title, column attributes)``.

@@ -31,7 +31,7 @@ from solver.io.archive import scenario_of
 from study.markdown import header, percent, row as table_row
 from study.remedies import remedy_counts
 from study.sampling import nearest_state
-from study.summaries import figure_link
+from study.summaries import section_cases, summarise_with
 
 #: The front x_f is the outermost x where h >= FRONT_THICKNESS h0 (the reference's definition).
 FRONT_THICKNESS = 0.01
@@ -105,16 +105,8 @@ def time_unit(scenario):
 def validation_runs(section, source="config: validation"):
     """``(runs, cases)``: ``{run name: Scenario}`` and ``{case: dict(runs=[names, coarse to fine], profiles=the
     reference's (x, h) per k, peers=...)}``.  The snapshot times are set to t = k T of the reference's profiles."""
-    if not isinstance(section, dict) or not section:
-        raise ParameterError(source, section, "must be a non-empty mapping case -> reference, scenario, meshes")
     runs, cases = {}, {}
-    for case, entry in section.items():
-        where = f"{source}: {case}"
-        if not isinstance(entry, dict):
-            raise ParameterError(where, entry, "must be a mapping with reference, length_unit, scenario and meshes")
-        for key in ("reference", "length_unit", "scenario", "meshes"):
-            if key not in entry:
-                raise ParameterError(f"{where}: {key}", None, "is required")
+    for case, where, entry in section_cases(section, source, ("reference", "length_unit", "scenario", "meshes")):
         meshes = entry["meshes"]
         if not isinstance(meshes, list) or not meshes:
             raise ParameterError(f"{where}: meshes", meshes, "must be a non-empty list of mesh settings")
@@ -261,11 +253,9 @@ def report_section(rows, cases, figure_path=None):
     return "\n".join(lines) + "\n"
 
 
-def summarise(args, section, cases, datasets):
-    """The validation summary (:func:`study.summaries.summary_main`): the table, the figure, the report section."""
-    rows = summary_table(datasets, cases)
-    figure(rows, datasets, cases, args.figure, args.dpi)
-    return rows, report_section(rows, cases, figure_link(args)), "Validation of the collapse solver (study/validation.py)", {}
+#: The validation summary (:func:`study.summaries.summary_main`): the table, the figure, the report section.
+summarise = summarise_with(summary_table, figure, report_section,
+                           "Validation of the collapse solver (study/validation.py)")
 
 
 def reference_paths(section):

@@ -95,5 +95,5 @@ rule peer_deposits:
     resources:
         **resources_of("figures"),
     shell:
-        "python workflow/scripts/peer_deposits.py --section-json {params.section:q} --csv {output.csv} "
+        "python workflow/scripts/validation.py --part peer_deposits --section-json {params.section:q} --csv {output.csv} "
         "--nc {output.nc} --figure {output.png} --section {output.section} --dpi {params.dpi} {input.nc} > {log} 2>&1"
