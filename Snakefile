@@ -64,6 +64,7 @@ rule all:
         expand("results/hard_cases/{hard_run}/collapse.nc", hard_run=HARD_RUNS),
         expand("results/validation/{validation_run}/collapse.nc", validation_run=VALIDATION_RUNS),
         expand("results/peer_deposits/{peer_run}/collapse.nc", peer_run=PEER_RUNS),
+        expand("results/paper_scheme/{scheme_run}/collapse.nc", scheme_run=SCHEME_RUNS),
         "results/metrics.csv",
         "results/metrics.nc",
         "paper_figures/deposits.png",

@@ -99,6 +99,16 @@ validation:
     scenario: {<<: *lagree, viscosity_floor: total}
     meshes: *lagree_meshes
 
+# The paper's own numerical scheme (study/paper_scheme.py; `snakemake -j2 paper_figures/REPORT.md`): the
+# scenarios of the claims at theta = 0 run again with numerics: paper (solver/collapse/presets.py), for the
+# report's column "the paper's scheme" and the classification of the failing claims. One departure: the yield
+# limit at a relaxed pressure (omega = 0.3, the same fixed point): with the pressure itself (omega = 1) the
+# iteration does not reach increments of 1e-3 on the paper's mesh by step 2 (mu(I) and eta = 1).
+paper_scheme:
+  settings: {numerics: paper, pressure_relaxation: 0.3}
+  scenarios: [mu_i_theta0, eta1_theta0, eta0p1_theta0, eta10_theta0, eta1_theta0_nogate,
+              eta1_theta0_nogate_adherence, eta1_theta0_mub4p8]
+
 # Final deposits against an independent code (study/peer_deposits.py; `snakemake -j2 peer_deposits`): the
 # paper's column as Basilisk ran it (config/reference/basilisk_noslip/README.md: no-slip bed, free-slip wall,
 # no gate, a domain 4 h0 long), one run per law on the paper's mesh, against the peer's levels 7 and 8.

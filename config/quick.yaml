@@ -73,6 +73,11 @@ hard_cases:
     tall_a4: {law: mu_i, r0: 0.07, h0: 0.28, h_min: 0.015, h_max: 0.03}
     no_gate_dt4ms: {law: mu_i, gate: false, dt: 0.004}
 
+# the paper's scheme on three scenarios of the claims (coarse: the report's column says nothing of the paper)
+paper_scheme:
+  settings: {numerics: paper, pressure_relaxation: 0.3}
+  scenarios: [mu_i_theta0, eta1_theta0, eta1_theta0_nogate_adherence]
+
 # a coarse, short peer comparison (two laws; the numbers say nothing about the peer's agreement)
 peer_deposits:
   basilisk_noslip:

@@ -102,6 +102,14 @@ properties:
         peers: {type: string, description: "CSV of the front x_f / h0 of other codes at t = k T (column t_over_T, one per code)"}
         scenario: {description: "the case's scenario settings", $ref: "#/$defs/scenario"}
         meshes: {type: array, minItems: 1, items: {$ref: "#/$defs/scenario"}, description: "mesh settings (h_min, h_max) of each run, coarse to fine"}
+  paper_scheme:
+    description: "the paper's own numerical scheme on some of the paper's scenarios (study/paper_scheme.py): the report's column of the claims with it"
+    type: object
+    additionalProperties: false
+    required: [settings, scenarios]
+    properties:
+      settings: {description: "the settings every run takes over its scenario's (numerics: paper, and any departure)", $ref: "#/$defs/scenario"}
+      scenarios: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/scenario_name"}, description: "names of scenarios of the config"}
   peer_deposits:
     description: "final deposits against an independent code (study/peer_deposits.py): case name -> peer, reference, levels, laws"
     type: object

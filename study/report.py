@@ -15,8 +15,11 @@ from solver.io.archive import code_version, scenario_of
 from study.claims import CLAIMS, MASS_CLAIM, evaluate
 from study.figures import FIGURES
 from study.markdown import cell, header, percent, row
+from study.paper_scheme import classify
 from study.selection import family, matching, scenario_label
 
+#: How a verdict is shown in the claims table.
+MARKS = {"pass": "PASS", "fail": "**FAIL**", "not run": "not run"}
 #: (title, physics of the reference run, keys that vary within the family)
 FAMILIES = [
     ("Rheology at theta = 0 (Figures 6-8)", {}, ("law", "eta", "eta_min", "mu_2", "I0", "k")),
@@ -66,13 +69,20 @@ def claim_rows(datasets):
     return out
 
 
-def build_report(datasets, figure_dir, report_path, config_name="config", extra_sections=()):
+def build_report(datasets, figure_dir, report_path, config_name="config", extra_sections=(), scheme_datasets=None,
+                 peer_rows=None):
     """Write the report (Markdown) with the figures of ``figure_dir`` embedded.
 
     ``extra_sections``: Markdown texts appended before the figures (e.g. the
     speed-against-error section of :func:`study.speed_vs_error.report_section`).
+    ``scheme_datasets``: the runs of the paper's scheme (:mod:`study.paper_scheme`), each claim's value with
+    them beside ours; ``peer_rows``: the peer table (:mod:`study.peer_deposits`); with them each failing
+    claim is classified by its evidence (:func:`study.paper_scheme.classify`).
     """
     rows = claim_rows(datasets)
+    # the claims with the paper's scheme (the mass claim, last, is the main runs' own)
+    scheme = ({claim.key: (verdict, text) for claim, verdict, text in claim_rows(scheme_datasets)[:-1]}
+              if scheme_datasets else {})
     counts = {v: sum(1 for _, verdict, _ in rows if verdict == v) for v in ("pass", "fail", "not run")}
     when = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     lines = [
@@ -87,17 +97,29 @@ def build_report(datasets, figure_dir, report_path, config_name="config", extra_
         "",
         "## Claims",
         "",
-        *header("#", "section", "the paper says", "this run gives", "pass if", "verdict"),
+        *header("#", "section", "the paper says", "this run gives", "pass if", "verdict",
+                *(["the paper's scheme (verdict)"] if scheme_datasets else [])),
     ]
     for i, (claim, verdict, text) in enumerate(rows, 1):
-        mark = {"pass": "PASS", "fail": "**FAIL**", "not run": "not run"}[verdict]
-        lines.append(row(i, claim.section, cell(claim.statement), cell(text), cell(claim.tolerance), mark))
+        marks = [MARKS[verdict]]
+        if scheme_datasets and claim.key in scheme:
+            scheme_verdict, scheme_text = scheme[claim.key]
+            marks.append(cell(scheme_text) + f" ({MARKS[scheme_verdict]})")
+        elif scheme_datasets:
+            marks.append("")
+        lines.append(row(i, claim.section, cell(claim.statement), cell(text), cell(claim.tolerance), *marks))
     failing = [(i, claim) for i, (claim, verdict, _) in enumerate(rows, 1) if verdict == "fail"]
     if failing:
         lines += ["", "### Why the failing claims fail", "",
-                  "What our measurements say of each failure (`study/claims.py`, each claim's `departure`):", ""]
-        lines += [f"- claim {i} (`{claim.key}`): {claim.departure or 'Not explained by a measurement yet.'}"
-                  for i, claim in failing]
+                  "What our measurements say of each failure (`study/claims.py`, each claim's `departure`)"
+                  + (", and its class by the evidence of the paper's scheme and of an independent code "
+                     "(`study/paper_scheme.py`)" if scheme_datasets or peer_rows else "") + ":", ""]
+        for i, claim in failing:
+            text = f"- claim {i} (`{claim.key}`): {claim.departure or 'Not explained by a measurement yet.'}"
+            if scheme_datasets or peer_rows:
+                kind, reason = classify(claim, scheme.get(claim.key, ("not run", ""))[0], peer_rows)
+                text += f" **Class: {kind}** ({reason})."
+            lines.append(text)
     lines += ["", "## Metrics of every run", ""]
     lines += _metrics_table(datasets, sorted(datasets))
     scenarios = {name: scenario_of(ds) for name, ds in datasets.items()}

@@ -151,13 +151,14 @@ def test_report_gives_every_claim_a_verdict(workdir):
     text = (workdir / "paper_figures/REPORT.md").read_text()
     rows = [line for line in text.splitlines() if re.match(r"^\| \d+ \|", line)]
     assert len(rows) == len(CLAIMS) + 1
-    for claim, row in zip(CLAIMS + [MASS_CLAIM], rows):
+    # the cells of each row (a pipe in a cell is escaped); the verdict is the 7th, the paper's scheme the 8th
+    verdicts = [re.split(r"(?<!\\)\|", row)[6].strip() for row in rows]
+    for claim, row, verdict in zip(CLAIMS + [MASS_CLAIM], rows, verdicts):
         assert claim.statement.replace("|", "\\|") in row
-        assert row.rstrip().endswith(("| PASS |", "| **FAIL** |", "| not run |")), row
-    assert "not run |" not in text           # the quick config has every scenario a claim needs
-    passed = sum(row.endswith("| PASS |") for row in rows)
+        assert verdict in ("PASS", "**FAIL**"), row         # the quick config has every scenario a claim needs
+    passed = verdicts.count("PASS")
     assert f"**{passed} of {len(rows)} claims pass" in text
-    failed = sum(row.endswith("| **FAIL** |") for row in rows)      # each failure has its line of why
+    failed = verdicts.count("**FAIL**")      # each failure has its line of why
     assert len(re.findall(r"^- claim \d+ \(`\w+`\): \S", text, re.M)) == failed
     for figure in FIGURES:
         assert f"]({figure.name}.png)" in text
@@ -216,6 +217,18 @@ def test_peer_deposits_table_and_section(workdir):
     assert png_ok(workdir / "paper_figures/peer_deposits.png")
     text = (workdir / "paper_figures/REPORT.md").read_text()
     assert "## Final deposits against an independent code" in text and "| `eta1_runout` |" in text
+
+
+def test_the_report_has_the_papers_scheme_column_and_classifies_the_failing_claims(workdir):
+    """The quick config's three paper-scheme runs (coarse): the claims table's column, a value in it for the
+    claims those runs serve, and a class for every failing claim."""
+    text = (workdir / "paper_figures/REPORT.md").read_text()
+    assert "| the paper's scheme (verdict) |" in text
+    claims = [line for line in text.splitlines() if line.startswith("| ") and line.count(" | ") >= 6]
+    eta1 = next(line for line in claims if "eta = 1 Pa s: the final runout is 5 % smaller" in line)
+    assert "[paper_scheme_eta1_theta0, paper_scheme_mu_i_theta0])" in eta1 or "paper_scheme_" in eta1
+    failing = [line for line in text.splitlines() if line.startswith("- claim ")]
+    assert failing and all("**Class: " in line for line in failing)
 
 
 def test_verification_layers_table(workdir):

@@ -41,3 +41,24 @@ rule simulate_collapse:
         "OMP_NUM_THREADS={threads} python workflow/scripts/simulate_collapse.py --scenario-json {params.scenario:q} "
         "--mesh {input.mesh} --checkpoint {params.checkpoint} "
         "--checkpoint-every {params.checkpoint_every} --out {output.nc} > {log} 2>&1"
+
+
+rule simulate_paper_scheme:
+    """A paper scenario with the paper's own numerical scheme (study/paper_scheme.py; a failure is archived)."""
+    output:
+        nc="results/paper_scheme/{scheme_run}/collapse.nc",
+    params:
+        scenario=lambda wildcards: json.dumps(SCHEME_RUNS[wildcards.scheme_run].as_dict(), sort_keys=True),
+        checkpoint="results/paper_scheme/{scheme_run}/checkpoint.npz",
+        checkpoint_every=CHECKPOINT_EVERY,
+    log:
+        log_of("simulate_paper_scheme", "scheme_run"),
+    benchmark:
+        benchmark_of("simulate_paper_scheme", "scheme_run")
+    conda:
+        STUDY_ENV
+    resources:
+        **resources_of("simulation", runtime=240),
+    shell:
+        "OMP_NUM_THREADS={threads} python workflow/scripts/simulate_collapse.py --scenario-json {params.scenario:q} "
+        "--keep-failed --checkpoint {params.checkpoint} --checkpoint-every {params.checkpoint_every} --out {output.nc} > {log} 2>&1"

@@ -76,6 +76,8 @@ VALIDATION_RUNS = part_runs("validation", validation_runs)
 VALIDATION_REFERENCES = reference_paths(study_part("validation"))
 PEER_RUNS = part_runs("peer_deposits", peer_deposits.peer_runs)
 PEER_REFERENCES = peer_deposits.reference_paths(study_part("peer_deposits"))
+from study.paper_scheme import paper_scheme_runs  # noqa: E402
+SCHEME_RUNS = part_runs("paper_scheme", lambda section: paper_scheme_runs(section, SCENARIOS))
 
 from study.figures import BY_NAME, FIGURES, STUDY_FIGURES, runs_of  # noqa: E402
 
@@ -96,6 +98,7 @@ wildcard_constraints:
     hard_run="|".join(HARD_RUNS) or "no_hard_run",
     validation_run="|".join(VALIDATION_RUNS) or "no_validation_run",
     peer_run="|".join(PEER_RUNS) or "no_peer_run",
+    scheme_run="|".join(SCHEME_RUNS) or "no_scheme_run",
 
 
 # The block every job declares besides its work:

@@ -56,10 +56,14 @@ rule reproduction_report:
         + (["results/hard_cases/section.md"] if HARD_RUNS else [])
         + (["results/validation/section.md"] if VALIDATION_RUNS else [])
         + (["results/peer_deposits/section.md"] if PEER_RUNS else []),
+        scheme=expand("results/paper_scheme/{scheme_run}/collapse.nc", scheme_run=SCHEME_RUNS),
+        peers=["results/peer_deposits/table.csv"] if PEER_RUNS else [],
     output:
         report="paper_figures/REPORT.md",
     params:
         sections=lambda wildcards, input: " ".join(f"--section {path}" for path in input.sections),
+        evidence=lambda wildcards, input: " ".join([f"--paper-scheme {path}" for path in input.scheme]
+                                                   + [f"--peer-table {path}" for path in input.peers]),
     log:
         log_of("reproduction_report"),
     benchmark:
@@ -70,4 +74,4 @@ rule reproduction_report:
         **resources_of("figures"),
     shell:
         "python workflow/scripts/report.py --figures paper_figures --out {output.report} "
-        "{params.sections} {input.nc} > {log} 2>&1"
+        "{params.sections} {params.evidence} {input.nc} > {log} 2>&1"

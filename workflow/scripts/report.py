@@ -11,6 +11,8 @@ runtime.configure()
 
 from solver.io.archive import ArchiveError, open_results  # noqa: E402
 from study.outputs import REPORT_BYTES, check_outputs  # noqa: E402
+from solver.errors import ParameterError  # noqa: E402
+from study.paper_scheme import read_peer_table  # noqa: E402
 from study.report import build_report  # noqa: E402
 
 
@@ -22,11 +24,18 @@ def main(argv=None):
     parser.add_argument("--config-name", default="config")
     parser.add_argument("--section", action="append", default=[],
                         help="Markdown file appended as a section (e.g. results/speed_vs_error/section.md)")
+    parser.add_argument("--paper-scheme", action="append", default=[],
+                        help="a collapse.nc file of the paper's scheme (study/paper_scheme.py), once per file: the "
+                             "claims get a column of its values")
+    parser.add_argument("--peer-table", help="the peer table (results/peer_deposits/table.csv): evidence of the "
+                                             "failing claims")
     args = parser.parse_args(argv)
     try:
         check_outputs({args.out: REPORT_BYTES})
         datasets = open_results(args.results)
-    except (ArchiveError, OSError) as err:
+        scheme = open_results(args.paper_scheme) if args.paper_scheme else None
+        peer_rows = read_peer_table(args.peer_table) if args.peer_table else None
+    except (ArchiveError, ParameterError, OSError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
     try:
@@ -34,7 +43,7 @@ def main(argv=None):
     except OSError as err:
         print(f"error: --section: {err}", file=sys.stderr)
         return 2
-    counts = build_report(datasets, args.figures, args.out, args.config_name, sections)
+    counts = build_report(datasets, args.figures, args.out, args.config_name, sections, scheme, peer_rows)
     print(f"wrote {args.out}: " + ", ".join(f"{v} {k}" for k, v in counts.items()))
     return 0
 
