@@ -99,7 +99,8 @@ def workdir(path):
     # the cancelled run must outlive its first checkpoints: to 0.2 s it took 4 s on an idle machine and
     # had ended (a resume at its last step, 200) when the cancel came
     config["scenarios"][KILLED] = {**config["scenarios"][KILLED], "t_max": KILLED_T_MAX}
-    for key in ("speed_vs_error", "hard_cases"):
+    # the parts that are not about these two scenarios (the paper's scheme names others of the quick config)
+    for key in ("speed_vs_error", "hard_cases", "paper_scheme"):
         config.pop(key)
     assert config["checkpoint_every"] == 1
     (path / "two.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
