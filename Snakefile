@@ -49,6 +49,7 @@ include: "workflow/rules/figures.smk"
 include: "workflow/rules/verification.smk"
 include: "workflow/rules/benchmarks.smk"
 include: "workflow/rules/speed_vs_error.smk"
+include: "workflow/rules/mesh_ladders.smk"
 include: "workflow/rules/hard_cases.smk"
 include: "workflow/rules/validation.smk"
 
@@ -61,6 +62,7 @@ rule all:
     input:
         expand("results/{scenario}/collapse.nc", scenario=SCENARIOS),
         expand("results/speed_vs_error/{run}/collapse.nc", run=SWEEP_RUNS),
+        expand("results/mesh_ladders/{ladder_run}/collapse.nc", ladder_run=LADDER_RUNS),
         expand("results/hard_cases/{hard_run}/collapse.nc", hard_run=HARD_RUNS),
         expand("results/validation/{validation_run}/collapse.nc", validation_run=VALIDATION_RUNS),
         expand("results/peer_deposits/{peer_run}/collapse.nc", peer_run=PEER_RUNS),
@@ -73,6 +75,7 @@ rule all:
         "paper_figures/verification_layers.png",
         "results/verification/layers.csv",
         ["paper_figures/speed_vs_error.png", "results/speed_vs_error/table.nc"] if SWEEP_RUNS else [],
+        ["paper_figures/mesh_ladders.png", "results/mesh_ladders/table.nc"] if LADDER_RUNS else [],
         ["paper_figures/hard_cases.png", "results/hard_cases/table.nc"] if HARD_RUNS else [],
         ["paper_figures/validation.png", "results/validation/table.nc"] if VALIDATION_RUNS else [],
         ["paper_figures/peer_deposits.png", "results/peer_deposits/table.nc"] if PEER_RUNS else [],

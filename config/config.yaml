@@ -172,6 +172,41 @@ speed_vs_error:
     paper_mesh_default:
       - {h_min: 0.0033, h_max: 0.01, residual_tol: 0.01}
 
+
+# Mesh ladders (study/mesh_ladders.py; `snakemake -j2 mesh_ladders`; issue 32): which quantities of the
+# deposit converge under refinement, with observed orders and Richardson estimates. The shape of the
+# speed_vs_error section: each case runs every sweep, levels coarse to fine. The reference ladder refines
+# the time step with the mesh (dt = h_min x 1 ms / 3.3 mm, fixed steps: the Courant number held), so
+# neither error is held fixed; the other sweeps separate the candidate causes at the three coarse levels:
+# the time step (half the reference's), the tolerance (ten times tighter) and remeshing (every 0.1 s at
+# every level, where the default remeshes every 25 steps). h_max = 3 h_min, as the hard cases.
+mesh_ladders:
+  cases:
+    eta10_theta0: {law: constant, eta: 10.0}
+    eta1_theta0: {law: constant, eta: 1.0}
+    eta0p1_theta0: {law: constant, eta: 0.1}
+    mu_i_theta0: {law: mu_i}
+  base: {dt_control: fixed, t_max: 2.5, bed_length: 2.0}
+  reference: mesh_and_step
+  sweeps:
+    mesh_and_step:
+      - {h_min: 0.0132, h_max: 0.0396, dt: 0.004}
+      - {h_min: 0.0066, h_max: 0.0198, dt: 0.002}
+      - {h_min: 0.0033, h_max: 0.0099, dt: 0.001}
+      - {h_min: 0.00165, h_max: 0.00495, dt: 0.0005}
+    half_step:
+      - {h_min: 0.0132, h_max: 0.0396, dt: 0.002}
+      - {h_min: 0.0066, h_max: 0.0198, dt: 0.001}
+      - {h_min: 0.0033, h_max: 0.0099, dt: 0.0005}
+    tight_tolerance:
+      - {h_min: 0.0132, h_max: 0.0396, dt: 0.004, residual_tol: 0.001}
+      - {h_min: 0.0066, h_max: 0.0198, dt: 0.002, residual_tol: 0.001}
+      - {h_min: 0.0033, h_max: 0.0099, dt: 0.001, residual_tol: 0.001}
+    remesh_in_time:
+      - {h_min: 0.0132, h_max: 0.0396, dt: 0.004, remesh_every: 25}
+      - {h_min: 0.0066, h_max: 0.0198, dt: 0.002, remesh_every: 50}
+      - {h_min: 0.0033, h_max: 0.0099, dt: 0.001, remesh_every: 100}
+
 # Numerical stability on hard cases (study/hard_cases.py; `snakemake -j2 hard_cases`): every case
 # on the base mesh (1.32-4 cm) and on the refined one (6.6 mm-2 cm), the default numerics (steps of 1-4 ms);
 # a case that sets its own mesh runs once. Checks: ended at rest or t_max, no NaN/inf, mass within

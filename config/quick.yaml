@@ -61,6 +61,22 @@ speed_vs_error:
       - {residual_tol: 0.01}
       - {residual_tol: 0.001}
 
+
+# Coarse mesh ladders (three levels and one changed setting: the table, orders and figure are drawn; the numbers
+# say nothing about convergence at paper resolution).
+mesh_ladders:
+  cases:
+    eta1_theta0: {law: constant, eta: 1.0}
+  base: {dt_control: fixed, min_iterations: 20, t_max: 0.04}
+  reference: mesh_and_step
+  sweeps:
+    mesh_and_step:
+      - {h_min: 0.032, h_max: 0.064, dt: 0.004}
+      - {h_min: 0.016, h_max: 0.032, dt: 0.002}
+      - {h_min: 0.008, h_max: 0.016, dt: 0.001}
+    half_step:
+      - {h_min: 0.016, h_max: 0.032, dt: 0.001}
+
 # Coarse versions of the hard cases (short: the checks run, the numbers say nothing about stability at paper resolution).
 hard_cases:
   base: {h_min: 0.03, h_max: 0.06, dt: 0.002, min_iterations: 20, t_max: 0.1}

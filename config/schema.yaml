@@ -73,6 +73,28 @@ properties:
           type: array
           minItems: 1
           items: {$ref: "#/$defs/scenario"}
+  mesh_ladders:
+    description: "mesh ladders (study/mesh_ladders.py): cases x sweeps of levels (coarse to fine) over a base, the shape of speed_vs_error; the reference sweep divides h_min by one ratio at each of at least three levels"
+    type: object
+    additionalProperties: false
+    required: [cases, sweeps, reference]
+    properties:
+      cases:
+        description: base scenarios of the ladders (scenario keys), by name
+        type: object
+        minProperties: 1
+        propertyNames: {$ref: "#/$defs/scenario_name"}
+        additionalProperties: {$ref: "#/$defs/scenario"}
+      base: {description: "settings shared by every run of the ladders", $ref: "#/$defs/scenario"}
+      reference: {type: string, description: "the ladder: the sweep whose orders and Richardson estimates are reported; the other sweeps repeat some of its meshes with one setting changed"}
+      sweeps:
+        description: "name -> list of levels (scenario keys), coarse to fine"
+        type: object
+        minProperties: 1
+        additionalProperties:
+          type: array
+          minItems: 1
+          items: {$ref: "#/$defs/scenario"}
   hard_cases:
     description: "numerical stability on hard cases (study/hard_cases.py): each case on the base mesh and on the refined one"
     type: object

@@ -129,6 +129,9 @@ RUN_EVENTS: Dict[str, Field] = {
     "landing_area": Field("m2", "area the landings filled under the overhangs, per unit width"),
     "area_given_back": Field("m2", "area given back to the free surface to keep the domain's at landings and "
                                    "remeshes (pockets filled, notches, the thinned free surface), per unit width"),
+    "remesh_surface_change": Field("m2", "L1 change int |h_new - h_old| dx of the free surface h(x) made by the "
+                                         "remeshes' new boundaries (landings, notches, thinning, the area kept), "
+                                         "summed over the remeshes, per unit width"),
     "restarts": Field("1", "continuations from a checkpoint"),
 }
 

@@ -102,6 +102,9 @@ STUDY_FIGURES = {
                   "(solid), its checks (mass, energy) in the panel title; red: a check fails",
     "peer_deposits": "Final deposits against an independent code (Basilisk, no-slip bed, free-slip wall, no gate): "
                      "h(x)/h0 of this model and of the peer's levels, one panel per law, the runouts A marked",
+    "mesh_ladders": "Mesh ladders: per case, the differences between consecutive levels of each measured quantity "
+                    "against h_min (log-log, relative to the finest value; e the deposit's L1 difference), and the "
+                    "final surfaces of the ladder near the tip with the thicknesses of the runouts r(h > t)",
     "validation": "Validation against contact dynamics (Lagree, Staron & Popinet 2011) and Basilisk: per case, "
                   "h(x)/h0 at t = k T and the front x_f(t)/h0, this model on each of its meshes (dashed: the "
                   "coarser)",

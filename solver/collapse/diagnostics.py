@@ -19,6 +19,7 @@ import numpy as np
 from solver.alg.residuals import OPTIMALITY_RESIDUALS
 from solver.fields import CELL_FIELDS
 from solver.mesh import geometry
+from solver.mesh.envelope import X_TOLERANCE, upper_envelope
 
 FRONT_SPEED_WINDOW = 0.02
 #: Points of the free-surface profile h(x) of a snapshot, along the whole bed.
@@ -146,22 +147,12 @@ def front_stop_time(times, front, threshold, window=FRONT_SPEED_WINDOW):
 
 
 def surface_profile(mesh, x_grid):
-    """Free-surface height h(x) (m): the upper envelope of the non-bed boundary edges at ``x_grid``.
-
-    Edges count within 1 nm of their ends in x: the upper-wall nodes sit at
-    x ~ 1e-22 m after moving, and h(0) must still see the wall's top.
-    """
-    tolerance = 1e-9
+    """Free-surface height h(x) (m): the upper envelope (:func:`~solver.mesh.envelope.upper_envelope`) of the
+    non-bed boundary edges of ``mesh`` at ``x_grid``."""
     facets = geometry.exterior_facets(mesh)
     ends = mesh.geometry.x[geometry.facet_nodes(mesh, facets), :2]
-    not_bed = ~np.all(np.abs(ends[:, :, 1]) < tolerance, axis=1)
-    a, b = ends[not_bed, 0], ends[not_bed, 1]
-    x0, x1 = np.minimum(a[:, 0], b[:, 0]), np.maximum(a[:, 0], b[:, 0])
-    X = x_grid[None, :]
-    inside = (X >= x0[:, None] - tolerance) & (X <= x1[:, None] + tolerance)
-    s = np.clip((X - a[:, 0:1]) / np.where(b[:, 0:1] != a[:, 0:1], b[:, 0:1] - a[:, 0:1], 1.0), 0, 1)
-    y = a[:, 1:2] + s * (b[:, 1:2] - a[:, 1:2])
-    return np.where(inside, y, 0.0).max(axis=0, initial=0.0)
+    not_bed = ~np.all(np.abs(ends[:, :, 1]) < X_TOLERANCE, axis=1)
+    return upper_envelope(ends[not_bed], x_grid)
 
 
 def deposit_metrics(time, front_position, wall_thickness, area, initial_area, r0, front_stop_speed):

@@ -41,6 +41,7 @@ from petsc4py import PETSc
 
 from solver.alg.problem import ViscoplasticProblem
 from solver.mesh import generation, geometry, motion, transfer
+from solver.mesh.envelope import polygon_surface_edges, surface_change
 from solver.mesh.landing import keep_area, land_overhangs, slide_contact_points
 from solver.mesh.tags import BED, FREE_SURFACE, GATE, WALL
 from solver.physics.boundary import FrictionlessSlip
@@ -115,11 +116,15 @@ class FoldCut(NamedTuple):
     area_change: float
 
 
+#: Grid spacing of the free-surface change of a remesh, in units of h_min.
+SURFACE_CHANGE_SPACING = 0.125
+
 class RemeshPolygon(NamedTuple):
     """The boundary a domain is remeshed from: vertices (counter-clockwise), segment kinds, the size field,
     how many vertices were dropped to close notches, the vertices landed and the area they filled
-    (:func:`~solver.mesh.landing.land_overhangs`), and the area given back to keep the domain's
-    (:func:`~solver.mesh.landing.keep_area`)."""
+    (:func:`~solver.mesh.landing.land_overhangs`), the area given back to keep the domain's
+    (:func:`~solver.mesh.landing.keep_area`), and how far the new free surface is from the old one,
+    int |h_new - h_old| dx (m2, :func:`~solver.mesh.envelope.surface_change`)."""
 
     points: np.ndarray
     kinds: np.ndarray
@@ -128,6 +133,7 @@ class RemeshPolygon(NamedTuple):
     landed: int = 0
     landing_area: float = 0.0
     area_given_back: float = 0.0
+    surface_change: float = 0.0
 
     def source(self, label):
         """Triangulate with gmsh (:func:`~solver.mesh.generation.polygon_source`; ValueError if impossible)."""
@@ -386,14 +392,19 @@ class MaterialDomain:
         size = size_field(self.scenario, points, lambda pts: self._pressure_and_speed(locator, pts))
         # the area kept: the current domain's (a move keeps it: the P2 flux through the boundary sums to zero)
         area = geometry.polygon_area(self.mesh.geometry.x[loop, :2])
-        landing = land_overhangs(points, self.segment_kinds(points, t), self.scenario.h_min, self.tolerance)
+        kinds = self.segment_kinds(points, t)
+        before = polygon_surface_edges(points, kinds, BED)
+        landing = land_overhangs(points, kinds, self.scenario.h_min, self.tolerance)
         points, kinds, closed = close_notches(landing.points, landing.kinds, self.tolerance)
         # straight parts keep their end points only; gmsh subdivides them
         # with the size field; the free surface keeps its vertices, thinned
         points, kinds = simplify_boundary(points, kinds, size)
         given_back = area - geometry.polygon_area(points)
-        return RemeshPolygon(keep_area(points, kinds, area), kinds, size, closed, landing.landed,
-                             landing.filled_area, given_back)
+        points = keep_area(points, kinds, area)
+        # the remesh's change of the boundary's shape, which the area ledger does not see (a diagnostic)
+        change = surface_change(before, polygon_surface_edges(points, kinds, BED),
+                                SURFACE_CHANGE_SPACING * self.scenario.h_min)
+        return RemeshPolygon(points, kinds, size, closed, landing.landed, landing.filled_area, given_back, change)
 
     def _pressure_and_speed(self, locator, points):
         """The pressure (Pa) and the speed (m/s) at points (N, 2), in the closest cell outside the domain."""

@@ -176,6 +176,7 @@ class RecoveryPolicy:
         """Count what the :class:`~solver.collapse.domain.RemeshPolygon` of a remesh did to the boundary."""
         self.applied(Remedy.CLOSED_NOTCH, polygon.closed_notches)
         self._count_landing(polygon.landed, polygon.landing_area, polygon.area_given_back)
+        self.events["remesh_surface_change"] += polygon.surface_change
 
     def landed(self, landing):
         """Count a :class:`~solver.mesh.landing.Landing` made on the mesh (its whole area given back)."""

@@ -186,6 +186,27 @@ def test_speed_against_error_table_figure_and_report_section(workdir):
     assert "| tolerance | residual tolerance residual_tol | 0.1 / 0.01 / 0.001 |" in text     # its observed order
 
 
+def test_mesh_ladders_table_figure_and_report_section(workdir):
+    """The quick ladder (three levels, h_min and dt halved) and its one changed setting: a row per membership,
+    every quantity finite, a deposit difference from the second level on, orders in the report's table."""
+    section = quick_scenarios()["mesh_ladders"]
+    table = pd.read_csv(workdir / "results/mesh_ladders/table.csv")
+    assert len(table) == sum(len(levels) for levels in section["sweeps"].values()) and table["run"].nunique() == 4
+    assert not table["failed"].any()
+    for column in ("runout", "runout_h1mm", "runout_h2mm", "runout_h5mm", "final_height"):
+        assert np.isfinite(table[column]).all() and (table[column] > 0).all(), column
+    ladder = table[table["reference"]].sort_values("level")
+    assert ladder["deposit_difference"].isna().tolist() == [True, False, False]
+    assert (ladder["deposit_difference"].iloc[1:] > 0).all()
+    dataset = xr.open_dataset(workdir / "results/mesh_ladders/table.nc")
+    assert dataset["runout_h2mm"].attrs["units"] == "m"
+    assert png_ok(workdir / "paper_figures/mesh_ladders.png")
+    text = (workdir / "paper_figures/REPORT.md").read_text()
+    assert "## Mesh ladders: which quantities converge" in text and "](mesh_ladders.png)" in text
+    assert re.search(r"^\| r\(h>2mm\) \| [0-9.]+ / [0-9.]+ / [0-9.]+ \| ", text, re.M)
+    assert "| half_step | 16 mm |" in text
+
+
 def test_hard_cases_table_figure_and_report_section(workdir):
     """Each quick hard case on two meshes: checks pass, the change under refinement is given, in the report."""
     cases = quick_scenarios()["hard_cases"]["cases"]

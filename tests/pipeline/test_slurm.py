@@ -100,7 +100,7 @@ def workdir(path):
     # had ended (a resume at its last step, 200) when the cancel came
     config["scenarios"][KILLED] = {**config["scenarios"][KILLED], "t_max": KILLED_T_MAX}
     # the parts that are not about these two scenarios (the paper's scheme names others of the quick config)
-    for key in ("speed_vs_error", "hard_cases", "paper_scheme"):
+    for key in ("speed_vs_error", "mesh_ladders", "hard_cases", "paper_scheme"):
         config.pop(key)
     assert config["checkpoint_every"] == 1
     (path / "two.yaml").write_text(yaml.safe_dump(config, sort_keys=False))

@@ -71,6 +71,8 @@ from study.validation import reference_paths, validation_runs  # noqa: E402
 from study import peer_deposits  # noqa: E402
 
 SWEEP_RUNS = part_runs("speed_vs_error", sweep_runs)
+from study.mesh_ladders import ladder_runs  # noqa: E402
+LADDER_RUNS = part_runs("mesh_ladders", ladder_runs)
 HARD_RUNS = part_runs("hard_cases", hard_case_runs)
 VALIDATION_RUNS = part_runs("validation", validation_runs)
 VALIDATION_REFERENCES = reference_paths(study_part("validation"))
@@ -95,6 +97,7 @@ def figure_runs(wildcards):
 wildcard_constraints:
     scenario="|".join(SCENARIOS),
     run="|".join(SWEEP_RUNS) or "no_sweep_run",
+    ladder_run="|".join(LADDER_RUNS) or "no_ladder_run",
     hard_run="|".join(HARD_RUNS) or "no_hard_run",
     validation_run="|".join(VALIDATION_RUNS) or "no_validation_run",
     peer_run="|".join(PEER_RUNS) or "no_peer_run",

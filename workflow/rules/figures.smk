@@ -53,6 +53,7 @@ rule reproduction_report:
         figures=expand("paper_figures/{figure}.png", figure=PAPER_FIGURES),
         deposits="paper_figures/deposits.png",
         sections=(["results/speed_vs_error/section.md"] if SWEEP_RUNS else [])
+        + (["results/mesh_ladders/section.md"] if LADDER_RUNS else [])
         + (["results/hard_cases/section.md"] if HARD_RUNS else [])
         + (["results/validation/section.md"] if VALIDATION_RUNS else [])
         + (["results/peer_deposits/section.md"] if PEER_RUNS else []),

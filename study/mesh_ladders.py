@@ -1,0 +1,365 @@
+r"""Mesh ladders: which quantities of a deposit converge under refinement, with their observed orders.
+
+The config section ``mesh_ladders`` has the shape of ``speed_vs_error``
+(:func:`study.speed_vs_error.sweep_runs`): cases (e.g. one per law), settings
+shared by every run (``base``) and sweeps, each a list of levels coarse to
+fine.  The ``reference`` sweep is the ladder: h_min divided by one ratio q at
+each level (checked), and the time step with it where the config says so.
+The other sweeps repeat some of its levels with one setting changed (the time
+step, the tolerance, the remeshing schedule): the candidate causes of a
+ladder that does not converge, each measured at the same meshes.
+
+Each run's final deposit is measured by :data:`QUANTITIES`:
+
+- r_f, the runs' runout: the last material point, x_f - r0;
+- r(h > t) for each thickness t of :data:`THRESHOLDS`: the furthest x at which
+  the final free surface is thicker than t, minus r0, read exactly off the
+  archived boundary edges of the final state (:mod:`solver.mesh.envelope`),
+  not off the profile sampled every 2.5 mm;
+- h_f and t_f;
+
+and between consecutive levels k, k+1 of a sweep, the deposit's L1 difference
+without its tip,
+
+.. math::
+
+    e_k = \frac{\int_0^X |h_{k+1}(x) - h_k(x)|\,dx}{\int_0^X h_{k+1}(x)\,dx},
+    \qquad X = \min(x_k(h > 5\,\mathrm{mm}),\ x_{k+1}(h > 5\,\mathrm{mm})).
+
+For a quantity with values f_1 ... f_n the differences are d_k = f_{k+1} - f_k
+and each pair of consecutive differences of one sign gives an observed order
+p_k = ln(|d_k| / |d_{k+1}|) / ln q; for e_k, itself a difference,
+p_k = ln(e_k / e_{k+1}) / ln q.  A quantity *converges on the ladder* when
+its last difference is smaller than the one before (and of the same sign):
+its last order is positive.  Its Richardson estimate over the last three
+levels (:func:`study.speed_vs_error.richardson`) gives the extrapolated value
+and the error estimate of the finest level.
+"""
+from __future__ import annotations
+
+import math
+from typing import Dict, List
+
+import numpy as np
+
+from solver.errors import ParameterError
+from solver.io.archive import run_failed, scenario_of, snapshot_meshes
+from solver.mesh.envelope import last_above, upper_envelope
+from solver.mesh.tags import BED
+from study.markdown import cell, header, percent, row as table_row
+from study.speed_vs_error import richardson, sweep_levels, sweep_runs
+from study.summaries import figure_link
+
+#: Thicknesses (m) whose furthest point along the bed is a runout r(h > t).
+THRESHOLDS = (0.001, 0.002, 0.005)
+#: Thickness (m) below which the deposit is its tip, left out of the deposit difference e_k.
+TIP_THICKNESS = 0.005
+#: Spacing (m) of the grid on which the deposit difference is integrated (trapezoidal rule).
+DEPOSIT_GRID = 2.5e-4
+
+
+def threshold_key(thickness):
+    """The quantity's name of the runout at thickness ``thickness`` (m): ``runout_h2mm`` for 0.002."""
+    return f"runout_h{thickness * 1e3:g}mm".replace(".", "p")
+
+
+#: The measured quantities of a final deposit: name -> (symbol, long name, units).
+QUANTITIES: Dict[str, tuple] = {
+    "runout": ("r_f", "runout of the last material point, x_f - r0", "m"),
+    **{threshold_key(t): (f"r(h>{t * 1e3:g}mm)", f"furthest point thicker than {t * 1e3:g} mm, minus r0", "m")
+       for t in THRESHOLDS},
+    "final_height": ("h_f", "final thickness at the upper wall", "m"),
+    "front_stop_time": ("t_f", "stop time of the front", "s"),
+}
+#: The deposit difference to the next coarser level: (symbol, long name, units).
+DEPOSIT_DIFFERENCE = ("e", "L1 difference of the final surface h(x) from the coarser level, without the tip "
+                           "(h < 5 mm), relative to the deposit area", "1")
+
+
+def ladder_runs(section, source="config: mesh_ladders"):
+    """``(runs, membership)`` of the section (:func:`study.speed_vs_error.sweep_runs`); the reference sweep
+    must divide h_min by one ratio > 1 at each of at least three levels."""
+    runs, membership = sweep_runs(section, source)
+    for case, names in sweep_levels(membership).items():
+        if case[1] == section["reference"]:
+            ladder_ratio([runs[name] for name in names], f"{source}: sweeps: {section['reference']}")
+    return runs, membership
+
+
+def ladder_ratio(scenarios, source):
+    """The ratio q of successive h_min of a ladder (coarse to fine), the same at every level."""
+    values = [s.h_min for s in scenarios]
+    ratios = [coarse / fine for coarse, fine in zip(values, values[1:])]
+    if len(values) < 3 or min(ratios) <= 1.0 or not math.isclose(min(ratios), max(ratios), rel_tol=1e-6):
+        raise ParameterError(source, values, "must be at least three levels dividing h_min by one ratio > 1")
+    return ratios[0]
+
+
+def final_surface_edges(ds):
+    """The ends ``(K, 2, 2)`` (m) of the boundary edges of the final state of ``ds`` other than the bed's."""
+    snap = snapshot_meshes(ds)[-1]
+    edges = snap["boundary_edges"][snap["boundary_kinds"] != BED]
+    return np.stack([snap["x"][edges], snap["y"][edges]], axis=-1)
+
+
+def deposit_measures(ds):
+    """:data:`QUANTITIES` of one archived run, and the edges of its final free surface (key ``edges``)."""
+    scenario = scenario_of(ds)
+    edges = final_surface_edges(ds)
+    out = {name: float(ds[name]) for name in ("runout", "final_height", "front_stop_time")}
+    out.update({threshold_key(t): last_above(edges, t) - scenario.r0 for t in THRESHOLDS})
+    out["edges"] = edges
+    return out
+
+
+def deposit_difference(coarse_edges, fine_edges, tip=TIP_THICKNESS, spacing=DEPOSIT_GRID):
+    """e_k (see the module's docstring) of two final surfaces given by their edges."""
+    end = min(last_above(coarse_edges, tip), last_above(fine_edges, tip))
+    if not np.isfinite(end) or end <= 0:
+        return float("nan")
+    x = np.linspace(0.0, end, max(int(math.ceil(end / spacing)), 2) + 1)
+    coarse, fine = upper_envelope(coarse_edges, x), upper_envelope(fine_edges, x)
+    return float(np.trapz(np.abs(fine - coarse), x) / np.trapz(fine, x))
+
+
+def ladder_table(datasets, section, membership) -> List[Dict]:
+    """One row per (run, sweep membership): its settings, cost, end, :data:`QUANTITIES` and ``deposit_difference``
+    to the coarser level of its sweep (nan at the first level, or next to a failed run)."""
+    measures = {name: deposit_measures(ds) for name, ds in datasets.items()}
+    rows = []
+    for (case, sweep), names in sweep_levels(membership).items():
+        for index, name in enumerate(names):
+            ds, s = datasets[name], scenario_of(datasets[name])
+            failed = run_failed(ds)
+            row = dict(case=case, sweep=sweep, level=index, run=name, reference=sweep == section["reference"],
+                       h_min=s.h_min, h_max=s.h_max, dt=s.dt, dt_control=s.dt_control, residual_tol=s.residual_tol,
+                       remesh_every=s.remesh_every, wall_time=float(ds["wall_time"]), steps=int(ds["steps"]),
+                       total_iterations=int(ds["total_iterations"]), remeshes=int(ds["remeshes"]),
+                       remesh_surface_change=(float(ds["remesh_surface_change"]) if "remesh_surface_change" in ds
+                                              else float("nan")),
+                       initial_area=float(ds["initial_area"]),
+                       end_time=float(ds["end_time"]), stop_reason=str(ds.attrs.get("stop_reason", "")),
+                       failed=failed)
+            row.update({q: float("nan") if failed else measures[name][q] for q in QUANTITIES})
+            coarser = names[index - 1] if index else None
+            row["deposit_difference"] = (
+                float("nan") if coarser is None or failed or run_failed(datasets[coarser]) else
+                deposit_difference(measures[coarser]["edges"], measures[name]["edges"]))
+            rows.append(row)
+    return rows
+
+
+def orders(values, ratio, differences=False):
+    """Observed orders of consecutive pairs of differences (nan where the two differ in sign or one is 0).
+
+    ``values`` are a quantity at the levels (``differences`` False) or differences between levels already
+    (True: e_k)."""
+    d = np.asarray(values, float) if differences else np.diff(np.asarray(values, float))
+    out = []
+    for a, b in zip(d, d[1:]):
+        same_sign = differences or a * b > 0
+        out.append(math.log(abs(a) / abs(b)) / math.log(ratio) if same_sign and a != 0 and b != 0
+                   and np.isfinite(a) and np.isfinite(b) else float("nan"))
+    return out
+
+
+def convergence(rows, section) -> List[Dict]:
+    """Per case and quantity of the reference sweep: values at the levels, differences, observed orders, whether
+    it converges on the ladder (last order > 0; None without an order: a failed level, or too few levels), and
+    the Richardson estimate of the finest level (value, error, relative error)."""
+    out = []
+    for case in dict.fromkeys(r["case"] for r in rows):
+        levels = sorted((r for r in rows if r["case"] == case and r["reference"]), key=lambda r: r["level"])
+        ratio = levels[0]["h_min"] / levels[1]["h_min"]
+        failed = any(r["failed"] for r in levels)
+        for quantity in (*QUANTITIES, "deposit_difference"):
+            is_difference = quantity == "deposit_difference"
+            values = [r[quantity] for r in (levels[1:] if is_difference else levels)]
+            p = [float("nan")] * max(len(values) - 1, 0) if failed else orders(values, ratio, is_difference)
+            last = p[-1] if p else float("nan")
+            entry = dict(case=case, quantity=quantity, ratio=ratio, values=values,
+                         differences=values if is_difference else list(np.diff(values)), orders=p,
+                         converges=None if failed or not p else bool(np.isfinite(last) and last > 0),
+                         h_min=[r["h_min"] for r in levels])
+            if not is_difference and not failed and len(values) >= 3:
+                order, extrapolated, error = richardson(values, ratio)
+                entry.update(order=order, extrapolated=extrapolated, error=error,
+                             relative_error=error / abs(values[-1]) if values[-1] else float("nan"))
+            out.append(entry)
+    return out
+
+
+def cause_changes(rows, section) -> List[Dict]:
+    """At each level of the reference that another sweep repeats with one setting changed: the change that
+    setting makes, |f_sweep - f_ref|, beside the mesh difference from that level to the next finer one,
+    |f_ref(next) - f_ref|, for each quantity (and e: the sweep's deposit against the reference's at that level)."""
+    out = []
+    for case in dict.fromkeys(r["case"] for r in rows):
+        reference = {r["h_min"]: r for r in rows if r["case"] == case and r["reference"]}
+        finer = dict(zip(sorted(reference, reverse=True), sorted(reference, reverse=True)[1:]))
+        for r in rows:
+            if r["case"] != case or r["reference"] or r["h_min"] not in reference:
+                continue
+            ref = reference[r["h_min"]]
+            if r["run"] == ref["run"]:          # a level of the sweep that is the reference's own run
+                continue
+            entry = dict(case=case, sweep=r["sweep"], h_min=r["h_min"], run=r["run"], reference_run=ref["run"],
+                         failed=r["failed"] or ref["failed"], wall_ratio=r["wall_time"] / ref["wall_time"])
+            for quantity in QUANTITIES:
+                entry[quantity] = abs(r[quantity] - ref[quantity])
+                nxt = reference.get(finer.get(r["h_min"]))
+                entry[f"{quantity}_mesh"] = abs(nxt[quantity] - ref[quantity]) if nxt else float("nan")
+            out.append(entry)
+    return out
+
+
+def changes_of_edges(datasets, changes):
+    """The deposit difference e of each sweep's run against the reference's run at the same level (in place)."""
+    for entry in changes:
+        entry["deposit_difference"] = (float("nan") if entry["failed"] else deposit_difference(
+            final_surface_edges(datasets[entry["reference_run"]]), final_surface_edges(datasets[entry["run"]])))
+    return changes
+
+
+def _mm(value):
+    return f"{value * 1e3:.2f}" if np.isfinite(value) else "-"
+
+
+def _value(quantity, value):
+    if not np.isfinite(value):
+        return "-"
+    return f"{value:.4f}" if QUANTITIES.get(quantity, ("", "", "1"))[2] == "m" else (
+        f"{value:.3f}" if quantity in QUANTITIES else percent(value, 2, signed=False))
+
+
+def _orders(entry):
+    return " / ".join(f"{p:.2f}" if np.isfinite(p) else "none" for p in entry["orders"]) or "-"
+
+
+def _symbol(quantity):
+    return (QUANTITIES.get(quantity) or DEPOSIT_DIFFERENCE)[0]
+
+
+def verdicts(entries):
+    """``{case: (quantities that converge, quantities that do not)}`` by their symbols."""
+    out = {}
+    for e in entries:
+        yes, no = out.setdefault(e["case"], ([], []))
+        if e["converges"] is not None:
+            (yes if e["converges"] else no).append(_symbol(e["quantity"]))
+    return out
+
+
+def report_section(rows, entries, changes, figure_path=None):
+    """Markdown section of the reproduction report: the ladders, their orders, the causes."""
+    lines = ["## Mesh ladders: which quantities converge", "",
+             "Each case runs the reference ladder (h_min divided by a fixed ratio, the time step as the config "
+             "sets it) and the sweeps that change one setting at some of its meshes. Runouts at a thickness are "
+             "read off the final free surface's edges; e is the L1 difference of the final surface from the "
+             "coarser level's over x < x(h > 5 mm), relative to the deposit area there. An observed order comes "
+             "from each pair of consecutive differences of one sign; a quantity converges on the ladder when its "
+             "last order is positive. Richardson over the last three levels gives the finest level's error "
+             "estimate.", ""]
+    if figure_path:
+        lines += [f"![mesh ladders]({figure_path})", ""]
+    for case, (yes, no) in verdicts(entries).items():
+        lines.append(f"- **{case}**: converge: {', '.join(yes) or 'none'}; do not: {', '.join(no) or 'none'}.")
+    for case in dict.fromkeys(e["case"] for e in entries):
+        case_entries = [e for e in entries if e["case"] == case]
+        levels = sorted((r for r in rows if r["case"] == case and r["reference"]), key=lambda r: r["level"])
+        lines += ["", f"### {case}", "",
+                  "Levels (h_min / dt / wall time / steps / remeshes / the remeshes' change of the free surface, "
+                  "the sum of int |h_new - h_old| dx over the column's area / end): " + "; ".join(
+                      f"{r['h_min'] * 1e3:g} mm / {r['dt'] * 1e3:g} ms / {r['wall_time']:.0f} s / {r['steps']} / "
+                      f"{r['remeshes']} / {percent(r['remesh_surface_change'] / r['initial_area'], 2, signed=False)} / "
+                      + (cell(r["stop_reason"]) if r["failed"] else
+                         f"{r['end_time']:.3f} s, {cell(r['stop_reason'].split(' (')[0])}")
+                      for r in levels), ""]
+        lines += header("quantity", "values at the levels", "differences", "observed orders", "converges",
+                        "Richardson: extrapolated", "error of the finest level")
+        for e in case_entries:
+            unit = QUANTITIES.get(e["quantity"], ("", "", "1"))[2]
+            diffs = " / ".join((f"{d * 1e3:+.2f} mm" if unit == "m" else f"{d:+.3f} s" if unit == "s" else
+                                percent(d, 2, signed=False)) for d in e["differences"])
+            richardson_cells = (["-", "-"] if "error" not in e else
+                                [_value(e["quantity"], e["extrapolated"]),
+                                 f"{_value(e['quantity'], e['error'])} ({percent(e['relative_error'], 2, False)})"])
+            lines.append(table_row(_symbol(e["quantity"]), " / ".join(_value(e["quantity"], v) for v in e["values"])
+                                   if e["quantity"] != "deposit_difference" else "-", diffs, _orders(e),
+                                   {True: "yes", False: "no", None: "-"}[e["converges"]], *richardson_cells))
+        case_changes = [c for c in changes if c["case"] == case]
+        if case_changes:
+            lines += ["", "The change each setting makes at a level, against the mesh difference from that level "
+                      "to the next finer one (mm; e in per cent of the deposit):", ""]
+            lines += header("sweep", "h_min", "r_f: change / mesh", "r(h>2mm): change / mesh",
+                            "r(h>5mm): change / mesh", "e against the reference", "wall time ratio")
+            for c in case_changes:
+                if c["failed"]:
+                    lines.append(table_row(c["sweep"], f"{c['h_min'] * 1e3:g} mm", "failed", "-", "-", "-", "-"))
+                    continue
+                pairs = [f"{_mm(c[q])} / {_mm(c[q + '_mesh'])}" for q in ("runout", threshold_key(0.002),
+                                                                          threshold_key(0.005))]
+                lines.append(table_row(c["sweep"], f"{c['h_min'] * 1e3:g} mm", *pairs,
+                                       percent(c["deposit_difference"], 2, signed=False), f"{c['wall_ratio']:.2f}"))
+    return "\n".join(lines) + "\n"
+
+
+def figure(rows, entries, datasets, path, dpi=150):
+    """Top: the differences between consecutive levels of each quantity against h_min (log-log), one panel per
+    case, with a slope of order 1; bottom: the final surfaces of the ladder near the tip, with the thresholds."""
+    from study.plots import PAGE_WIDTH, plt, save      # matplotlib with the Agg backend, the study's type sizes
+
+    cases = list(dict.fromkeys(e["case"] for e in entries))
+    fig, axes = plt.subplots(2, len(cases), figsize=(PAGE_WIDTH, 6.4), squeeze=False)
+    for j, case in enumerate(cases):
+        ax = axes[0, j]
+        for e in (e for e in entries if e["case"] == case):
+            h = np.asarray(e["h_min"][1:]) * 1e3
+            d = np.abs(np.asarray(e["differences"], float))
+            if e["quantity"] in QUANTITIES:
+                d = d / abs(e["values"][-1])
+            ok = np.isfinite(d) & (d > 0)
+            ax.plot(h[ok], d[ok], "o-" if e["quantity"] != "deposit_difference" else "s--", label=_symbol(e["quantity"]))
+        finite = [abs(v) for e in entries if e["case"] == case for v in e["differences"] if np.isfinite(v) and v]
+        if finite:
+            h = np.asarray(next(e for e in entries if e["case"] == case)["h_min"][1:]) * 1e3
+            ax.plot(h, max(finite) * h / h[0] / 2, "k:", lw=1, label="order 1")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.invert_xaxis()
+        ax.set_xlabel("h_min of the finer level (mm)")
+        ax.set_ylabel("|difference| / value (e: itself)")
+        ax.set_title(case)
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize="x-small")
+        ax = axes[1, j]
+        levels = sorted((r for r in rows if r["case"] == case and r["reference"] and not r["failed"]),
+                        key=lambda r: r["level"])
+        if levels:
+            r0 = scenario_of(datasets[levels[0]["run"]]).r0
+            tips = [r[threshold_key(THRESHOLDS[-1])] + r0 for r in levels]
+            x = np.linspace(min(tips) - 0.1, max(r["runout"] for r in levels) + r0 + 0.01, 600)
+            for r in levels:
+                ax.plot(x, 1e3 * upper_envelope(final_surface_edges(datasets[r["run"]]), x),
+                        label=f"h_min {r['h_min'] * 1e3:g} mm")
+            for t in THRESHOLDS:
+                ax.axhline(t * 1e3, color="grey", lw=0.6, ls=":")
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("final h (mm)")
+        ax.legend(fontsize="x-small")
+    fig.suptitle("Mesh ladders: differences between levels, and the final tips")
+    fig.tight_layout()
+    save(fig, path, dpi)
+
+
+def summarise(args, section, membership, datasets):
+    """The summary of the ladders (:func:`study.summaries.summary_main`): the table, the figure at
+    ``args.figure``, the report section, the table's title and its column attributes."""
+    rows = ladder_table(datasets, section, membership)
+    entries = convergence(rows, section)
+    changes = changes_of_edges(datasets, cause_changes(rows, section))
+    figure(rows, entries, datasets, args.figure, args.dpi)
+    attrs = {name: dict(long_name=long_name, units=units) for name, (_, long_name, units) in QUANTITIES.items()}
+    attrs["deposit_difference"] = dict(long_name=DEPOSIT_DIFFERENCE[1], units=DEPOSIT_DIFFERENCE[2])
+    return (rows, report_section(rows, entries, changes, figure_link(args)),
+            "Mesh ladders of the collapse (study/mesh_ladders.py)", attrs)

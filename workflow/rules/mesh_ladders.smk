@@ -1,0 +1,48 @@
+# Mesh ladders (study/mesh_ladders.py): one run per distinct setting of the sweeps of config["mesh_ladders"],
+# then the convergence table (observed orders, Richardson estimates, the change each setting makes), the figure
+# and the report section.
+
+
+rule simulate_ladder_run:
+    """One run of the mesh ladders (meshed in the run; same solver as simulate_collapse)."""
+    output:
+        nc="results/mesh_ladders/{ladder_run}/collapse.nc",
+    params:
+        scenario=lambda wildcards: json.dumps(LADDER_RUNS[wildcards.ladder_run].as_dict(), sort_keys=True),
+    log:
+        log_of("simulate_ladder_run", "ladder_run"),
+    benchmark:
+        benchmark_of("simulate_ladder_run", "ladder_run")
+    conda:
+        STUDY_ENV
+    resources:
+        **resources_of("simulation"),
+    shell:
+        "OMP_NUM_THREADS={threads} python workflow/scripts/simulate_collapse.py --scenario-json {params.scenario:q} "
+        "--keep-failed --out {output.nc} > {log} 2>&1"
+
+
+rule mesh_ladders:
+    """Which quantities of the deposit converge on each ladder (orders, Richardson), and the causes; report section."""
+    input:
+        nc=expand("results/mesh_ladders/{ladder_run}/collapse.nc", ladder_run=LADDER_RUNS),
+    output:
+        csv="results/mesh_ladders/table.csv",
+        nc="results/mesh_ladders/table.nc",
+        png=report_figure("paper_figures/mesh_ladders.png", "Speed against error"),
+        section="results/mesh_ladders/section.md",
+    params:
+        caption=STUDY_FIGURES["mesh_ladders"],
+        section=json.dumps(config.get("mesh_ladders", {}), sort_keys=True),
+        dpi=DPI,
+    log:
+        log_of("mesh_ladders"),
+    benchmark:
+        benchmark_of("mesh_ladders")
+    conda:
+        STUDY_ENV
+    resources:
+        **resources_of("figures"),
+    shell:
+        "python workflow/scripts/mesh_ladders.py --section-json {params.section:q} --csv {output.csv} "
+        "--nc {output.nc} --figure {output.png} --section {output.section} --dpi {params.dpi} {input.nc} > {log} 2>&1"
