@@ -9,30 +9,30 @@ defaults: {}
 
 scenarios:
   # Section 3.1, Figures 2-8: theta = 0 with the gate, mu(I) against constant eta
-  mu_i_theta0:
+  mu_i_theta0: &mu_i_theta0
     law: mu_i
     snapshot_times: &times_theta0 [0.06, 0.12, 0.18, 0.22, 0.3, 0.35, 0.42, 0.5, 0.76, 1.02]
-  eta1_theta0:
+  eta1_theta0: &eta1_theta0
     law: constant
     eta: 1.0
     snapshot_times: *times_theta0
-  eta0p1_theta0:
+  eta0p1_theta0: &eta0p1_theta0
     law: constant
     eta: 0.1
     snapshot_times: *times_theta0
-  eta10_theta0:
+  eta10_theta0: &eta10_theta0
     law: constant
     eta: 10.0
     snapshot_times: *times_theta0
 
   # Section 3.2, Figures 9-13: theta = 16 deg (the front passes 0.9 m: bed of 2 m)
-  mu_i_theta16:
+  mu_i_theta16: &mu_i_theta16
     law: mu_i
     theta: 16.0
     bed_length: 2.0
     t_max: 2.5
     snapshot_times: &times_theta16 [0.06, 0.15, 0.23, 0.3, 0.4, 0.56, 0.8, 1.0, 1.3]
-  eta1_theta16:
+  eta1_theta16: &eta1_theta16
     law: constant
     eta: 1.0
     theta: 16.0
@@ -41,12 +41,12 @@ scenarios:
     snapshot_times: *times_theta16
 
   # Section 4.1, Figures 14-15: instantaneous release (no gate), eta = 1
-  eta1_theta0_nogate:
+  eta1_theta0_nogate: &eta1_theta0_nogate
     law: constant
     eta: 1.0
     gate: false
     snapshot_times: *times_theta0
-  eta1_theta16_nogate:
+  eta1_theta16_nogate: &eta1_theta16_nogate
     law: constant
     eta: 1.0
     theta: 16.0
@@ -56,20 +56,20 @@ scenarios:
     snapshot_times: *times_theta16
 
   # Section 4.2, Figure 16: adherence (no slip) at the bed, no gate (compare eta1_theta0_nogate)
-  eta1_theta0_nogate_adherence:
+  eta1_theta0_nogate_adherence: &eta1_theta0_nogate_adherence
     law: constant
     eta: 1.0
     gate: false
     bed: adherence
     snapshot_times: *times_theta0
   # Figure 17: very high bed friction, with the gate (compare eta1_theta0)
-  eta1_theta0_mub4p8:
+  eta1_theta0_mub4p8: &eta1_theta0_mub4p8
     law: constant
     eta: 1.0
     mu_b: 4.8
     snapshot_times: *times_theta0
   # Section 4.2: wall friction tan 25.5 deg instead of tan 10.5 deg (compare eta1_theta0)
-  eta1_theta0_wall25p5:
+  eta1_theta0_wall25p5: &eta1_theta0_wall25p5
     law: constant
     eta: 1.0
     mu_w: 0.477
@@ -174,38 +174,56 @@ speed_vs_error:
 
 
 # Mesh ladders (study/mesh_ladders.py; `snakemake -j2 mesh_ladders`; issue 32): which quantities of the
-# deposit converge under refinement, with observed orders and Richardson estimates. The shape of the
-# speed_vs_error section: each case runs every sweep, levels coarse to fine. The reference ladder refines
-# the time step with the mesh (dt = h_min x 1 ms / 3.3 mm, fixed steps: the Courant number held), so
-# neither error is held fixed; the other sweeps separate the candidate causes at the three coarse levels:
-# the time step (half the reference's), the tolerance (ten times tighter) and remeshing (every 0.1 s at
-# every level, where the default remeshes every 25 steps). h_max = 3 h_min, as the hard cases.
+# deposit converge under refinement, with observed orders and Richardson estimates, and each paper
+# scenario's error bars (a case named like a scenario is that scenario: the aliases). The shape of the
+# speed_vs_error section; a sweep may be limited to some cases. The ladder (the sweeps of `ladder`, their
+# levels in order) refines the time step with the mesh (dt = h_min x 1 ms / 3.3 mm, fixed steps: the
+# Courant number held), so neither error is held fixed; the four laws at 0 deg go one level further. The
+# other sweeps separate the candidate causes at the three coarse levels: the time step (half the ladder's),
+# the tolerance (ten times tighter) and remeshing (every 0.1 s at every level, where the default remeshes
+# every 25 steps). h_max = 3 h_min, as the hard cases.
 mesh_ladders:
   cases:
-    eta10_theta0: {law: constant, eta: 10.0}
-    eta1_theta0: {law: constant, eta: 1.0}
-    eta0p1_theta0: {law: constant, eta: 0.1}
-    mu_i_theta0: {law: mu_i}
+    mu_i_theta0: *mu_i_theta0
+    eta1_theta0: *eta1_theta0
+    eta0p1_theta0: *eta0p1_theta0
+    eta10_theta0: *eta10_theta0
+    mu_i_theta16: *mu_i_theta16
+    eta1_theta16: *eta1_theta16
+    eta1_theta0_nogate: *eta1_theta0_nogate
+    eta1_theta16_nogate: *eta1_theta16_nogate
+    eta1_theta0_nogate_adherence: *eta1_theta0_nogate_adherence
+    eta1_theta0_mub4p8: *eta1_theta0_mub4p8
+    eta1_theta0_wall25p5: *eta1_theta0_wall25p5
   base: {dt_control: fixed, t_max: 2.5, bed_length: 2.0}
-  reference: mesh_and_step
+  ladder: [mesh_and_step, finest]
   sweeps:
     mesh_and_step:
       - {h_min: 0.0132, h_max: 0.0396, dt: 0.004}
       - {h_min: 0.0066, h_max: 0.0198, dt: 0.002}
       - {h_min: 0.0033, h_max: 0.0099, dt: 0.001}
-      - {h_min: 0.00165, h_max: 0.00495, dt: 0.0005}
+    finest:
+      cases: &laws [mu_i_theta0, eta1_theta0, eta0p1_theta0, eta10_theta0]
+      levels:
+        - {h_min: 0.00165, h_max: 0.00495, dt: 0.0005}
     half_step:
-      - {h_min: 0.0132, h_max: 0.0396, dt: 0.002}
-      - {h_min: 0.0066, h_max: 0.0198, dt: 0.001}
-      - {h_min: 0.0033, h_max: 0.0099, dt: 0.0005}
+      cases: *laws
+      levels:
+        - {h_min: 0.0132, h_max: 0.0396, dt: 0.002}
+        - {h_min: 0.0066, h_max: 0.0198, dt: 0.001}
+        - {h_min: 0.0033, h_max: 0.0099, dt: 0.0005}
     tight_tolerance:
-      - {h_min: 0.0132, h_max: 0.0396, dt: 0.004, residual_tol: 0.001}
-      - {h_min: 0.0066, h_max: 0.0198, dt: 0.002, residual_tol: 0.001}
-      - {h_min: 0.0033, h_max: 0.0099, dt: 0.001, residual_tol: 0.001}
+      cases: *laws
+      levels:
+        - {h_min: 0.0132, h_max: 0.0396, dt: 0.004, residual_tol: 0.001}
+        - {h_min: 0.0066, h_max: 0.0198, dt: 0.002, residual_tol: 0.001}
+        - {h_min: 0.0033, h_max: 0.0099, dt: 0.001, residual_tol: 0.001}
     remesh_in_time:
-      - {h_min: 0.0132, h_max: 0.0396, dt: 0.004, remesh_every: 25}
-      - {h_min: 0.0066, h_max: 0.0198, dt: 0.002, remesh_every: 50}
-      - {h_min: 0.0033, h_max: 0.0099, dt: 0.001, remesh_every: 100}
+      cases: *laws
+      levels:
+        - {h_min: 0.0132, h_max: 0.0396, dt: 0.004, remesh_every: 25}
+        - {h_min: 0.0066, h_max: 0.0198, dt: 0.002, remesh_every: 50}
+        - {h_min: 0.0033, h_max: 0.0099, dt: 0.001, remesh_every: 100}
 
 # Numerical stability on hard cases (study/hard_cases.py; `snakemake -j2 hard_cases`): every case
 # on the base mesh (1.32-4 cm) and on the refined one (6.6 mm-2 cm), the default numerics (steps of 1-4 ms);

@@ -68,7 +68,7 @@ mesh_ladders:
   cases:
     eta1_theta0: {law: constant, eta: 1.0}
   base: {dt_control: fixed, min_iterations: 20, t_max: 0.04}
-  reference: mesh_and_step
+  ladder: [mesh_and_step]
   sweeps:
     mesh_and_step:
       - {h_min: 0.032, h_max: 0.064, dt: 0.004}

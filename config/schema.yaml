@@ -74,10 +74,10 @@ properties:
           minItems: 1
           items: {$ref: "#/$defs/scenario"}
   mesh_ladders:
-    description: "mesh ladders (study/mesh_ladders.py): cases x sweeps of levels (coarse to fine) over a base, the shape of speed_vs_error; the reference sweep divides h_min by one ratio at each of at least three levels"
+    description: "mesh ladders (study/mesh_ladders.py): cases x sweeps of levels (coarse to fine) over a base, the shape of speed_vs_error; each case's ladder is its levels of the sweeps of `ladder`, in order, dividing h_min by one ratio at each of at least three levels; a case named like a scenario must be that scenario (its ladder gives the scenario's error bars)"
     type: object
     additionalProperties: false
-    required: [cases, sweeps, reference]
+    required: [cases, sweeps, ladder]
     properties:
       cases:
         description: base scenarios of the ladders (scenario keys), by name
@@ -86,15 +86,20 @@ properties:
         propertyNames: {$ref: "#/$defs/scenario_name"}
         additionalProperties: {$ref: "#/$defs/scenario"}
       base: {description: "settings shared by every run of the ladders", $ref: "#/$defs/scenario"}
-      reference: {type: string, description: "the ladder: the sweep whose orders and Richardson estimates are reported; the other sweeps repeat some of its meshes with one setting changed"}
+      ladder: {type: array, minItems: 1, uniqueItems: true, items: {type: string}, description: "the sweeps whose levels, in order, make each case's ladder"}
       sweeps:
-        description: "name -> list of levels (scenario keys), coarse to fine"
+        description: "name -> list of levels (scenario keys), coarse to fine; or {cases: [names], levels: [...]} to run a sweep for some cases only"
         type: object
         minProperties: 1
         additionalProperties:
-          type: array
-          minItems: 1
-          items: {$ref: "#/$defs/scenario"}
+          oneOf:
+            - {type: array, minItems: 1, items: {$ref: "#/$defs/scenario"}}
+            - type: object
+              additionalProperties: false
+              required: [cases, levels]
+              properties:
+                cases: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/scenario_name"}}
+                levels: {type: array, minItems: 1, items: {$ref: "#/$defs/scenario"}}
   hard_cases:
     description: "numerical stability on hard cases (study/hard_cases.py): each case on the base mesh and on the refined one"
     type: object

@@ -3,11 +3,14 @@ r"""Mesh ladders: which quantities of a deposit converge under refinement, with 
 The config section ``mesh_ladders`` has the shape of ``speed_vs_error``
 (:func:`study.speed_vs_error.sweep_runs`): cases (e.g. one per law), settings
 shared by every run (``base``) and sweeps, each a list of levels coarse to
-fine.  The ``reference`` sweep is the ladder: h_min divided by one ratio q at
-each level (checked), and the time step with it where the config says so.
-The other sweeps repeat some of its levels with one setting changed (the time
-step, the tolerance, the remeshing schedule): the candidate causes of a
-ladder that does not converge, each measured at the same meshes.
+fine; a sweep may be limited to some cases (``{cases: [...], levels: [...]}``).
+The sweeps named by ``ladder`` make each case's ladder, their levels in
+order: h_min divided by one ratio q at each level (checked), and the time
+step with it where the config says so.  The other sweeps repeat some of its
+levels with one setting changed (the time step, the tolerance, the remeshing
+schedule): the candidate causes of a ladder that does not converge, each
+measured at the same meshes.  A case named like a scenario of the config is
+that scenario (checked): its ladder gives the scenario's error bars.
 
 Each run's final deposit is measured by :data:`QUANTITIES`:
 
@@ -76,14 +79,48 @@ DEPOSIT_DIFFERENCE = ("e", "L1 difference of the final surface h(x) from the coa
                            "(h < 5 mm), relative to the deposit area", "1")
 
 
-def ladder_runs(section, source="config: mesh_ladders"):
-    """``(runs, membership)`` of the section (:func:`study.speed_vs_error.sweep_runs`); the reference sweep
-    must divide h_min by one ratio > 1 at each of at least three levels."""
-    runs, membership = sweep_runs(section, source)
-    for case, names in sweep_levels(membership).items():
-        if case[1] == section["reference"]:
-            ladder_ratio([runs[name] for name in names], f"{source}: sweeps: {section['reference']}")
+def ladder_runs(section, source="config: mesh_ladders", scenarios=None):
+    """``(runs, membership)`` of the section (:func:`study.speed_vs_error.sweep_runs`, anchored on ``ladder``:
+    the sweeps whose levels, in order, make each case's ladder), each ladder at least three levels dividing
+    h_min by one ratio > 1.  With ``scenarios`` (the config's ``{name: Scenario}``), a case named like a
+    scenario must be that scenario but for the settings the section sets (its error bars are the scenario's)."""
+    runs, membership = sweep_runs(section, source, anchor="ladder")
+    for case, names in ladders(section, membership).items():
+        ladder_ratio([runs[name] for name in names], f"{source}: ladder {section['ladder']}: {case}")
+    for case, name, scenario in case_scenarios(section, runs, membership, scenarios or {}):
+        set_here = {key for level in [section.get("base") or {}, *all_levels(section)] for key in level}
+        expected = scenario.replace(**{key: getattr(runs[name], key) for key in set_here | {"snapshot_times"}},
+                                    name=name)
+        if expected != runs[name]:
+            different = sorted(k for k, v in expected.as_dict().items() if runs[name].as_dict()[k] != v)
+            raise ParameterError(f"{source}: cases: {case}", {k: getattr(runs[name], k) for k in different},
+                                 f"differs from the scenario '{case}' in settings the section does not set: a case "
+                                 "named like a scenario must be that scenario (its runouts' error bars are the "
+                                 "scenario's); give it the scenario's settings (a YAML alias) or another name")
     return runs, membership
+
+
+def all_levels(section):
+    """Every level (settings) of every sweep of the section."""
+    for spec in section["sweeps"].values():
+        yield from (spec["levels"] if isinstance(spec, dict) else spec)
+
+
+def case_scenarios(section, runs, membership, scenarios):
+    """``(case, its first run, the scenario of that name)`` for each case named like a scenario."""
+    for case in section["cases"]:
+        if case in scenarios:
+            name = next(name for name, roles in membership.items() if any(role[0] == case for role in roles))
+            yield case, name, scenarios[case]
+
+
+def ladders(section, membership):
+    """``{case: [run names of its ladder, coarse to fine]}``: its levels of the sweeps of ``ladder``, in order."""
+    levels = sweep_levels(membership)
+    out = {}
+    for case in section["cases"]:
+        out[case] = [name for sweep in section["ladder"] for name in levels.get((case, sweep), [])]
+    return out
 
 
 def ladder_ratio(scenarios, source):
@@ -123,15 +160,23 @@ def deposit_difference(coarse_edges, fine_edges, tip=TIP_THICKNESS, spacing=DEPO
 
 
 def ladder_table(datasets, section, membership) -> List[Dict]:
-    """One row per (run, sweep membership): its settings, cost, end, :data:`QUANTITIES` and ``deposit_difference``
-    to the coarser level of its sweep (nan at the first level, or next to a failed run)."""
+    """One row per run of a case's ladder (``ladder`` True, ``level`` its place on the ladder) and per run of
+    another sweep (``level`` its place in the sweep): its settings, cost, end, :data:`QUANTITIES` and
+    ``deposit_difference`` to the coarser level (nan at the first level, or next to a failed run)."""
     measures = {name: deposit_measures(ds) for name, ds in datasets.items()}
+    sweep_of = {(name, case): sweep for name, roles in membership.items() for case, sweep, _ in roles
+                if sweep in section["ladder"]}
+    sequences = [(case, None, names) for case, names in ladders(section, membership).items()]
+    sequences += [(case, sweep, names) for (case, sweep), names in sweep_levels(membership).items()
+                  if sweep not in section["ladder"]]
     rows = []
-    for (case, sweep), names in sweep_levels(membership).items():
+    for case, own_sweep, names in sequences:
+        on_ladder = own_sweep is None
         for index, name in enumerate(names):
             ds, s = datasets[name], scenario_of(datasets[name])
             failed = run_failed(ds)
-            row = dict(case=case, sweep=sweep, level=index, run=name, reference=sweep == section["reference"],
+            sweep = sweep_of[(name, case)] if on_ladder else own_sweep
+            row = dict(case=case, sweep=sweep, level=index, run=name, ladder=on_ladder,
                        h_min=s.h_min, h_max=s.h_max, dt=s.dt, dt_control=s.dt_control, residual_tol=s.residual_tol,
                        remesh_every=s.remesh_every, wall_time=float(ds["wall_time"]), steps=int(ds["steps"]),
                        total_iterations=int(ds["total_iterations"]), remeshes=int(ds["remeshes"]),
@@ -163,13 +208,15 @@ def orders(values, ratio, differences=False):
     return out
 
 
-def convergence(rows, section) -> List[Dict]:
-    """Per case and quantity of the reference sweep: values at the levels, differences, observed orders, whether
+def convergence(rows) -> List[Dict]:
+    """Per case and quantity of its ladder: values at the levels, differences, observed orders, whether
     it converges on the ladder (last order > 0; None without an order: a failed level, or too few levels), and
     the Richardson estimate of the finest level (value, error, relative error)."""
     out = []
     for case in dict.fromkeys(r["case"] for r in rows):
-        levels = sorted((r for r in rows if r["case"] == case and r["reference"]), key=lambda r: r["level"])
+        levels = sorted((r for r in rows if r["case"] == case and r["ladder"]), key=lambda r: r["level"])
+        if len(levels) < 2:
+            continue
         ratio = levels[0]["h_min"] / levels[1]["h_min"]
         failed = any(r["failed"] for r in levels)
         for quantity in (*QUANTITIES, "deposit_difference"):
@@ -189,19 +236,19 @@ def convergence(rows, section) -> List[Dict]:
     return out
 
 
-def cause_changes(rows, section) -> List[Dict]:
-    """At each level of the reference that another sweep repeats with one setting changed: the change that
+def cause_changes(rows) -> List[Dict]:
+    """At each level of the ladder that another sweep repeats with one setting changed: the change that
     setting makes, |f_sweep - f_ref|, beside the mesh difference from that level to the next finer one,
-    |f_ref(next) - f_ref|, for each quantity (and e: the sweep's deposit against the reference's at that level)."""
+    |f_ref(next) - f_ref|, for each quantity (and e: the sweep's deposit against the ladder's at that level)."""
     out = []
     for case in dict.fromkeys(r["case"] for r in rows):
-        reference = {r["h_min"]: r for r in rows if r["case"] == case and r["reference"]}
+        reference = {r["h_min"]: r for r in rows if r["case"] == case and r["ladder"]}
         finer = dict(zip(sorted(reference, reverse=True), sorted(reference, reverse=True)[1:]))
         for r in rows:
-            if r["case"] != case or r["reference"] or r["h_min"] not in reference:
+            if r["case"] != case or r["ladder"] or r["h_min"] not in reference:
                 continue
             ref = reference[r["h_min"]]
-            if r["run"] == ref["run"]:          # a level of the sweep that is the reference's own run
+            if r["run"] == ref["run"]:          # a level of the sweep that is the ladder's own run
                 continue
             entry = dict(case=case, sweep=r["sweep"], h_min=r["h_min"], run=r["run"], reference_run=ref["run"],
                          failed=r["failed"] or ref["failed"], wall_ratio=r["wall_time"] / ref["wall_time"])
@@ -214,11 +261,63 @@ def cause_changes(rows, section) -> List[Dict]:
 
 
 def changes_of_edges(datasets, changes):
-    """The deposit difference e of each sweep's run against the reference's run at the same level (in place)."""
+    """The deposit difference e of each sweep's run against the ladder's run at the same level (in place)."""
     for entry in changes:
         entry["deposit_difference"] = (float("nan") if entry["failed"] else deposit_difference(
             final_surface_edges(datasets[entry["reference_run"]]), final_surface_edges(datasets[entry["run"]])))
     return changes
+
+
+def error_bar(entry, h_min):
+    """``(error, method)`` of a quantity at the ladder's level of mesh size ``h_min`` (m), from its
+    :func:`convergence` entry; None if the ladder has no such level or has no estimate (a failed level).
+
+    Converging (a positive last order): ``|f* - f(h_min)|`` with f* the Richardson value of the last three
+    levels.  Not converging: the change from that level to the finest (a lower bound of its error), or at
+    the finest level the change from the coarser one (which bounds nothing); the method says which.
+    """
+    levels = [k for k, h in enumerate(entry["h_min"]) if math.isclose(h, h_min, rel_tol=1e-9)]
+    if not levels or entry["converges"] is None or "error" not in entry:
+        return None
+    k, values, mm = levels[0], entry["values"], [h * 1e3 for h in entry["h_min"]]
+    if entry["converges"] and np.isfinite(entry["order"]):
+        return (abs(entry["extrapolated"] - values[k]),
+                f"Richardson over h_min {mm[-3]:g}-{mm[-1]:g} mm, observed order {entry['order']:.2f}")
+    if k < len(values) - 1:
+        return (abs(values[-1] - values[k]),
+                f"no observed order: at least the change to h_min {mm[-1]:g} mm (a lower bound)")
+    return (abs(values[k] - values[k - 1]),
+            f"no observed order: the change from h_min {mm[k - 1]:g} mm (not a bound)")
+
+
+def read_ladder_table(path):
+    """The rows of the ladders' table (CSV, :func:`ladder_table`), checked to have the columns
+    :func:`convergence` reads; raises ParameterError naming the file and the rule."""
+    import pandas as pd
+
+    try:
+        table = pd.read_csv(path)
+    except (OSError, ValueError, UnicodeDecodeError) as err:
+        raise ParameterError("--ladder-table", path, f"cannot be read as CSV ({err})") from None
+    needed = ("case", "sweep", "level", "run", "ladder", "h_min", "failed", "deposit_difference", *QUANTITIES)
+    missing = [column for column in needed if column not in table.columns]
+    if missing or table["ladder"].dtype != bool or table["failed"].dtype != bool:
+        raise ParameterError("--ladder-table", path, f"must be a table of study.mesh_ladders.ladder_table (columns "
+                                                     f"{', '.join(needed)}; ladder and failed True or False); "
+                                                     f"missing: {missing}")
+    return table.to_dict("records")
+
+
+def runout_error_bars(rows, scenarios):
+    """``{scenario name: (error (m), method)}``: the error bar of r_f of each scenario (``{name: Scenario}``)
+    with a ladder case of its name, at the ladder's level of the scenario's h_min (:func:`error_bar`)."""
+    entries = {e["case"]: e for e in convergence(rows) if e["quantity"] == "runout"}
+    out = {}
+    for name, scenario in scenarios.items():
+        if name in entries:
+            bar = error_bar(entries[name], scenario.h_min)
+            out[name] = bar if bar else (float("nan"), "no ladder level at its h_min, or a failed level")
+    return out
 
 
 def _mm(value):
@@ -230,6 +329,12 @@ def _value(quantity, value):
         return "-"
     return f"{value:.4f}" if QUANTITIES.get(quantity, ("", "", "1"))[2] == "m" else (
         f"{value:.3f}" if quantity in QUANTITIES else percent(value, 2, signed=False))
+
+
+def _change(quantity, value):
+    """A change or an error of a quantity: mm for lengths, s for times."""
+    unit = QUANTITIES[quantity][2]
+    return f"{value * 1e3:.2f} mm" if unit == "m" else f"{value:.3f} s" if unit == "s" else f"{value:.3g}"
 
 
 def _orders(entry):
@@ -253,7 +358,7 @@ def verdicts(entries):
 def report_section(rows, entries, changes, figure_path=None):
     """Markdown section of the reproduction report: the ladders, their orders, the causes."""
     lines = ["## Mesh ladders: which quantities converge", "",
-             "Each case runs the reference ladder (h_min divided by a fixed ratio, the time step as the config "
+             "Each case runs its ladder (h_min divided by a fixed ratio, the time step as the config "
              "sets it) and the sweeps that change one setting at some of its meshes. Runouts at a thickness are "
              "read off the final free surface's edges; e is the L1 difference of the final surface from the "
              "coarser level's over x < x(h > 5 mm), relative to the deposit area there. An observed order comes "
@@ -266,7 +371,7 @@ def report_section(rows, entries, changes, figure_path=None):
         lines.append(f"- **{case}**: converge: {', '.join(yes) or 'none'}; do not: {', '.join(no) or 'none'}.")
     for case in dict.fromkeys(e["case"] for e in entries):
         case_entries = [e for e in entries if e["case"] == case]
-        levels = sorted((r for r in rows if r["case"] == case and r["reference"]), key=lambda r: r["level"])
+        levels = sorted((r for r in rows if r["case"] == case and r["ladder"]), key=lambda r: r["level"])
         lines += ["", f"### {case}", "",
                   "Levels (h_min / dt / wall time / steps / remeshes / the remeshes' change of the free surface, "
                   "the sum of int |h_new - h_old| dx over the column's area / end): " + "; ".join(
@@ -281,9 +386,13 @@ def report_section(rows, entries, changes, figure_path=None):
             unit = QUANTITIES.get(e["quantity"], ("", "", "1"))[2]
             diffs = " / ".join((f"{d * 1e3:+.2f} mm" if unit == "m" else f"{d:+.3f} s" if unit == "s" else
                                 percent(d, 2, signed=False)) for d in e["differences"])
-            richardson_cells = (["-", "-"] if "error" not in e else
-                                [_value(e["quantity"], e["extrapolated"]),
-                                 f"{_value(e['quantity'], e['error'])} ({percent(e['relative_error'], 2, False)})"])
+            if "error" not in e:
+                richardson_cells = ["-", "-"]
+            elif e["converges"]:
+                richardson_cells = [_value(e["quantity"], e["extrapolated"]),
+                                    f"{_change(e['quantity'], e['error'])} ({percent(e['relative_error'], 2, False)})"]
+            else:        # no order: the last change is shown, and it estimates nothing
+                richardson_cells = ["-", f"none (last change {_change(e['quantity'], e['error'])})"]
             lines.append(table_row(_symbol(e["quantity"]), " / ".join(_value(e["quantity"], v) for v in e["values"])
                                    if e["quantity"] != "deposit_difference" else "-", diffs, _orders(e),
                                    {True: "yes", False: "no", None: "-"}[e["converges"]], *richardson_cells))
@@ -292,7 +401,7 @@ def report_section(rows, entries, changes, figure_path=None):
             lines += ["", "The change each setting makes at a level, against the mesh difference from that level "
                       "to the next finer one (mm; e in per cent of the deposit):", ""]
             lines += header("sweep", "h_min", "r_f: change / mesh", "r(h>2mm): change / mesh",
-                            "r(h>5mm): change / mesh", "e against the reference", "wall time ratio")
+                            "r(h>5mm): change / mesh", "e against the ladder's", "wall time ratio")
             for c in case_changes:
                 if c["failed"]:
                     lines.append(table_row(c["sweep"], f"{c['h_min'] * 1e3:g} mm", "failed", "-", "-", "-", "-"))
@@ -333,7 +442,7 @@ def figure(rows, entries, datasets, path, dpi=150):
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize="x-small")
         ax = axes[1, j]
-        levels = sorted((r for r in rows if r["case"] == case and r["reference"] and not r["failed"]),
+        levels = sorted((r for r in rows if r["case"] == case and r["ladder"] and not r["failed"]),
                         key=lambda r: r["level"])
         if levels:
             r0 = scenario_of(datasets[levels[0]["run"]]).r0
@@ -356,8 +465,8 @@ def summarise(args, section, membership, datasets):
     """The summary of the ladders (:func:`study.summaries.summary_main`): the table, the figure at
     ``args.figure``, the report section, the table's title and its column attributes."""
     rows = ladder_table(datasets, section, membership)
-    entries = convergence(rows, section)
-    changes = changes_of_edges(datasets, cause_changes(rows, section))
+    entries = convergence(rows)
+    changes = changes_of_edges(datasets, cause_changes(rows))
     figure(rows, entries, datasets, args.figure, args.dpi)
     attrs = {name: dict(long_name=long_name, units=units) for name, (_, long_name, units) in QUANTITIES.items()}
     attrs["deposit_difference"] = dict(long_name=DEPOSIT_DIFFERENCE[1], units=DEPOSIT_DIFFERENCE[2])

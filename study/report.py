@@ -15,6 +15,7 @@ from solver.io.archive import code_version, scenario_of
 from study.claims import CLAIMS, MASS_CLAIM, evaluate
 from study.figures import FIGURES
 from study.markdown import cell, header, percent, row
+from study.mesh_ladders import runout_error_bars
 from study.paper_scheme import classify
 from study.selection import family, matching, scenario_label
 
@@ -33,17 +34,25 @@ FAMILIES = [
 ]
 
 
-def _metrics_table(datasets, names, reference=None):
-    lines = header("scenario", "settings", "r_f (m)", "h_f (m)", "t_f (s)", "end (s)", "mass drift", "steps",
-                   "ALG its", "wall (s)")
+def _metrics_table(datasets, names, reference=None, error_bars=None):
+    """The metrics of the runs ``names``; with ``error_bars`` (``{name: (error, method)}``,
+    :func:`study.mesh_ladders.runout_error_bars`) a column of r_f's mesh error and how it was estimated."""
+    bars = error_bars is not None
+    lines = header("scenario", "settings", "r_f (m)", *(["r_f mesh error (method)"] if bars else []), "h_f (m)",
+                   "t_f (s)", "end (s)", "mass drift", "steps", "ALG its", "wall (s)")
     ref = datasets[reference] if reference else None
     for name in names:
         ds = datasets[name]
         s = scenario_of(ds)
         r = float(ds["runout"])
         vs = f" ({percent(r / float(ref['runout']) - 1)})" if ref is not None and name != reference else ""
+        bar = []
+        if bars:
+            error, method = error_bars.get(name, (float("nan"), "no mesh ladder of this scenario"))
+            bar = [(f"{error * 1e3:.1f} mm ({percent(error / r, 1, signed=False)}; {method})" if error == error
+                    else method)]
         lines.append(row(name, f"{scenario_label(s)}, theta {s.theta:g}, h_min {s.h_min:g}, dt {s.dt:g}",
-                         f"{r:.4f}{vs}", f"{float(ds['final_height']):.4f}", f"{float(ds['front_stop_time']):.3f}",
+                         f"{r:.4f}{vs}", *bar, f"{float(ds['final_height']):.4f}", f"{float(ds['front_stop_time']):.3f}",
                          f"{float(ds['end_time']):.3f}", percent(float(ds["mass_drift"]), 3), int(ds["steps"]),
                          int(ds["total_iterations"]), f"{float(ds['wall_time']):.0f}"))
     return lines
@@ -70,14 +79,16 @@ def claim_rows(datasets):
 
 
 def build_report(datasets, figure_dir, report_path, config_name="config", extra_sections=(), scheme_datasets=None,
-                 peer_rows=None):
+                 peer_rows=None, ladder_rows=None):
     """Write the report (Markdown) with the figures of ``figure_dir`` embedded.
 
     ``extra_sections``: Markdown texts appended before the figures (e.g. the
     speed-against-error section of :func:`study.speed_vs_error.report_section`).
     ``scheme_datasets``: the runs of the paper's scheme (:mod:`study.paper_scheme`), each claim's value with
     them beside ours; ``peer_rows``: the peer table (:mod:`study.peer_deposits`); with them each failing
-    claim is classified by its evidence (:func:`study.paper_scheme.classify`).
+    claim is classified by its evidence (:func:`study.paper_scheme.classify`); ``ladder_rows``: the mesh
+    ladders' table (:mod:`study.mesh_ladders`), which gives each scenario with a ladder of its name the
+    error bar of its r_f in the metrics table.
     """
     rows = claim_rows(datasets)
     # the claims with the paper's scheme (the mass claim, last, is the main runs' own)
@@ -121,7 +132,13 @@ def build_report(datasets, figure_dir, report_path, config_name="config", extra_
                 text += f" **Class: {kind}** ({reason})."
             lines.append(text)
     lines += ["", "## Metrics of every run", ""]
-    lines += _metrics_table(datasets, sorted(datasets))
+    error_bars = None
+    if ladder_rows is not None:
+        error_bars = runout_error_bars(ladder_rows, {name: scenario_of(ds) for name, ds in datasets.items()})
+        lines += ["The mesh error of r_f comes from the mesh ladder of the same scenario (the section on mesh "
+                  "ladders): at the ladder's level of the run's h_min, with the time step refined with the mesh "
+                  "(the run itself takes Courant steps).", ""]
+    lines += _metrics_table(datasets, sorted(datasets), error_bars=error_bars)
     scenarios = {name: scenario_of(ds) for name, ds in datasets.items()}
     lines += ["", "## Families", "",
               "Each table lists every run that differs from the named paper scenario only in the compared keys; "

@@ -60,21 +60,43 @@ def run_name(case, scenario):
     return name.replace(".", "p")
 
 
-def sweep_runs(section, source="config: speed_vs_error"):
-    """``(runs, membership)``: ``{run name: Scenario}`` and ``{run name: [(case, sweep, level index)]}``."""
+def sweep_levels_and_cases(section, sweep, source):
+    """``(levels, cases)`` of a sweep of a section: a sweep is a non-empty list of levels (settings), run for
+    every case, or ``{cases: [names], levels: [...]}``, run for those cases only."""
+    spec = section["sweeps"][sweep]
+    cases = list(section["cases"])
+    if isinstance(spec, dict) and set(spec) == {"cases", "levels"}:
+        spec, cases = spec["levels"], spec["cases"]
+        if not isinstance(cases, list) or not cases or any(case not in section["cases"] for case in cases):
+            raise ParameterError(f"{source}: sweeps: {sweep}: cases", cases,
+                                 f"must be a non-empty list of the section's cases {list(section['cases'])}")
+    if not isinstance(spec, list) or not spec:
+        raise ParameterError(f"{source}: sweeps: {sweep}", spec, "must be a non-empty list of settings, or a mapping "
+                                                                  "with cases and levels")
+    return spec, cases
+
+
+def sweep_runs(section, source="config: speed_vs_error", anchor="reference"):
+    """``(runs, membership)``: ``{run name: Scenario}`` and ``{run name: [(case, sweep, level index)]}``.
+
+    ``anchor``: the key naming the sweep the study is anchored on (``reference``: one sweep), or the sweeps
+    (a list: the mesh ladders' ``ladder``)."""
     if not isinstance(section, dict):
         raise ParameterError(source, section, "must be a mapping with cases, base and sweeps")
-    for key in ("cases", "sweeps", "reference"):
+    for key in ("cases", "sweeps", anchor):
         if key not in section:
             raise ParameterError(f"{source}: {key}", None, "is required")
     cases, sweeps, base = section["cases"], section["sweeps"], section.get("base") or {}
-    if section["reference"] not in sweeps:
-        raise ParameterError(f"{source}: reference", section["reference"], f"must be one of the sweeps {list(sweeps)}")
+    anchored = section[anchor] if isinstance(section[anchor], list) else [section[anchor]]
+    if not anchored or any(name not in sweeps for name in anchored):
+        raise ParameterError(f"{source}: {anchor}", section[anchor], f"must be one of the sweeps {list(sweeps)}"
+                             + (" (or a list of them)" if anchor != "reference" else ""))
+    specs = {sweep: sweep_levels_and_cases(section, sweep, source) for sweep in sweeps}
     runs, membership = {}, {}
     for case, entries in cases.items():
-        for sweep, levels in sweeps.items():
-            if not isinstance(levels, list) or not levels:
-                raise ParameterError(f"{source}: sweeps: {sweep}", levels, "must be a non-empty list of settings")
+        for sweep, (levels, sweep_cases) in specs.items():
+            if case not in sweep_cases:
+                continue
             for index, level in enumerate(levels):
                 settings = {**(entries or {}), **base, **level, "snapshot_times": []}
                 scenario = scenario_from_entries(source, f"{case}/{sweep}[{index}]", settings)

@@ -195,7 +195,7 @@ def test_mesh_ladders_table_figure_and_report_section(workdir):
     assert not table["failed"].any()
     for column in ("runout", "runout_h1mm", "runout_h2mm", "runout_h5mm", "final_height"):
         assert np.isfinite(table[column]).all() and (table[column] > 0).all(), column
-    ladder = table[table["reference"]].sort_values("level")
+    ladder = table[table["ladder"]].sort_values("level")
     assert ladder["deposit_difference"].isna().tolist() == [True, False, False]
     assert (ladder["deposit_difference"].iloc[1:] > 0).all()
     dataset = xr.open_dataset(workdir / "results/mesh_ladders/table.nc")

@@ -9,7 +9,7 @@ from study import mesh_ladders
 
 SECTION = dict(cases={"eta1": {"law": "constant", "eta": 1.0}},
                base={"dt_control": "fixed", "t_max": 0.1},
-               reference="ladder",
+               ladder=["ladder"],
                sweeps={"ladder": [{"h_min": 0.032, "h_max": 0.064, "dt": 0.004},
                                   {"h_min": 0.016, "h_max": 0.032, "dt": 0.002},
                                   {"h_min": 0.008, "h_max": 0.016, "dt": 0.001}],
@@ -24,12 +24,39 @@ def test_ladder_runs_name_each_setting_once():
 
 
 @pytest.mark.unit
+def test_a_ladder_continued_by_a_sweep_limited_to_some_cases():
+    section = dict(SECTION, cases={"eta1": {"law": "constant", "eta": 1.0}, "mu_i": {"law": "mu_i"}},
+                   ladder=["ladder", "finest"],
+                   sweeps={**SECTION["sweeps"], "finest": {"cases": ["mu_i"], "levels": [
+                       {"h_min": 0.004, "h_max": 0.008, "dt": 0.0005}]}})
+    runs, membership = mesh_ladders.ladder_runs(section)
+    ladders = mesh_ladders.ladders(section, membership)
+    assert [runs[name].h_min for name in ladders["mu_i"]] == [0.032, 0.016, 0.008, 0.004]
+    assert len(ladders["eta1"]) == 3 and len(runs) == 9
+    with pytest.raises(ParameterError, match="sweeps: finest: cases"):
+        mesh_ladders.ladder_runs({**section, "sweeps": {**section["sweeps"], "finest": {"cases": ["nope"], "levels": [
+            {"h_min": 0.004}]}}})
+
+
+@pytest.mark.unit
+def test_a_case_named_like_a_scenario_must_be_that_scenario():
+    from solver.collapse.scenario import Scenario
+    scenarios = {"eta1": Scenario(name="eta1", law="constant", eta=1.0, snapshot_times=(0.1,))}
+    mesh_ladders.ladder_runs(SECTION, scenarios=scenarios)            # the same physics: accepted
+    scenarios = {"eta1": Scenario(name="eta1", law="constant", eta=1.0, mu_w=0.3)}
+    with pytest.raises(ParameterError, match=r"cases: eta1.*mu_w.*differs from the scenario 'eta1'"):
+        mesh_ladders.ladder_runs(SECTION, scenarios=scenarios)
+
+
+@pytest.mark.unit
 @pytest.mark.parametrize("levels", [[{"h_min": 0.032, "h_max": 0.064}, {"h_min": 0.016, "h_max": 0.032}],
                                     [{"h_min": 0.032, "h_max": 0.064}, {"h_min": 0.016, "h_max": 0.032},
                                      {"h_min": 0.012, "h_max": 0.024}]])
 def test_a_ladder_must_divide_h_min_by_one_ratio_at_three_levels(levels):
-    with pytest.raises(ParameterError, match="config: mesh_ladders: sweeps: ladder.*one ratio"):
+    with pytest.raises(ParameterError, match=r"config: mesh_ladders: ladder \['ladder'\]: eta1.*one ratio"):
         mesh_ladders.ladder_runs({**SECTION, "sweeps": {"ladder": levels}})
+    with pytest.raises(ParameterError, match="ladder.*must be one of the sweeps"):
+        mesh_ladders.ladder_runs({**SECTION, "ladder": ["nope"]})
 
 
 @pytest.mark.unit
@@ -59,8 +86,8 @@ def test_the_deposit_difference_of_two_wedges_without_their_tips():
     assert mesh_ladders.deposit_difference(wedge(0.5), wedge(0.5)) == 0.0
 
 
-def rows_of(values, sweep="ladder", h=(0.032, 0.016, 0.008), reference=True):
-    return [dict(case="c", sweep=sweep, level=k, run=f"{sweep}{k}", reference=reference, h_min=h_min, failed=False,
+def rows_of(values, sweep="ladder", h=(0.032, 0.016, 0.008), ladder=True):
+    return [dict(case="c", sweep=sweep, level=k, run=f"{sweep}{k}", ladder=ladder, h_min=h_min, failed=False,
                  wall_time=10.0 * 4 ** k, deposit_difference=float("nan") if k == 0 else 0.01 / 4 ** k,
                  **{q: v for q in mesh_ladders.QUANTITIES}) for k, (h_min, v) in enumerate(zip(h, values))]
 
@@ -69,21 +96,49 @@ def rows_of(values, sweep="ladder", h=(0.032, 0.016, 0.008), reference=True):
 def test_convergence_gives_orders_richardson_and_the_verdict():
     h = np.array([0.032, 0.016, 0.008])
     rows = rows_of(list(0.25 + 30.0 * h ** 2))
-    entries = {e["quantity"]: e for e in mesh_ladders.convergence(rows, {"reference": "ladder"})}
+    entries = {e["quantity"]: e for e in mesh_ladders.convergence(rows)}
     runout = entries["runout"]
     assert runout["orders"] == pytest.approx([2.0]) and runout["converges"] is True
     assert runout["extrapolated"] == pytest.approx(0.25, abs=1e-12)
     assert runout["relative_error"] == pytest.approx(30.0 * 0.008 ** 2 / (0.25 + 30.0 * 0.008 ** 2), rel=1e-9)
     assert entries["deposit_difference"]["orders"] == pytest.approx([2.0])
-    diverging = mesh_ladders.convergence(rows_of([0.2719, 0.2704, 0.2674]), {"reference": "ladder"})
+    diverging = mesh_ladders.convergence(rows_of([0.2719, 0.2704, 0.2674]))
     assert diverging[0]["converges"] is False
     assert mesh_ladders.verdicts(diverging)["c"][1][:1] == ["r_f"]
 
 
 @pytest.mark.unit
 def test_a_cause_is_set_beside_the_mesh_difference_at_its_level():
-    rows = rows_of([0.27, 0.268, 0.267]) + [dict(rows_of([0.0, 0.2675], sweep="half_step", reference=False)[1],
+    rows = rows_of([0.27, 0.268, 0.267]) + [dict(rows_of([0.0, 0.2675], sweep="half_step", ladder=False)[1],
                                                  level=0, run="half")]
-    changes = mesh_ladders.cause_changes(rows, {"reference": "ladder"})
+    changes = mesh_ladders.cause_changes(rows)
     assert len(changes) == 1 and changes[0]["sweep"] == "half_step" and changes[0]["h_min"] == 0.016
     assert changes[0]["runout"] == pytest.approx(0.0005) and changes[0]["runout_mesh"] == pytest.approx(0.001)
+
+
+@pytest.mark.unit
+def test_error_bars_by_richardson_or_the_change_to_the_finest_level():
+    h = np.array([0.0132, 0.0066, 0.0033, 0.00165])
+    converging = [dict(r, case="c") for r in rows_of(list(0.25 + 30.0 * h ** 2), h=tuple(h))]
+    entry = next(e for e in mesh_ladders.convergence(converging) if e["quantity"] == "runout")
+    error, method = mesh_ladders.error_bar(entry, 0.0033)
+    assert error == pytest.approx(30.0 * 0.0033 ** 2, rel=1e-9) and method.startswith("Richardson over h_min 6.6-1.65")
+    diverging = rows_of([0.2719, 0.2704, 0.2674, 0.2614], h=tuple(h))
+    entry = next(e for e in mesh_ladders.convergence(diverging) if e["quantity"] == "runout")
+    error, method = mesh_ladders.error_bar(entry, 0.0033)
+    assert error == pytest.approx(0.006) and "lower bound" in method
+    error, method = mesh_ladders.error_bar(entry, 0.00165)
+    assert error == pytest.approx(0.006) and "not a bound" in method
+    assert mesh_ladders.error_bar(entry, 0.002) is None
+
+
+@pytest.mark.unit
+def test_the_ladder_table_is_read_back_and_checked(tmp_path):
+    import pandas as pd
+    path = tmp_path / "table.csv"
+    pd.DataFrame(rows_of([0.27, 0.268, 0.267])).to_csv(path, index=False)
+    rows = mesh_ladders.read_ladder_table(str(path))
+    assert [r["level"] for r in rows] == [0, 1, 2] and all(bool(r["ladder"]) for r in rows)
+    pd.DataFrame(rows_of([0.27, 0.268, 0.267])).drop(columns=["runout"]).to_csv(path, index=False)
+    with pytest.raises(ParameterError, match=r"--ladder-table.*missing: \['runout'\]"):
+        mesh_ladders.read_ladder_table(str(path))

@@ -72,7 +72,7 @@ from study import peer_deposits  # noqa: E402
 
 SWEEP_RUNS = part_runs("speed_vs_error", sweep_runs)
 from study.mesh_ladders import ladder_runs  # noqa: E402
-LADDER_RUNS = part_runs("mesh_ladders", ladder_runs)
+LADDER_RUNS = part_runs("mesh_ladders", lambda section: ladder_runs(section, scenarios=SCENARIOS))
 HARD_RUNS = part_runs("hard_cases", hard_case_runs)
 VALIDATION_RUNS = part_runs("validation", validation_runs)
 VALIDATION_REFERENCES = reference_paths(study_part("validation"))

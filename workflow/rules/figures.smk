@@ -59,12 +59,14 @@ rule reproduction_report:
         + (["results/peer_deposits/section.md"] if PEER_RUNS else []),
         scheme=expand("results/paper_scheme/{scheme_run}/collapse.nc", scheme_run=SCHEME_RUNS),
         peers=["results/peer_deposits/table.csv"] if PEER_RUNS else [],
+        ladders=["results/mesh_ladders/table.csv"] if LADDER_RUNS else [],
     output:
         report="paper_figures/REPORT.md",
     params:
         sections=lambda wildcards, input: " ".join(f"--section {path}" for path in input.sections),
         evidence=lambda wildcards, input: " ".join([f"--paper-scheme {path}" for path in input.scheme]
-                                                   + [f"--peer-table {path}" for path in input.peers]),
+                                                   + [f"--peer-table {path}" for path in input.peers]
+                                                   + [f"--ladder-table {path}" for path in input.ladders]),
     log:
         log_of("reproduction_report"),
     benchmark:

@@ -12,6 +12,7 @@ runtime.configure()
 from solver.io.archive import ArchiveError, open_results  # noqa: E402
 from study.outputs import REPORT_BYTES, check_outputs  # noqa: E402
 from solver.errors import ParameterError  # noqa: E402
+from study.mesh_ladders import read_ladder_table  # noqa: E402
 from study.paper_scheme import read_peer_table  # noqa: E402
 from study.report import build_report  # noqa: E402
 
@@ -29,12 +30,15 @@ def main(argv=None):
                              "claims get a column of its values")
     parser.add_argument("--peer-table", help="the peer table (results/peer_deposits/table.csv): evidence of the "
                                              "failing claims")
+    parser.add_argument("--ladder-table", help="the mesh ladders' table (results/mesh_ladders/table.csv): the error "
+                                               "bars of the scenarios' r_f")
     args = parser.parse_args(argv)
     try:
         check_outputs({args.out: REPORT_BYTES})
         datasets = open_results(args.results)
         scheme = open_results(args.paper_scheme) if args.paper_scheme else None
         peer_rows = read_peer_table(args.peer_table) if args.peer_table else None
+        ladder_rows = read_ladder_table(args.ladder_table) if args.ladder_table else None
     except (ArchiveError, ParameterError, OSError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
@@ -43,7 +47,8 @@ def main(argv=None):
     except OSError as err:
         print(f"error: --section: {err}", file=sys.stderr)
         return 2
-    counts = build_report(datasets, args.figures, args.out, args.config_name, sections, scheme, peer_rows)
+    counts = build_report(datasets, args.figures, args.out, args.config_name, sections, scheme, peer_rows,
+                          ladder_rows)
     print(f"wrote {args.out}: " + ", ".join(f"{v} {k}" for k, v in counts.items()))
     return 0
 
