@@ -37,7 +37,7 @@ from solver.collapse.config import scenario_from_entries
 from solver.errors import ParameterError
 from solver.io.archive import scenario_of
 from study.markdown import cell, header, percent, row as table_row
-from study.sampling import final_surface
+from study.sampling import final_surface, last_sample_above
 from study.summaries import section_cases, summarise_with
 
 #: Measure A: the last x where h exceeds this (m; 4 grain diameters of the paper's beads).
@@ -86,8 +86,7 @@ def read_deposit(path, length_unit):
 
 def runout_a(x, h, r0):
     """Measure A (m): the last x where h > FRONT_THICKNESS, from r0 (NaN if nowhere)."""
-    thick = np.flatnonzero(h > FRONT_THICKNESS)
-    return float(x[thick[-1]] - r0) if len(thick) else float("nan")
+    return last_sample_above(x, h, FRONT_THICKNESS) - r0
 
 
 def runout_b(x, h, r0):

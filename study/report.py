@@ -58,8 +58,9 @@ def _metrics_table(datasets, names, reference=None, error_bars=None):
     return lines
 
 
-def claim_rows(datasets):
-    """``[(claim, verdict, text)]``; verdict ``not run`` when a run it needs is not in the config."""
+def claim_rows(datasets, mass=True):
+    """``[(claim, verdict, text)]``; verdict ``not run`` when a run it needs is not in the config; the mass
+    claim last, over every run (``mass`` False: without it)."""
     scenarios = {name: scenario_of(ds) for name, ds in datasets.items()}
     out = []
     for claim in CLAIMS:
@@ -73,8 +74,9 @@ def claim_rows(datasets):
         verdict, text = evaluate(claim, chosen)
         names = ", ".join(sorted({found[0].name for found in runs.values()}))
         out.append((claim, verdict, f"{text} [{names}]" if names else text))
-    verdict, text = evaluate(MASS_CLAIM, datasets)
-    out.append((MASS_CLAIM, verdict, text))
+    if mass:
+        verdict, text = evaluate(MASS_CLAIM, datasets)
+        out.append((MASS_CLAIM, verdict, text))
     return out
 
 
@@ -91,8 +93,8 @@ def build_report(datasets, figure_dir, report_path, config_name="config", extra_
     error bar of its r_f in the metrics table.
     """
     rows = claim_rows(datasets)
-    # the claims with the paper's scheme (the mass claim, last, is the main runs' own)
-    scheme = ({claim.key: (verdict, text) for claim, verdict, text in claim_rows(scheme_datasets)[:-1]}
+    # the claims with the paper's scheme (the mass claim is the main runs' own)
+    scheme = ({claim.key: (verdict, text) for claim, verdict, text in claim_rows(scheme_datasets, mass=False)}
               if scheme_datasets else {})
     counts = {v: sum(1 for _, verdict, _ in rows if verdict == v) for v in ("pass", "fail", "not run")}
     when = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")

@@ -35,6 +35,15 @@ def final_surface(ds):
     return ds["x"].values, ds["surface_height"].values[-1]
 
 
+def last_sample_above(x, h, threshold, inclusive=False):
+    """The largest sample ``x`` whose thickness ``h`` is above ``threshold`` (m; at or above it with
+    ``inclusive``), NaN if none is; NaN thicknesses count as 0.  On sampled profiles (a peer's cells, our
+    profile h(x)); a run's exact edges have :func:`solver.mesh.envelope.last_above`."""
+    h = np.nan_to_num(np.asarray(h, dtype=float))
+    thick = np.flatnonzero(h >= threshold if inclusive else h > threshold)
+    return float(np.asarray(x)[thick[-1]]) if len(thick) else float("nan")
+
+
 def locate(snap, x, y):
     """``(triangle, weights)`` of each point ``(x, y)``: the index of the triangle containing it (-1 outside the
     mesh) and its barycentric coordinates there, shape ``(n, 3)`` (NaN outside)."""

@@ -30,7 +30,7 @@ from solver.errors import ParameterError
 from solver.io.archive import scenario_of
 from study.markdown import header, percent, row as table_row
 from study.remedies import remedy_counts
-from study.sampling import nearest_state
+from study.sampling import last_sample_above, nearest_state
 from study.summaries import section_cases, summarise_with
 
 #: The front x_f is the outermost x where h >= FRONT_THICKNESS h0 (the reference's definition).
@@ -93,8 +93,7 @@ def read_peers(path):
 
 def front(x, h, h0):
     """x_f: the outermost x where h >= FRONT_THICKNESS h0 (NaN if nowhere)."""
-    thick = np.flatnonzero(np.nan_to_num(h) >= FRONT_THICKNESS * h0)
-    return float(x[thick[-1]]) if len(thick) else float("nan")
+    return last_sample_above(x, h, FRONT_THICKNESS * h0, inclusive=True)
 
 
 def time_unit(scenario):

@@ -48,7 +48,7 @@ rule simulate_paper_scheme:
     output:
         nc="results/paper_scheme/{scheme_run}/collapse.nc",
     params:
-        scenario=lambda wildcards: json.dumps(SCHEME_RUNS[wildcards.scheme_run].as_dict(), sort_keys=True),
+        scenario=run_scenario(SCHEME_RUNS, "scheme_run"),
         checkpoint="results/paper_scheme/{scheme_run}/checkpoint.npz",
         checkpoint_every=CHECKPOINT_EVERY,
     log:
@@ -60,5 +60,4 @@ rule simulate_paper_scheme:
     resources:
         **resources_of("simulation", runtime=240),
     shell:
-        "OMP_NUM_THREADS={threads} python workflow/scripts/simulate_collapse.py --scenario-json {params.scenario:q} "
-        "--keep-failed --checkpoint {params.checkpoint} --checkpoint-every {params.checkpoint_every} --out {output.nc} > {log} 2>&1"
+        SIMULATE_RUN

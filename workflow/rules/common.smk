@@ -113,6 +113,19 @@ wildcard_constraints:
 STUDY_ENV = "../envs/study.yaml"
 
 
+def run_scenario(runs, wildcard):
+    """The params.scenario of a part's run: the full settings of ``runs[<wildcard>]`` as JSON (a changed
+    setting reruns that run only)."""
+    return lambda wildcards: json.dumps(runs[wildcards[wildcard]].as_dict(), sort_keys=True)
+
+
+#: The shell command of a part's run (params scenario, checkpoint, checkpoint_every; output nc): a failure is
+#: archived as the result (stop_reason 'failed: ...'); an interrupted run resumes from its checkpoint.
+SIMULATE_RUN = ("OMP_NUM_THREADS={threads} python workflow/scripts/simulate_collapse.py --scenario-json "
+                "{params.scenario:q} --keep-failed --checkpoint {params.checkpoint} --checkpoint-every "
+                "{params.checkpoint_every} --out {output.nc} > {log} 2>&1")
+
+
 def log_of(rule, *wildcards):
     """The log of a job of ``rule``: ``logs/<rule>.log``, or ``logs/<rule>/{<wildcard>}.log`` for a rule with
     wildcards (``log_of("mesh_column", "scenario")``: ``logs/mesh_column/{scenario}.log``)."""

@@ -7,7 +7,7 @@ rule simulate_hard_case:
     output:
         nc="results/hard_cases/{hard_run}/collapse.nc",
     params:
-        scenario=lambda wildcards: json.dumps(HARD_RUNS[wildcards.hard_run].as_dict(), sort_keys=True),
+        scenario=run_scenario(HARD_RUNS, "hard_run"),
         checkpoint="results/hard_cases/{hard_run}/checkpoint.npz",
         checkpoint_every=CHECKPOINT_EVERY,
     log:
@@ -19,8 +19,7 @@ rule simulate_hard_case:
     resources:
         **resources_of("simulation", runtime=240),
     shell:
-        "OMP_NUM_THREADS={threads} python workflow/scripts/simulate_collapse.py --scenario-json {params.scenario:q} "
-        "--keep-failed --checkpoint {params.checkpoint} --checkpoint-every {params.checkpoint_every} --out {output.nc} > {log} 2>&1"
+        SIMULATE_RUN
 
 
 rule hard_cases:

@@ -8,7 +8,9 @@ rule simulate_ladder_run:
     output:
         nc="results/mesh_ladders/{ladder_run}/collapse.nc",
     params:
-        scenario=lambda wildcards: json.dumps(LADDER_RUNS[wildcards.ladder_run].as_dict(), sort_keys=True),
+        scenario=run_scenario(LADDER_RUNS, "ladder_run"),
+        checkpoint="results/mesh_ladders/{ladder_run}/checkpoint.npz",
+        checkpoint_every=CHECKPOINT_EVERY,
     log:
         log_of("simulate_ladder_run", "ladder_run"),
     benchmark:
@@ -18,8 +20,7 @@ rule simulate_ladder_run:
     resources:
         **resources_of("simulation"),
     shell:
-        "OMP_NUM_THREADS={threads} python workflow/scripts/simulate_collapse.py --scenario-json {params.scenario:q} "
-        "--keep-failed --out {output.nc} > {log} 2>&1"
+        SIMULATE_RUN
 
 
 rule mesh_ladders:

@@ -7,7 +7,9 @@ rule simulate_sweep_run:
     output:
         nc="results/speed_vs_error/{run}/collapse.nc",
     params:
-        scenario=lambda wildcards: json.dumps(SWEEP_RUNS[wildcards.run].as_dict(), sort_keys=True),
+        scenario=run_scenario(SWEEP_RUNS, "run"),
+        checkpoint="results/speed_vs_error/{run}/checkpoint.npz",
+        checkpoint_every=CHECKPOINT_EVERY,
     log:
         log_of("simulate_sweep_run", "run"),
     benchmark:
@@ -17,8 +19,7 @@ rule simulate_sweep_run:
     resources:
         **resources_of("simulation"),
     shell:
-        "OMP_NUM_THREADS={threads} python workflow/scripts/simulate_collapse.py --scenario-json {params.scenario:q} "
-        "--keep-failed --out {output.nc} > {log} 2>&1"
+        SIMULATE_RUN
 
 
 rule speed_vs_error:

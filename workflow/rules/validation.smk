@@ -7,7 +7,7 @@ rule simulate_validation:
     output:
         nc="results/validation/{validation_run}/collapse.nc",
     params:
-        scenario=lambda wildcards: json.dumps(VALIDATION_RUNS[wildcards.validation_run].as_dict(), sort_keys=True),
+        scenario=run_scenario(VALIDATION_RUNS, "validation_run"),
         checkpoint="results/validation/{validation_run}/checkpoint.npz",
         checkpoint_every=CHECKPOINT_EVERY,
     log:
@@ -19,8 +19,7 @@ rule simulate_validation:
     resources:
         **resources_of("simulation"),
     shell:
-        "OMP_NUM_THREADS={threads} python workflow/scripts/simulate_collapse.py --scenario-json {params.scenario:q} "
-        "--keep-failed --checkpoint {params.checkpoint} --checkpoint-every {params.checkpoint_every} --out {output.nc} > {log} 2>&1"
+        SIMULATE_RUN
 
 
 rule validation:
@@ -55,7 +54,7 @@ rule simulate_peer:
     output:
         nc="results/peer_deposits/{peer_run}/collapse.nc",
     params:
-        scenario=lambda wildcards: json.dumps(PEER_RUNS[wildcards.peer_run].as_dict(), sort_keys=True),
+        scenario=run_scenario(PEER_RUNS, "peer_run"),
         checkpoint="results/peer_deposits/{peer_run}/checkpoint.npz",
         checkpoint_every=CHECKPOINT_EVERY,
     log:
@@ -67,8 +66,7 @@ rule simulate_peer:
     resources:
         **resources_of("simulation"),
     shell:
-        "OMP_NUM_THREADS={threads} python workflow/scripts/simulate_collapse.py --scenario-json {params.scenario:q} "
-        "--keep-failed --checkpoint {params.checkpoint} --checkpoint-every {params.checkpoint_every} --out {output.nc} > {log} 2>&1"
+        SIMULATE_RUN
 
 
 rule peer_deposits:
