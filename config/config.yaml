@@ -181,7 +181,8 @@ speed_vs_error:
 # Courant number held), so neither error is held fixed; the four laws at 0 deg go one level further. The
 # other sweeps separate the candidate causes at the three coarse levels: the time step (half the ladder's),
 # the tolerance (ten times tighter) and remeshing (every 0.1 s at every level, where the default remeshes
-# every 25 steps). h_max = 3 h_min, as the hard cases.
+# every 25 steps; or at a stricter triangle quality, 0.4 where the default is 0.25). h_max = 3 h_min, as
+# the hard cases.
 mesh_ladders:
   cases:
     mu_i_theta0: *mu_i_theta0
@@ -224,6 +225,12 @@ mesh_ladders:
         - {h_min: 0.0132, h_max: 0.0396, dt: 0.004, remesh_every: 25}
         - {h_min: 0.0066, h_max: 0.0198, dt: 0.002, remesh_every: 50}
         - {h_min: 0.0033, h_max: 0.0099, dt: 0.001, remesh_every: 100}
+    strict_remesh_quality:
+      cases: *laws
+      levels:
+        - {h_min: 0.0132, h_max: 0.0396, dt: 0.004, remesh_quality: 0.4}
+        - {h_min: 0.0066, h_max: 0.0198, dt: 0.002, remesh_quality: 0.4}
+        - {h_min: 0.0033, h_max: 0.0099, dt: 0.001, remesh_quality: 0.4}
 
 # Numerical stability on hard cases (study/hard_cases.py; `snakemake -j2 hard_cases`): every case
 # on the base mesh (1.32-4 cm) and on the refined one (6.6 mm-2 cm), the default numerics (steps of 1-4 ms);

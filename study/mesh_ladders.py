@@ -32,11 +32,14 @@ without its tip,
 For a quantity with values f_1 ... f_n the differences are d_k = f_{k+1} - f_k
 and each pair of consecutive differences of one sign gives an observed order
 p_k = ln(|d_k| / |d_{k+1}|) / ln q; for e_k, itself a difference,
-p_k = ln(e_k / e_{k+1}) / ln q.  A quantity *converges on the ladder* when
-its last difference is smaller than the one before (and of the same sign):
-its last order is positive.  Its Richardson estimate over the last three
-levels (:func:`study.speed_vs_error.richardson`) gives the extrapolated value
-and the error estimate of the finest level.
+p_k = ln(e_k / e_{k+1}) / ln q.  The ladder's last two differences give the
+quantity's *trend* (:data:`TRENDS`): it converges when the last is smaller
+than the one before and of the same sign (its last order is positive), and
+then its Richardson estimate over the last three levels
+(:func:`study.speed_vs_error.richardson`) gives the extrapolated value and
+the error estimate of the finest level; it oscillates when the last is
+smaller but of the other sign (the limit, if the oscillation keeps shrinking,
+lies between the last two levels); otherwise it does not converge.
 """
 from __future__ import annotations
 
@@ -74,6 +77,9 @@ QUANTITIES: Dict[str, tuple] = {
     "final_height": ("h_f", "final thickness at the upper wall", "m"),
     "front_stop_time": ("t_f", "stop time of the front", "s"),
 }
+#: The trend of a quantity on its ladder, from its last two differences -> how the report says it.
+TRENDS = {"converges": "converge", "oscillates": "shrink but alternate in sign",
+          "diverges": "do not shrink"}
 #: The deposit difference to the next coarser level: (symbol, long name, units).
 DEPOSIT_DIFFERENCE = ("e", "L1 difference of the final surface h(x) from the coarser level, without the tip "
                            "(h < 5 mm), relative to the deposit area", "1")
@@ -208,10 +214,18 @@ def orders(values, ratio, differences=False):
     return out
 
 
+def trend(previous, last):
+    """The :data:`TRENDS` key of two consecutive differences (of a quantity, or two deposit differences e,
+    which are >= 0)."""
+    if not (np.isfinite(previous) and np.isfinite(last)) or abs(last) >= abs(previous):
+        return "diverges"
+    return "converges" if previous * last > 0 or last == 0 else "oscillates"
+
+
 def convergence(rows) -> List[Dict]:
     """Per case and quantity of its ladder: values at the levels, differences, observed orders, whether
-    it converges on the ladder (last order > 0; None without an order: a failed level, or too few levels), and
-    the Richardson estimate of the finest level (value, error, relative error)."""
+    its trend (:func:`trend`; None without two differences: a failed level, or too few levels), and the
+    Richardson estimate of the finest level (value, error, relative error)."""
     out = []
     for case in dict.fromkeys(r["case"] for r in rows):
         levels = sorted((r for r in rows if r["case"] == case and r["ladder"]), key=lambda r: r["level"])
@@ -224,10 +238,11 @@ def convergence(rows) -> List[Dict]:
             values = [r[quantity] for r in (levels[1:] if is_difference else levels)]
             p = [float("nan")] * max(len(values) - 1, 0) if failed else orders(values, ratio, is_difference)
             last = p[-1] if p else float("nan")
-            entry = dict(case=case, quantity=quantity, ratio=ratio, values=values,
-                         differences=values if is_difference else list(np.diff(values)), orders=p,
-                         converges=None if failed or not p else bool(np.isfinite(last) and last > 0),
+            differences = values if is_difference else list(np.diff(values))
+            entry = dict(case=case, quantity=quantity, ratio=ratio, values=values, differences=differences,
+                         orders=p, trend=None if failed or not p else trend(differences[-2], differences[-1]),
                          h_min=[r["h_min"] for r in levels])
+            entry["converges"] = entry["trend"] == "converges" if entry["trend"] else None
             if not is_difference and not failed and len(values) >= 3:
                 order, extrapolated, error = richardson(values, ratio)
                 entry.update(order=order, extrapolated=extrapolated, error=error,
@@ -273,8 +288,10 @@ def error_bar(entry, h_min):
     :func:`convergence` entry; None if the ladder has no such level or has no estimate (a failed level).
 
     Converging (a positive last order): ``|f* - f(h_min)|`` with f* the Richardson value of the last three
-    levels.  Not converging: the change from that level to the finest (a lower bound of its error), or at
-    the finest level the change from the coarser one (which bounds nothing); the method says which.
+    levels.  Oscillating: the distance to the farther of the last two levels, between which the limit lies
+    if the oscillation keeps shrinking.  Not converging: the change from that level to the finest (a lower
+    bound of its error), or at the finest level the change from the coarser one (which bounds nothing); the
+    method says which.
     """
     levels = [k for k, h in enumerate(entry["h_min"]) if math.isclose(h, h_min, rel_tol=1e-9)]
     if not levels or entry["converges"] is None or "error" not in entry:
@@ -283,6 +300,10 @@ def error_bar(entry, h_min):
     if entry["converges"] and np.isfinite(entry["order"]):
         return (abs(entry["extrapolated"] - values[k]),
                 f"Richardson over h_min {mm[-3]:g}-{mm[-1]:g} mm, observed order {entry['order']:.2f}")
+    if entry["trend"] == "oscillates":
+        return (max(abs(values[-1] - values[k]), abs(values[-2] - values[k])),
+                f"differences shrink but alternate in sign: the limit taken between h_min {mm[-2]:g} and "
+                f"{mm[-1]:g} mm")
     if k < len(values) - 1:
         return (abs(values[-1] - values[k]),
                 f"no observed order: at least the change to h_min {mm[-1]:g} mm (a lower bound)")
@@ -346,12 +367,11 @@ def _symbol(quantity):
 
 
 def verdicts(entries):
-    """``{case: (quantities that converge, quantities that do not)}`` by their symbols."""
+    """``{case: {trend: [symbols of the quantities with that trend]}}`` (:data:`TRENDS`)."""
     out = {}
     for e in entries:
-        yes, no = out.setdefault(e["case"], ([], []))
-        if e["converges"] is not None:
-            (yes if e["converges"] else no).append(_symbol(e["quantity"]))
+        if e["trend"] is not None:
+            out.setdefault(e["case"], {key: [] for key in TRENDS})[e["trend"]].append(_symbol(e["quantity"]))
     return out
 
 
@@ -363,12 +383,14 @@ def report_section(rows, entries, changes, figure_path=None):
              "read off the final free surface's edges; e is the L1 difference of the final surface from the "
              "coarser level's over x < x(h > 5 mm), relative to the deposit area there. An observed order comes "
              "from each pair of consecutive differences of one sign; a quantity converges on the ladder when its "
-             "last order is positive. Richardson over the last three levels gives the finest level's error "
-             "estimate.", ""]
+             "last difference is smaller than the one before and of the same sign (its last order is positive), "
+             "and Richardson over the last three levels then gives the finest level's error estimate; when the "
+             "last difference is smaller but of the other sign the differences shrink but alternate.", ""]
     if figure_path:
         lines += [f"![mesh ladders]({figure_path})", ""]
-    for case, (yes, no) in verdicts(entries).items():
-        lines.append(f"- **{case}**: converge: {', '.join(yes) or 'none'}; do not: {', '.join(no) or 'none'}.")
+    for case, trends in verdicts(entries).items():
+        lines.append(f"- **{case}**: " + "; ".join(f"{TRENDS[key]}: {', '.join(found)}"
+                                                   for key, found in trends.items() if found) + ".")
     for case in dict.fromkeys(e["case"] for e in entries):
         case_entries = [e for e in entries if e["case"] == case]
         levels = sorted((r for r in rows if r["case"] == case and r["ladder"]), key=lambda r: r["level"])
@@ -380,7 +402,7 @@ def report_section(rows, entries, changes, figure_path=None):
                       + (cell(r["stop_reason"]) if r["failed"] else
                          f"{r['end_time']:.3f} s, {cell(r['stop_reason'].split(' (')[0])}")
                       for r in levels), ""]
-        lines += header("quantity", "values at the levels", "differences", "observed orders", "converges",
+        lines += header("quantity", "values at the levels", "differences", "observed orders", "trend",
                         "Richardson: extrapolated", "error of the finest level")
         for e in case_entries:
             unit = QUANTITIES.get(e["quantity"], ("", "", "1"))[2]
@@ -395,7 +417,7 @@ def report_section(rows, entries, changes, figure_path=None):
                 richardson_cells = ["-", f"none (last change {_change(e['quantity'], e['error'])})"]
             lines.append(table_row(_symbol(e["quantity"]), " / ".join(_value(e["quantity"], v) for v in e["values"])
                                    if e["quantity"] != "deposit_difference" else "-", diffs, _orders(e),
-                                   {True: "yes", False: "no", None: "-"}[e["converges"]], *richardson_cells))
+                                   TRENDS.get(e["trend"], "-"), *richardson_cells))
         case_changes = [c for c in changes if c["case"] == case]
         if case_changes:
             lines += ["", "The change each setting makes at a level, against the mesh difference from that level "

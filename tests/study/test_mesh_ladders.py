@@ -104,7 +104,7 @@ def test_convergence_gives_orders_richardson_and_the_verdict():
     assert entries["deposit_difference"]["orders"] == pytest.approx([2.0])
     diverging = mesh_ladders.convergence(rows_of([0.2719, 0.2704, 0.2674]))
     assert diverging[0]["converges"] is False
-    assert mesh_ladders.verdicts(diverging)["c"][1][:1] == ["r_f"]
+    assert mesh_ladders.verdicts(diverging)["c"]["diverges"][:1] == ["r_f"]
 
 
 @pytest.mark.unit
@@ -142,3 +142,14 @@ def test_the_ladder_table_is_read_back_and_checked(tmp_path):
     pd.DataFrame(rows_of([0.27, 0.268, 0.267])).drop(columns=["runout"]).to_csv(path, index=False)
     with pytest.raises(ParameterError, match=r"--ladder-table.*missing: \['runout'\]"):
         mesh_ladders.read_ladder_table(str(path))
+
+
+@pytest.mark.unit
+def test_trends_and_the_error_bar_of_an_oscillating_ladder():
+    assert [mesh_ladders.trend(a, b) for a, b in ((-4.0, -2.0), (2.5, -1.4), (-1.5, -2.9), (0.3, 0.3))] == [
+        "converges", "oscillates", "diverges", "diverges"]
+    rows = rows_of([0.2123, 0.2148, 0.2134])            # eta = 1's ladder to 3.3 mm: +2.5, then -1.4 mm
+    entry = next(e for e in mesh_ladders.convergence(rows) if e["quantity"] == "runout")
+    assert entry["trend"] == "oscillates" and entry["converges"] is False
+    error, method = mesh_ladders.error_bar(entry, 0.008)
+    assert error == pytest.approx(0.0014) and "alternate in sign" in method
