@@ -1,7 +1,7 @@
 r"""Mesh ladders: which quantities of a deposit converge under refinement, with their observed orders.
 
 The config section ``mesh_ladders`` has the shape of ``speed_vs_error``
-(:func:`study.speed_vs_error.sweep_runs`): cases (e.g. one per law), settings
+(:func:`study.sweeps.sweep_runs`): cases (e.g. one per law), settings
 shared by every run (``base``) and sweeps, each a list of levels coarse to
 fine; a sweep may be limited to some cases (``{cases: [...], levels: [...]}``).
 The sweeps named by ``ladder`` make each case's ladder, their levels in
@@ -36,7 +36,7 @@ p_k = ln(e_k / e_{k+1}) / ln q.  The ladder's last two differences give the
 quantity's *trend* (:data:`TRENDS`): it converges when the last is smaller
 than the one before and of the same sign (its last order is positive), and
 then its Richardson estimate over the last three levels
-(:func:`study.speed_vs_error.richardson`) gives the extrapolated value and
+(:func:`study.sweeps.richardson`) gives the extrapolated value and
 the error estimate of the finest level; it oscillates when the last is
 smaller but of the other sign (the limit, if the oscillation keeps shrinking,
 lies between the last two levels); otherwise it does not converge.
@@ -53,7 +53,7 @@ from solver.io.archive import run_failed, scenario_of, snapshot_meshes
 from solver.mesh.envelope import last_above, upper_envelope
 from solver.mesh.tags import BED
 from study.markdown import cell, header, percent, row as table_row
-from study.speed_vs_error import richardson, sweep_levels, sweep_runs
+from study.sweeps import richardson, sweep_levels, sweep_runs
 from study.summaries import figure_link
 
 #: Thicknesses (m) whose furthest point along the bed is a runout r(h > t).
@@ -86,7 +86,7 @@ DEPOSIT_DIFFERENCE = ("e", "L1 difference of the final surface h(x) from the coa
 
 
 def ladder_runs(section, source="config: mesh_ladders", scenarios=None):
-    """``(runs, membership)`` of the section (:func:`study.speed_vs_error.sweep_runs`, anchored on ``ladder``:
+    """``(runs, membership)`` of the section (:func:`study.sweeps.sweep_runs`, anchored on ``ladder``:
     the sweeps whose levels, in order, make each case's ladder), each ladder at least three levels dividing
     h_min by one ratio > 1.  With ``scenarios`` (the config's ``{name: Scenario}``), a case named like a
     scenario must be that scenario but for the settings the section sets (its error bars are the scenario's)."""

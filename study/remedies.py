@@ -12,7 +12,7 @@ from solver.fields import RUN_EVENTS
 #: The entries of RUN_EVENTS that are not remedy counts, by name: an amount (an area, m2 per unit width) goes
 #: in brackets after the count it measures; None: not a remedy (shown with the remedies nowhere).
 PLACES = {"fold_cut_area": "fold_cuts", "landing_area": "landings", "area_given_back": None,
-          "restarts": None}
+          "remesh_surface_change": None, "restarts": None}
 #: The remedy counts, in the registry's order.
 REMEDIES = tuple(name for name in RUN_EVENTS if name not in PLACES)
 #: count -> the amount that measures it

@@ -20,10 +20,10 @@ from typing import Dict, List
 
 import numpy as np
 
-from solver.collapse.config import scenario_from_entries
 from solver.errors import ParameterError
 from solver.io.archive import run_failed, scenario_of
 from study.markdown import cell, header, percent, row as table_row
+from study.sweeps import richardson, sweep_levels, sweep_runs
 from study.sampling import final_surface
 from study.summaries import figure_link
 
@@ -36,108 +36,9 @@ ERRORS = {
 }
 
 
-def _label(value, unit_scale, unit):
-    return f"{value * unit_scale:g}".replace(".", "p") + unit
-
-
-#: Settings named in a run's name when they differ from the :class:`~solver.collapse.scenario.Scenario` defaults
-#: (mesh size, time step and minimum iterations are always named).
-NAMED_SETTINGS = {"residual_tol": "tol", "increment_tol": "itol", "max_iterations": "max", "r": "r",
-                  "pressure_relaxation": "omega", "accelerator": "", "numerics": "", "remesh_every": "remesh",
-                  "remesh_quality": "quality", "size_speed": "usize", "dt_control": "", "courant": "C",
-                  "dt_max": "dtmax"}
-
-
-def run_name(case, scenario):
-    """Name of a run from its case and its numerical settings (identical settings, identical name)."""
-    defaults = scenario.defaults()
-    name = (f"{case}_h{_label(scenario.h_min, 1e3, 'mm')}-{_label(scenario.h_max, 1e3, 'mm')}"
-            f"_dt{_label(scenario.dt, 1e3, 'ms')}_it{scenario.min_iterations}")
-    for key, short in NAMED_SETTINGS.items():
-        value = getattr(scenario, key)
-        if value != defaults[key]:
-            name += f"_{short}{value:g}" if isinstance(value, (int, float)) else f"_{short}{value}"
-    return name.replace(".", "p")
-
-
-def sweep_levels_and_cases(section, sweep, source):
-    """``(levels, cases)`` of a sweep of a section: a sweep is a non-empty list of levels (settings), run for
-    every case, or ``{cases: [names], levels: [...]}``, run for those cases only."""
-    spec = section["sweeps"][sweep]
-    cases = list(section["cases"])
-    if isinstance(spec, dict) and set(spec) == {"cases", "levels"}:
-        spec, cases = spec["levels"], spec["cases"]
-        if not isinstance(cases, list) or not cases or any(case not in section["cases"] for case in cases):
-            raise ParameterError(f"{source}: sweeps: {sweep}: cases", cases,
-                                 f"must be a non-empty list of the section's cases {list(section['cases'])}")
-    if not isinstance(spec, list) or not spec:
-        raise ParameterError(f"{source}: sweeps: {sweep}", spec, "must be a non-empty list of settings, or a mapping "
-                                                                  "with cases and levels")
-    return spec, cases
-
-
-def sweep_runs(section, source="config: speed_vs_error", anchor="reference"):
-    """``(runs, membership)``: ``{run name: Scenario}`` and ``{run name: [(case, sweep, level index)]}``.
-
-    ``anchor``: the key naming the sweep the study is anchored on (``reference``: one sweep), or the sweeps
-    (a list: the mesh ladders' ``ladder``)."""
-    if not isinstance(section, dict):
-        raise ParameterError(source, section, "must be a mapping with cases, base and sweeps")
-    for key in ("cases", "sweeps", anchor):
-        if key not in section:
-            raise ParameterError(f"{source}: {key}", None, "is required")
-    cases, sweeps, base = section["cases"], section["sweeps"], section.get("base") or {}
-    anchored = section[anchor] if isinstance(section[anchor], list) else [section[anchor]]
-    if not anchored or any(name not in sweeps for name in anchored):
-        raise ParameterError(f"{source}: {anchor}", section[anchor], f"must be one of the sweeps {list(sweeps)}"
-                             + (" (or a list of them)" if anchor != "reference" else ""))
-    specs = {sweep: sweep_levels_and_cases(section, sweep, source) for sweep in sweeps}
-    runs, membership = {}, {}
-    for case, entries in cases.items():
-        for sweep, (levels, sweep_cases) in specs.items():
-            if case not in sweep_cases:
-                continue
-            for index, level in enumerate(levels):
-                settings = {**(entries or {}), **base, **level, "snapshot_times": []}
-                scenario = scenario_from_entries(source, f"{case}/{sweep}[{index}]", settings)
-                name = run_name(case, scenario)
-                scenario = scenario.replace(name=name)
-                if name in runs and runs[name] != scenario:
-                    raise ParameterError(f"{source}: sweeps: {sweep}[{index}]", level,
-                                         f"gives run '{name}' with settings different from another run of that "
-                                         "name: a setting that is swept must be in study.speed_vs_error.NAMED_SETTINGS")
-                runs[name] = scenario
-                membership.setdefault(name, []).append((case, sweep, index))
-    return runs, membership
-
-
-def sweep_levels(membership):
-    """``{(case, sweep): [run names, coarse to fine]}``."""
-    out = {}
-    for name, roles in membership.items():
-        for case, sweep, index in roles:
-            out.setdefault((case, sweep), []).append((index, name))
-    return {key: [name for _, name in sorted(levels)] for key, levels in out.items()}
-
-
 def reference_runs(section, membership):
     """``{case: [run names of the reference sweep, coarse to fine]}``."""
     return {case: names for (case, sweep), names in sweep_levels(membership).items() if sweep == section["reference"]}
-
-
-def richardson(values, ratio):
-    """``(observed order, extrapolated value, error estimate of the last value)`` from three levels.
-
-    Without a monotone sequence the order is undefined (nan) and the
-    estimate falls back to the last difference ``|f3 - f2|``.
-    """
-    f1, f2, f3 = values[-3:]
-    d1, d2 = f2 - f1, f3 - f2
-    if d1 * d2 <= 0 or d2 == 0 or abs(d2) >= abs(d1):
-        return float("nan"), float(f3), abs(d2)
-    order = math.log(abs(d1) / abs(d2)) / math.log(ratio)
-    extrapolated = f3 + d2 / (ratio ** order - 1.0)
-    return order, extrapolated, abs(extrapolated - f3)
 
 
 def error_table(datasets, section, membership) -> List[Dict]:

@@ -10,7 +10,7 @@ import yaml
 from solver.errors import ParameterError
 from solver.collapse.config import check_config, scenario_from_json
 from study.hard_cases import hard_case_runs
-from study.speed_vs_error import sweep_runs
+from study.sweeps import sweep_runs
 
 pytestmark = pytest.mark.unit
 

@@ -40,7 +40,7 @@ BAD_SECTIONS = [
 @pytest.mark.parametrize("name, section, words", BAD_SECTIONS, ids=[c[2][:30] for c in BAD_SECTIONS])
 def test_config_sections_reject_missing_keys_and_bad_values(name, section, words):
     from study.hard_cases import hard_case_runs
-    from study.speed_vs_error import sweep_runs
+    from study.sweeps import sweep_runs
 
     reader = hard_case_runs if name == "hard_cases" else sweep_runs
     with pytest.raises(ParameterError) as err:

@@ -5,17 +5,17 @@ import numpy as np
 import pytest
 
 from solver.errors import ParameterError
-from study import speed_vs_error
+from study import speed_vs_error, sweeps
 
 
 @pytest.mark.unit
 def test_richardson_recovers_order_and_limit():
     h = np.array([4.0, 2.0, 1.0]) * 1e-3
-    order, limit, error = speed_vs_error.richardson(list(0.25 + 3e3 * h ** 2), 2.0)
+    order, limit, error = sweeps.richardson(list(0.25 + 3e3 * h ** 2), 2.0)
     assert order == pytest.approx(2.0, abs=1e-9)
     assert limit == pytest.approx(0.25, abs=1e-12)
     assert error == pytest.approx(3e3 * 1e-6, rel=1e-9)
-    order, limit, error = speed_vs_error.richardson([1.0, 1.1, 1.05], 2.0)   # not monotone
+    order, limit, error = sweeps.richardson([1.0, 1.1, 1.05], 2.0)   # not monotone
     assert math.isnan(order) and limit == 1.05 and error == pytest.approx(0.05)
 
 
@@ -27,7 +27,7 @@ SECTION = dict(cases={"eta1": {"law": "constant", "eta": 1.0}},
 
 @pytest.mark.unit
 def test_sweep_runs_share_identical_settings():
-    runs, membership = speed_vs_error.sweep_runs(SECTION)
+    runs, membership = sweeps.sweep_runs(SECTION)
     # the base level of the mesh sweep and min_iterations 60 are one run
     assert len(runs) == 3, sorted(runs)
     shared = "eta1_h20mm-40mm_dt1ms_it60"
@@ -42,7 +42,7 @@ def test_sweep_runs_share_identical_settings():
                                          (dict(base={"dt": -1.0}), "dt")])
 def test_sweep_rejects_bad_sections(change, key):
     with pytest.raises(ParameterError, match=key):
-        speed_vs_error.sweep_runs({**SECTION, **change})
+        sweeps.sweep_runs({**SECTION, **change})
 
 
 @pytest.mark.unit
@@ -59,7 +59,7 @@ def test_sweep_refuses_a_swept_setting_missing_from_the_run_name():
     """rest_speed is not part of a run's name: sweeping it would silently merge two different runs."""
     section = {**SECTION, "sweeps": {"mesh": SECTION["sweeps"]["mesh"], "rest": [{"rest_speed": 0.001}, {}]}}
     with pytest.raises(ParameterError, match="NAMED_SETTINGS"):
-        speed_vs_error.sweep_runs(section)
+        sweeps.sweep_runs(section)
 
 
 def _levels(*settings):
@@ -90,7 +90,7 @@ def test_observed_orders_of_every_sweep_that_refines_one_setting():
                    sweeps={"dt": [{"dt": d, "dt_control": "fixed"} for d in (4e-3, 2e-3, 1e-3)],
                            "tol": [{"residual_tol": t} for t in (0.1, 0.01, 0.001)],
                            "variants": [{"accelerator": a} for a in ("none", "nesterov")]})
-    runs, membership = speed_vs_error.sweep_runs(section)
+    runs, membership = sweeps.sweep_runs(section)
     datasets = {}
     for name, scenario in runs.items():
         runout = 0.2 + 1e3 * scenario.dt ** 2 + 0.05 * scenario.residual_tol * (scenario.dt_control == "courant")
@@ -115,7 +115,7 @@ def test_no_errors_against_a_failed_reference():
     import json
     import xarray as xr
 
-    runs, membership = speed_vs_error.sweep_runs(SECTION)
+    runs, membership = sweeps.sweep_runs(SECTION)
     x = np.linspace(0.0, 0.3, 31)
     datasets = {}
     for name, scenario in runs.items():

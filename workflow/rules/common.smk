@@ -65,7 +65,7 @@ def part_runs(key, runs_of):
         raise WorkflowError(f"invalid configuration, nothing was run: {err}")
 
 
-from study.speed_vs_error import sweep_runs  # noqa: E402
+from study.sweeps import sweep_runs  # noqa: E402
 from study.hard_cases import hard_case_runs  # noqa: E402
 from study.validation import reference_paths, validation_runs  # noqa: E402
 from study import peer_deposits  # noqa: E402

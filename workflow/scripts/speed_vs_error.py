@@ -13,12 +13,12 @@ from solver import runtime  # first: thread variables, netCDF4 before dolfinx, l
 
 runtime.configure()
 
-from study import speed_vs_error  # noqa: E402
+from study import speed_vs_error, sweeps  # noqa: E402
 from study.summaries import summary_main  # noqa: E402
 
 
 def main(argv=None):
-    return summary_main(argv, __doc__.splitlines()[0], "speed_vs_error", speed_vs_error.sweep_runs, speed_vs_error.summarise)
+    return summary_main(argv, __doc__.splitlines()[0], "speed_vs_error", sweeps.sweep_runs, speed_vs_error.summarise)
 
 
 if __name__ == "__main__":
