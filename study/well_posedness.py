@@ -309,13 +309,15 @@ def cell_areas(x, y, triangles):
     return 0.5 * np.abs((x[:, 1] - x[:, 0]) * (y[:, 2] - y[:, 0]) - (x[:, 2] - x[:, 0]) * (y[:, 1] - y[:, 0]))
 
 
-def snapshot_well_posedness(p, strain_rate_norm, law, areas=None, flowing=FLOWING, h=None):
+def snapshot_well_posedness(p, strain_rate_norm, law, areas=None, flowing=FLOWING, h=None, speed=None):
     """Well-posedness of the flowing cells of a snapshot: cell pressure ``p`` (Pa), cell ``||D||`` (1/s).
 
     Flowing: ``||D|| > flowing`` (:data:`FLOWING`).  Returns ``dict(flowing_fraction, ill_posed_fraction,
     ill_posed_low_p, damped_wavelength (percentiles 10/50/90 of l_d over the flowing well-posed cells, m),
-    floored_fraction, grid_growth (median rate at the cell size h, ill-posed cells, 1/s), mask)``; fractions
-    of the flowing area (``areas``; cell counts without), ``ill_posed_low_p`` the ill-posed share at p < 100 Pa.
+    floored_fraction, mask)``: fractions of the flowing area (``areas``; cell counts without),
+    ``ill_posed_low_p`` the ill-posed share at p < 100 Pa; with ``h`` (m) ``grid_growth``, the median rate of
+    the ill-posed cells at the cell size h (1/s); with the cell ``speed`` (m/s) ``ill_posed_energy``, their share
+    of the flowing cells' kinetic energy.
     """
     p, D = np.asarray(p, dtype=float), np.asarray(strain_rate_norm, dtype=float)
     w = np.ones_like(D) if areas is None else np.asarray(areas, dtype=float)
@@ -331,16 +333,21 @@ def snapshot_well_posedness(p, strain_rate_norm, law, areas=None, flowing=FLOWIN
     out["damped_wavelength"] = tuple(float(v) for v in np.percentile(ld, [10, 50, 90]))
     if h is not None:
         out["grid_growth"] = float(np.median(grid_growth_rate(h, g[ill], p[ill], law))) if ill.any() else float("nan")
+    if speed is not None:
+        energy = w * np.asarray(speed, dtype=float) ** 2
+        out["ill_posed_energy"] = float(energy[ill].sum() / energy[flow].sum()) if flow.any() else float("nan")
     return out
 
 
 def snapshot_cells(ds, k):
-    """``(p, ||D||, areas)`` of the cells of snapshot k of an archive (``xr.open_dataset`` of a collapse.nc): the
-    node ``pressure`` averaged over each cell, the cell-mean ``strain_rate_norm``, the cell areas."""
+    """``(p, ||D||, areas, speed)`` of the cells of snapshot k of an archive (``xr.open_dataset`` of a
+    collapse.nc): the node ``pressure`` and ``speed`` averaged over each cell, the cell-mean
+    ``strain_rate_norm``, the cell areas."""
     m = f"mesh{k}"
     triangles = ds[f"{m}_face_nodes"].values
     return (cell_means(triangles, ds[f"{m}_pressure"].values), np.asarray(ds[f"{m}_strain_rate_norm"].values),
-            cell_areas(ds[f"{m}_node_x"].values, ds[f"{m}_node_y"].values, triangles))
+            cell_areas(ds[f"{m}_node_x"].values, ds[f"{m}_node_y"].values, triangles),
+            cell_means(triangles, ds[f"{m}_speed"].values))
 
 
 def state_table(law, pressures, strain_rate_norms, h):

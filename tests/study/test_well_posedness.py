@@ -191,10 +191,12 @@ def test_the_snapshot_fraction_counts_the_flowing_area_only():
     law = wp.Law("constant", eta=1.0)
     # ||D||, p: rigid, ill-posed (1/s at 1 kPa), well-posed (20/s at 100 Pa), tension (p < 0, well-posed)
     D, p = np.array([0.0, 1.0, 20.0, 5.0]), np.array([500.0, 1000.0, 100.0, -10.0])
-    out = wp.snapshot_well_posedness(p, D, law, areas=np.array([5.0, 1.0, 2.0, 1.0]), h=0.0033)
+    out = wp.snapshot_well_posedness(p, D, law, areas=np.array([5.0, 1.0, 2.0, 1.0]), h=0.0033,
+                                     speed=np.array([0.0, 1.0, 1.0, 2.0]))
     assert out["flowing_fraction"] == pytest.approx(4 / 9)
     assert out["ill_posed_fraction"] == pytest.approx(1 / 4) and out["mask"].tolist() == [False, True, False, False]
     assert out["ill_posed_low_p"] == 0.0 and out["floored_fraction"] == 0.0
+    assert out["ill_posed_energy"] == pytest.approx(1 / 7)     # area x speed^2: 1 of 1 + 2 + 4
     assert out["grid_growth"] == pytest.approx(float(wp.grid_growth_rate(0.0033, 2.0, 1000.0, law)))
     still = wp.snapshot_well_posedness(p, D, law, flowing=30.0)      # nothing flows: no fraction
     assert still["flowing_fraction"] == 0.0 and np.isnan(still["ill_posed_fraction"])
@@ -224,6 +226,6 @@ def test_the_state_table_and_the_cells_of_an_archive_snapshot():
 
     ds = {"mesh0_face_nodes": Var([[0, 1, 2]]), "mesh0_pressure": Var([0.0, 300.0, 600.0]),
           "mesh0_strain_rate_norm": Var([2.0]), "mesh0_node_x": Var([0.0, 1.0, 0.0]),
-          "mesh0_node_y": Var([0.0, 0.0, 1.0])}
-    p, D, areas = wp.snapshot_cells(ds, 0)
-    assert (p.tolist(), D.tolist(), areas.tolist()) == ([300.0], [2.0], [0.5])
+          "mesh0_node_y": Var([0.0, 0.0, 1.0]), "mesh0_speed": Var([0.0, 0.3, 0.6])}
+    p, D, areas, speed = wp.snapshot_cells(ds, 0)
+    assert (p.tolist(), D.tolist(), areas.tolist()) == ([300.0], [2.0], [0.5]) and speed == pytest.approx([0.3])
