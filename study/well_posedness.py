@@ -41,7 +41,9 @@ import numpy as np
 
 from solver.physics.parameters import TABLE1
 
+#: The laws: Coulomb (a reference), the Drucker–Prager fluid (eq. 18) and mu(I) with its floor (eq. 14).
 LAWS = ("coulomb", "constant", "mu_i")
+#: What eta_min floors (law ``mu_i``), as ``solver.physics.rheology.VISCOSITY_FLOORS``.
 FLOORS = ("rate", "total")
 #: Angles of the wave vector to the flow direction x of the simple shear, radians (the growth is pi-periodic).
 ANGLES = np.linspace(0.0, np.pi, 720, endpoint=False)
