@@ -105,6 +105,8 @@ STUDY_FIGURES = {
     "mesh_ladders": "Mesh ladders: per case, the differences between consecutive levels of each measured quantity "
                     "against h_min (log-log, relative to the finest value; e the deposit's L1 difference), and the "
                     "final surfaces of the ladder near the tip with the thicknesses of the runouts r(h > t)",
+    "well_posedness": "Where the runs are ill-posed: the share of the flowing kinetic energy in cells whose law "
+                      "fails the Hadamard condition, against time, one curve per scenario, one panel per slope",
     "validation": "Validation against contact dynamics (Lagree, Staron & Popinet 2011) and Basilisk: per case, "
                   "h(x)/h0 at t = k T and the front x_f(t)/h0, this model on each of its meshes (dashed: the "
                   "coarser)",

@@ -90,7 +90,7 @@ def test_paper_only_plans_the_papers_scenarios_figures_and_report_alone(tmp_path
     assert counts["paper"]["simulate_collapse"] == 11 and counts["paper"]["paper_figure"] == 21
     assert counts["paper"]["reproduction_report"] == 1
     others = ("simulate_sweep_run", "simulate_hard_case", "simulate_validation", "speed_vs_error", "hard_cases",
-              "validation", "simulate_peer", "peer_deposits", "simulate_ladder_run", "mesh_ladders")
+              "validation", "simulate_peer", "peer_deposits", "simulate_ladder_run", "mesh_ladders", "well_posedness")
     assert [rule for rule in others if rule in counts["paper"]] == []
     assert all(counts["all"][rule] >= 1 for rule in others)                  # the whole study has them
 

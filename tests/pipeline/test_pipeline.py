@@ -207,6 +207,22 @@ def test_mesh_ladders_table_figure_and_report_section(workdir):
     assert "| half_step | 16 mm |" in text
 
 
+def test_well_posedness_table_figure_and_report_section(workdir):
+    """Every quick scenario at its stored flowing states; shares are fractions; the ill-posed share of the
+    flowing area falls as the viscosity rises (eta = 0.1, 1, 10 Pa s at 0 deg: the Drucker-Prager fluid is
+    ill-posed where ||D|| < 0.0157 p / eta, docs/well_posedness.md)."""
+    table = pd.read_csv(workdir / "results/well_posedness/table.csv")
+    assert set(table["scenario"]) == set(quick_scenarios()["scenarios"])
+    for column in ("ill_posed_fraction", "ill_posed_energy", "flowing_fraction", "floored_fraction"):
+        assert ((table[column] >= 0) & (table[column] <= 1)).all(), column
+    share = table.groupby("scenario")["ill_posed_fraction"].mean()
+    assert share["eta0p1_theta0"] > share["eta1_theta0"] > share["eta10_theta0"], share.to_dict()
+    assert png_ok(workdir / "paper_figures/well_posedness.png")
+    text = (workdir / "paper_figures/REPORT.md").read_text()
+    # the three snapshots and the state at t_max
+    assert "## Where the runs are ill-posed" in text and "| `eta0p1_theta0` | 4 |" in text
+
+
 def test_hard_cases_table_figure_and_report_section(workdir):
     """Each quick hard case on two meshes: checks pass, the change under refinement is given, in the report."""
     cases = quick_scenarios()["hard_cases"]["cases"]

@@ -54,6 +54,7 @@ rule reproduction_report:
         deposits="paper_figures/deposits.png",
         sections=(["results/speed_vs_error/section.md"] if SWEEP_RUNS else [])
         + (["results/mesh_ladders/section.md"] if LADDER_RUNS else [])
+        + ([] if PAPER_ONLY else ["results/well_posedness/section.md"])
         + (["results/hard_cases/section.md"] if HARD_RUNS else [])
         + (["results/validation/section.md"] if VALIDATION_RUNS else [])
         + (["results/peer_deposits/section.md"] if PEER_RUNS else []),
