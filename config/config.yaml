@@ -137,15 +137,16 @@ benchmark:
   ny: 34
 
 # Speed against error (study/speed_vs_error.py; `snakemake -j2 speed_vs_error`): each sweep changes
-# one setting of the base run, levels coarse to fine; errors are against the finest level of the
-# `reference` sweep, the paper's mesh at a tolerance ten times tighter than the default (the tolerance
-# sweep shows it converged). A sweep that divides one setting (h_min, dt, courant or residual_tol) by a fixed
+# one setting of the base run, levels coarse to fine. Each case is a case of the mesh ladders below (the
+# same alias): its errors are against the limit of its ladder, on the first quantity that converges there
+# (else against the finest level of the `reference` sweep, the paper's mesh at a tolerance ten times
+# tighter than the default, as before the ladders). A sweep that divides one setting (h_min, dt, courant or residual_tol) by a fixed
 # ratio gets an observed order of convergence from its last three levels (Richardson); the base run
 # is the default numerics (Courant steps, C = 0.25) on a mesh twice the paper's, at residual_tol 1e-3.
 speed_vs_error:
   cases:
-    eta1_theta0: {law: constant, eta: 1.0}
-    mu_i_theta0: {law: mu_i}
+    eta1_theta0: *eta1_theta0
+    mu_i_theta0: *mu_i_theta0
   base: {h_min: 0.0066, h_max: 0.02, residual_tol: 0.001, t_max: 1.5, bed_length: 2.0}
   reference: mesh
   sweeps:

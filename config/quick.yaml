@@ -67,7 +67,7 @@ speed_vs_error:
 mesh_ladders:
   cases:
     eta1_theta0: {law: constant, eta: 1.0}
-  base: {dt_control: fixed, min_iterations: 20, t_max: 0.04}
+  base: {dt_control: fixed, min_iterations: 20, t_max: 0.1}
   ladder: [mesh_and_step]
   sweeps:
     mesh_and_step:

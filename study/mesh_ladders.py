@@ -311,6 +311,39 @@ def error_bar(entry, h_min):
             f"no observed order: the change from h_min {mm[k - 1]:g} mm (not a bound)")
 
 
+#: The quantities a study may take its errors on, in order of preference: the first whose ladder converges.
+ERROR_QUANTITIES = ("runout", "runout_h1mm", "runout_h2mm", "runout_h5mm")
+
+
+def ladder_references(rows):
+    """``{case: {quantity: dict(value, error, trend, method)}}`` for :data:`ERROR_QUANTITIES`: the limit of each
+    case's ladder (its Richardson value where the quantity converges, else its finest level) and the error
+    estimate of the finest level (:func:`error_bar`), taken as the reference's own (for a Richardson value, an
+    upper estimate); cases whose ladder has a failed level are left out."""
+    out = {}
+    for entry in convergence(rows):
+        if entry["quantity"] not in ERROR_QUANTITIES or entry["trend"] is None or "error" not in entry:
+            continue
+        error, method = error_bar(entry, entry["h_min"][-1])
+        value = entry["extrapolated"] if entry["trend"] == "converges" else entry["values"][-1]
+        finest = max((r for r in rows if r["case"] == entry["case"] and r["ladder"]), key=lambda r: r["level"])
+        out.setdefault(entry["case"], {})[entry["quantity"]] = dict(
+            value=value, error=error, trend=entry["trend"], method=method, run=finest["run"],
+            wall_time=float(finest["wall_time"]), end_time=float(finest["end_time"]),
+            at_rest=str(finest["stop_reason"]).startswith("at rest"))
+    return out
+
+
+def reference_quantity(references):
+    """The quantity of :data:`ERROR_QUANTITIES` a study takes its errors on from one case's
+    :func:`ladder_references`: the first that converges, else the first that oscillates, else r_f."""
+    for wanted in ("converges", "oscillates"):
+        for quantity in ERROR_QUANTITIES:
+            if quantity in references and references[quantity]["trend"] == wanted:
+                return quantity
+    return "runout"
+
+
 def read_ladder_table(path):
     """The rows of the ladders' table (CSV, :func:`ladder_table`), checked to have the columns
     :func:`convergence` reads; raises ParameterError naming the file and the rule."""
@@ -320,7 +353,8 @@ def read_ladder_table(path):
         table = pd.read_csv(path)
     except (OSError, ValueError, UnicodeDecodeError) as err:
         raise ParameterError("--ladder-table", path, f"cannot be read as CSV ({err})") from None
-    needed = ("case", "sweep", "level", "run", "ladder", "h_min", "failed", "deposit_difference", *QUANTITIES)
+    needed = ("case", "sweep", "level", "run", "ladder", "h_min", "failed", "wall_time", "end_time", "stop_reason",
+              "deposit_difference", *QUANTITIES)
     missing = [column for column in needed if column not in table.columns]
     if missing or table["ladder"].dtype != bool or table["failed"].dtype != bool:
         raise ParameterError("--ladder-table", path, f"must be a table of study.mesh_ladders.ladder_table (columns "

@@ -23,6 +23,7 @@ import numpy as np
 from solver.errors import ParameterError
 from solver.io.archive import run_failed, scenario_of
 from study.markdown import cell, header, percent, row as table_row
+from study.mesh_ladders import QUANTITIES, deposit_measures, ladder_references, reference_quantity
 from study.sweeps import richardson, sweep_levels, sweep_runs
 from study.sampling import final_surface
 from study.summaries import figure_link
@@ -79,7 +80,59 @@ def error_table(datasets, section, membership) -> List[Dict]:
                 h_run = np.interp(x, x_run, h_run)
                 row["profile_error"] = (float("nan") if no_error else
                                         float(np.trapz(np.abs(h_run - h_ref), x)) / area)
+                # the error the study ranks runs by: r_f against the finest level, unless a ladder gives a limit
+                row.update(quantity="runout", error=row["runout_error"], reference_value=float("nan"),
+                           reference_error=float("nan"), reference_trend="", reference_method="",
+                           reference_wall_time=float("nan"))
                 rows.append(row)
+    return rows
+
+
+def ladder_cases(section, ladders, source="config: speed_vs_error"):
+    """The cases of the sweep that have a mesh ladder (``ladders``: the mesh_ladders section, or None): a case
+    of the same name there, which must have the same entries (it is the same case: its errors are taken against
+    that ladder's limit, :func:`against_ladders`)."""
+    out = []
+    for case, entries in section["cases"].items():
+        if ladders and case in ladders.get("cases", {}):
+            if (entries or {}) != (ladders["cases"][case] or {}):
+                raise ParameterError(f"{source}: cases: {case}", entries,
+                                     f"differs from the mesh ladders' case '{case}' {ladders['cases'][case]}: a case "
+                                     "named like a ladder is taken against that ladder; give it the same entries "
+                                     "(a YAML alias) or another name")
+            out.append(case)
+    return out
+
+
+def against_ladders(rows, datasets, references):
+    """The errors of each row of a case with a ladder against the ladder's limit (in place; returns ``rows``).
+
+    ``references``: :func:`study.mesh_ladders.ladder_references`.  The quantity is the case's
+    :func:`study.mesh_ladders.reference_quantity` (the first that converges on its ladder); a row gets
+    ``quantity``, ``error`` (relative, against the limit), ``reference_value``, ``reference_error`` (the
+    limit's own, relative), ``reference_trend`` and ``reference_method``; no run of the sweep is then the
+    reference.  A run is compared with the limit only at the same state: both at rest, or both ended at the
+    same time (else its error is NaN and ``reference_method`` says why).  Rows of other cases keep their errors against the sweep's finest level (:func:`error_table`)."""
+    measures = {}
+    for row in rows:
+        ref = references.get(row["case"])
+        if ref is None:
+            continue
+        quantity = reference_quantity(ref)
+        target = ref[quantity]
+        if row["run"] not in measures:
+            measures[row["run"]] = deposit_measures(datasets[row["run"]])
+        value = measures[row["run"]][quantity]
+        same_state = ((target["at_rest"] and str(row["stop_reason"]).startswith("at rest"))
+                      or math.isclose(row["end_time"], target["end_time"], abs_tol=1e-9))
+        method = target["method"] if same_state else (
+            f"not comparable: the run ended at {row['end_time']:g} s ({row['stop_reason']}), the ladder's finest "
+            f"at {target['end_time']:g} s")
+        row.update(quantity=quantity, reference_value=target["value"],
+                   error=(float("nan") if row["failed"] or not same_state else
+                          abs(value - target["value"]) / abs(target["value"])),
+                   reference_error=target["error"] / abs(target["value"]), reference_trend=target["trend"],
+                   reference_method=method, reference_wall_time=target["wall_time"], reference=False)
     return rows
 
 
@@ -134,7 +187,7 @@ def reference_estimates(orders, section):
             if sweep == section["reference"] and o["estimates"]}
 
 
-def pareto_front(rows, error="runout_error"):
+def pareto_front(rows, error="error"):
     """Runs not beaten in both wall time and error by another run of the same case (sorted by wall time)."""
     unique = {row["run"]: row for row in rows if np.isfinite(row[error])}.values()
     front, best = [], math.inf
@@ -145,7 +198,7 @@ def pareto_front(rows, error="runout_error"):
     return front
 
 
-def cheapest_within(rows, tolerance=0.01, error="runout_error"):
+def cheapest_within(rows, tolerance=0.01, error="error"):
     """The least costly run of a case, other than its reference, whose error is at most ``tolerance`` (or None)."""
     good = [row for row in rows if row[error] <= tolerance and not row.get("reference", False)]
     return min(good, key=lambda r: r["wall_time"]) if good else None
@@ -156,13 +209,14 @@ def figure(rows, estimates, path, dpi=150):
     from study.plots import PAGE_WIDTH, plt, save      # matplotlib with the Agg backend, the study's type sizes
 
     cases = sorted({row["case"] for row in rows})
-    measures = [("runout_error", "runout error |r_f - r_ref| / r_ref"),
-                ("profile_error", "deposit error ||h - h_ref||_1 / deposit area")]
+    measures = [("error", "error |f - f_ref| / f_ref of the case's quantity"),
+                ("profile_error", "deposit error ||h - h_ref||_1 / deposit area (the sweep's finest level)")]
     fig, axes = plt.subplots(len(cases), len(measures), figsize=(PAGE_WIDTH, 3.4 * len(cases)), squeeze=False)
     for i, case in enumerate(cases):
         case_rows = [row for row in rows if row["case"] == case]
         others = [row for row in case_rows if not row["reference"]]
-        ref = next(row for row in case_rows if row["reference"])
+        ref = next((row for row in case_rows if row["reference"]), None)
+        ladder = case_rows[0]["reference_trend"] != ""
         for j, (measure, label) in enumerate(measures):
             ax = axes[i, j]
             finite = [r[measure] for r in others if np.isfinite(r[measure]) and r[measure] > 0]
@@ -180,17 +234,25 @@ def figure(rows, estimates, path, dpi=150):
             front = pareto_front(others, measure)
             ax.step([r["wall_time"] for r in front], [max(r[measure], floor) for r in front], "k-", where="post",
                     lw=2.5, alpha=0.3, label="Pareto front")
-            estimate, text = floor, "reference (its own error unknown)"
-            if measure == "runout_error" and case in estimates and estimates[case]["runout"][2] > 0:
-                order, _, estimate = estimates[case]["runout"]
-                text = (f"reference, at its Richardson error estimate (order {order:.2g})" if np.isfinite(order) else
-                        "reference, at its last mesh difference (no monotone convergence)")
-            ax.plot([ref["wall_time"]], [estimate], "k*", ms=14, label=text)
+            if measure == "error" and ladder:
+                first = case_rows[0]
+                ax.plot([first["reference_wall_time"]], [max(first["reference_error"], floor)], "k*", ms=14,
+                        label=f"the ladder's limit of {QUANTITIES[first['quantity']][0]} ({first['reference_trend']}), at its own "
+                              "error estimate and its finest run's wall time")
+                ax.set_ylabel(f"error of {QUANTITIES[first['quantity']][0]} against the ladder's limit")
+            elif ref is not None:
+                estimate, text = floor, "reference (its own error unknown)"
+                if measure == "error" and case in estimates and estimates[case]["runout"][2] > 0:
+                    order, _, estimate = estimates[case]["runout"]
+                    text = (f"reference, at its Richardson error estimate (order {order:.2g})" if np.isfinite(order)
+                            else "reference, at its last mesh difference (no monotone convergence)")
+                ax.plot([ref["wall_time"]], [estimate], "k*", ms=14, label=text)
             ax.axhline(0.01, color="red", ls=":", lw=1, label="1 %")
             ax.set_xscale("log")
             ax.set_yscale("log")
             ax.set_xlabel("wall time of the run (s, one core)")
-            ax.set_ylabel(label)
+            if not (measure == "error" and ladder):
+                ax.set_ylabel(label)
             ax.set_title(f"{case}")
             ax.grid(True, which="both", alpha=0.3)
             ax.legend()
@@ -214,23 +276,39 @@ def _order(estimate):
 def report_section(rows, estimates, figure_path=None, orders=None):
     """Markdown section of the reproduction report."""
     lines = ["## Speed against error", "",
-             "Each run changes one setting of the base run (sweeps: coarse to fine); errors are against the finest "
-             "level of the reference sweep of each case, whose own error is estimated by Richardson extrapolation "
-             "from its three finest levels. Wall times on one core of the study machine (noisy: shared cores).", ""]
+             "Each run changes one setting of the base run (sweeps: coarse to fine). A case with a mesh ladder of "
+             "its name (the section on mesh ladders) takes its errors against that ladder's limit, on the first "
+             "quantity that converges there (r_f, then the runouts at 1, 2 and 5 mm); the others against the finest "
+             "level of their reference sweep, whose own error is estimated by Richardson extrapolation from its "
+             "three finest levels. The deposit error is against the sweep's finest level. Wall times on one core "
+             "of the study machine (noisy: shared cores).", ""]
     if figure_path:
         lines += [f"![speed against error]({figure_path})", ""]
     for case in sorted({row["case"] for row in rows}):
         case_rows = [row for row in rows if row["case"] == case]
-        ref = next(row for row in case_rows if row["reference"])
+        ref = next((row for row in case_rows if row["reference"]), None)
         lines.append(f"### {case}")
         lines.append("")
-        if case in estimates:
+        first = case_rows[0]
+        if first["reference_trend"]:
+            best = cheapest_within(case_rows)
+            symbol = QUANTITIES[first["quantity"]][0]
+            lines.append(f"Errors of {symbol} against the limit of its mesh ladder, "
+                         f"{first['reference_value']:.4f} m ({first['reference_method']}; its own error estimate "
+                         f"{_error(first['reference_error'])}).")
+            lines += ["", f"Least costly run with {symbol} within 1 % of the ladder's limit: " + (
+                f"`{best['run']}` ({best['wall_time']:.3g} s, error {_error(best['error'])}, deposit error "
+                f"{_error(best['profile_error'])})." if best else "none.")]
+            ref = None
+        elif case in estimates:
             parts = [f"{metric} {_error(err)} (observed order {order:.2f})" if np.isfinite(order) else
                      f"{metric} {_error(err)} (no monotone convergence: last difference)"
                      for metric, (order, _, err) in estimates[case].items()]
             lines.append(f"Reference `{ref['run']}`: r_f = {ref['runout']:.4f} m, wall {ref['wall_time']:.0f} s; "
                          "its estimated error: " + ", ".join(parts) + ".")
-        if ref["failed"]:
+        if ref is None:
+            pass
+        elif ref["failed"]:
             lines.append(f"**The reference `{ref['run']}` failed** at t = {ref['end_time']:.4f} s "
                          f"({cell(ref['stop_reason'])}): no run of this case has an error against it. The observed "
                          "orders below compare each sweep with itself.")
@@ -256,15 +334,17 @@ def report_section(rows, estimates, figure_path=None, orders=None):
                     " / ".join(f"{v:.4f}" for v in o["values"]["runout"]),
                     _order(runout), f"{runout[1]:.4f}" if runout else "-", _error(runout[2]) if runout else "-",
                     _order(height)))
-        lines += [""] + header("sweep", "run", "wall (s)", "steps", "its/step", "floor ratio", "r_f (m)", "r_f error",
-                               "h_f error", "t_f error", "deposit error", "stop")
+        lines += [""] + header("sweep", "run", "wall (s)", "steps", "its/step", "floor ratio", "r_f (m)",
+                               f"{QUANTITIES[first['quantity']][0]} error", "r_f error (finest level)", "h_f error",
+                               "t_f error",
+                               "deposit error", "stop")
         for r in sorted(case_rows, key=lambda r: (r["sweep"], r["level"])):
             cost = [r["sweep"], f"`{r['run']}`", f"{r['wall_time']:.0f}" if r["failed"] else f"{r['wall_time']:.3g}",
                     r["steps"], f"{r['iterations_per_step']:.1f}", f"{r['cost_floor_ratio']:.1f}"]
             if r["failed"]:
-                lines.append(table_row(*cost, *["-"] * 5, cell(r["stop_reason"])))
+                lines.append(table_row(*cost, *["-"] * 6, cell(r["stop_reason"])))
                 continue
-            lines.append(table_row(*cost, f"{r['runout']:.4f}", _error(r["runout_error"]),
+            lines.append(table_row(*cost, f"{r['runout']:.4f}", _error(r["error"]), _error(r["runout_error"]),
                                    _error(r["final_height_error"]), _error(r["stop_time_error"]),
                                    _error(r["profile_error"]), cell(r["stop_reason"].split(" (")[0])))
         lines.append("")
@@ -275,6 +355,8 @@ def summarise(args, section, membership, datasets):
     """The summary of the sweep (:func:`study.summaries.summary_main`): the table, the figure at ``args.figure``,
     the report section, the table's title and its column attributes."""
     rows = error_table(datasets, section, membership)
+    if getattr(args, "ladder_table", None):          # the rows of the ladders' table (the script reads them)
+        against_ladders(rows, datasets, ladder_references(args.ladder_table))
     orders = observed_orders(datasets, membership)
     estimates = reference_estimates(orders, section)
     figure(rows, estimates, args.figure, args.dpi)

@@ -112,9 +112,10 @@ def summarise_with(summary_table, figure, report_section, title):
     return summarise
 
 
-def summary_main(argv, description, section_name, reader, summarise):
-    """The whole summary script: arguments, inputs, then ``summarise(args, section, grouping, datasets)``,
-    which draws the figure and returns ``(rows, report text, table title, column attributes)``.
+def summary_main(argv, description, section_name, reader, summarise, add_arguments=None):
+    """The whole summary script: arguments (``add_arguments(parser)`` adds a part's own), inputs, then
+    ``summarise(args, section, grouping, datasets)``, which draws the figure and returns ``(rows, report text,
+    table title, column attributes)``.
     Bad input, or an output path that cannot be written, exits with status 2 and a one-line message before
     anything is read or written."""
     import argparse
@@ -124,6 +125,8 @@ def summary_main(argv, description, section_name, reader, summarise):
 
     parser = argparse.ArgumentParser(description=description)
     add_summary_arguments(parser, section_name)
+    if add_arguments:
+        add_arguments(parser)
     args = parser.parse_args(argv)
     try:
         check_outputs({args.csv: CSV_BYTES, args.nc: NETCDF_TABLE_BYTES, args.figure: FIGURE_BYTES,

@@ -12,6 +12,7 @@ import pytest
 import xarray as xr
 import yaml
 
+from study import mesh_ladders
 from study.claims import CLAIMS, MASS_CLAIM
 from solver.fields import METRICS, NODE_FIELDS
 from study.figures import FIGURES, STUDY_FIGURES
@@ -165,14 +166,18 @@ def test_report_gives_every_claim_a_verdict(workdir):
 
 
 def test_speed_against_error_table_figure_and_report_section(workdir):
-    """One row per (run, sweep membership); the reference has zero error; every error is finite; in the report."""
+    """One row per (run, sweep membership); the case has a mesh ladder of its name, so its errors are against
+    the ladder's limit, with the limit's own error; r_f's error against the sweep's finest level is zero there;
+    every error is finite; in the report."""
     sweep = quick_scenarios()["speed_vs_error"]
     table = pd.read_csv(workdir / "results/speed_vs_error/table.csv")
     assert len(table) == sum(len(levels) for levels in sweep["sweeps"].values())
     assert table["run"].nunique() == 7                      # the base level is shared by three sweeps
-    reference = table[table["reference"]]
-    assert set(reference["sweep"]) == {"mesh"} and (reference["runout_error"] == 0).all()
-    assert (reference["h_min"] == sweep["sweeps"]["mesh"][-1]["h_min"]).all()
+    finest = table[(table["sweep"] == "mesh") & (table["h_min"] == sweep["sweeps"]["mesh"][-1]["h_min"])]
+    assert len(finest) == 1 and (finest["runout_error"] == 0).all() and not table["reference"].any()
+    assert table["quantity"].nunique() == 1 and table["quantity"].iloc[0] in mesh_ladders.ERROR_QUANTITIES
+    assert np.isfinite(table["error"]).all() and (table["error"] >= 0).all()
+    assert np.isfinite(table["reference_error"]).all() and (table["reference_error"] >= 0).all()
     assert not table["failed"].any()
     for column in ("runout_error", "final_height_error", "stop_time_error", "profile_error", "cost_floor_ratio"):
         assert np.isfinite(table[column]).all() and (table[column] >= 0).all(), column
@@ -182,7 +187,7 @@ def test_speed_against_error_table_figure_and_report_section(workdir):
     assert png_ok(workdir / "paper_figures/speed_vs_error.png")
     text = (workdir / "paper_figures/REPORT.md").read_text()
     assert "## Speed against error" in text and "](speed_vs_error.png)" in text
-    assert "Least costly run with the runout within 1 % of the reference (other than the reference)" in text
+    assert "against the limit of its mesh ladder" in text and "within 1 % of the ladder's limit: " in text
     assert "| tolerance | residual tolerance residual_tol | 0.1 / 0.01 / 0.001 |" in text     # its observed order
 
 

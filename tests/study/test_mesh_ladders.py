@@ -88,7 +88,7 @@ def test_the_deposit_difference_of_two_wedges_without_their_tips():
 
 def rows_of(values, sweep="ladder", h=(0.032, 0.016, 0.008), ladder=True):
     return [dict(case="c", sweep=sweep, level=k, run=f"{sweep}{k}", ladder=ladder, h_min=h_min, failed=False,
-                 wall_time=10.0 * 4 ** k, deposit_difference=float("nan") if k == 0 else 0.01 / 4 ** k,
+                 wall_time=10.0 * 4 ** k, end_time=0.6, stop_reason="at rest (max |u| < 0.005 m/s)", deposit_difference=float("nan") if k == 0 else 0.01 / 4 ** k,
                  **{q: v for q in mesh_ladders.QUANTITIES}) for k, (h_min, v) in enumerate(zip(h, values))]
 
 

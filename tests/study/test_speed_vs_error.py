@@ -47,8 +47,8 @@ def test_sweep_rejects_bad_sections(change, key):
 
 @pytest.mark.unit
 def test_pareto_front_and_cheapest_run_within_one_percent():
-    rows = [dict(run="a", wall_time=10.0, runout_error=0.05), dict(run="b", wall_time=20.0, runout_error=0.008),
-            dict(run="c", wall_time=30.0, runout_error=0.02), dict(run="d", wall_time=40.0, runout_error=0.001)]
+    rows = [dict(run="a", wall_time=10.0, error=0.05), dict(run="b", wall_time=20.0, error=0.008),
+            dict(run="c", wall_time=30.0, error=0.02), dict(run="d", wall_time=40.0, error=0.001)]
     assert [r["run"] for r in speed_vs_error.pareto_front(rows)] == ["a", "b", "d"]
     assert speed_vs_error.cheapest_within(rows)["run"] == "b"
     assert speed_vs_error.cheapest_within(rows, tolerance=1e-4) is None
@@ -132,3 +132,35 @@ def test_no_errors_against_a_failed_reference():
     text = speed_vs_error.report_section(rows, {}, orders={})
     assert "**The reference `eta1_h20mm-40mm_dt1ms_it60` failed** at t = 0.1000 s (failed: did not converge)" in text
     assert "Least costly run" not in text
+
+
+@pytest.mark.unit
+def test_a_case_named_like_a_ladder_must_be_that_ladders_case():
+    ladders = {"cases": {"eta1": {"law": "constant", "eta": 1.0}, "other": {}}}
+    assert speed_vs_error.ladder_cases(SECTION, ladders) == ["eta1"]
+    assert speed_vs_error.ladder_cases(SECTION, None) == []
+    with pytest.raises(ParameterError, match=r"cases: eta1.*differs from the mesh ladders' case 'eta1'"):
+        speed_vs_error.ladder_cases(SECTION, {"cases": {"eta1": {"law": "constant", "eta": 0.1}}})
+
+
+@pytest.mark.unit
+def test_errors_against_a_ladders_limit_on_the_first_quantity_that_converges():
+    """r_f oscillates on the ladder, r(h > 1 mm) converges: the errors are on r(h > 1 mm), against its
+    Richardson limit, with the limit's own error estimate; the ladder's rows come as the CSV gives them."""
+    from study import mesh_ladders
+
+    h = (0.0132, 0.0066, 0.0033)
+    limit = {"runout": [0.212, 0.215, 0.2134], "runout_h1mm": [0.2105, 0.2135, 0.2143]}
+    rows = [dict(case="eta1", sweep="ladder", level=k, run=f"l{k}", ladder=True, h_min=h_min, failed=False,
+                 wall_time=10.0 * 4 ** k, deposit_difference=float("nan"), end_time=0.6, stop_reason="at rest",
+                 **{q: limit.get(q, [0.2, 0.2, 0.2])[k] for q in mesh_ladders.QUANTITIES}) for k, h_min in enumerate(h)]
+    references = mesh_ladders.ladder_references(rows)["eta1"]
+    assert mesh_ladders.reference_quantity(references) == "runout_h1mm"
+    target = references["runout_h1mm"]
+    # differences +3.0 then +0.8 mm (order 1.91): the limit 0.2143 + 0.0008 / (2^1.91 - 1)
+    assert target["value"] == pytest.approx(0.2143 + 0.0008 / (2 ** math.log2(3.0 / 0.8) - 1), rel=1e-9)
+    assert target["error"] == pytest.approx(target["value"] - 0.2143, rel=1e-9) and target["wall_time"] == 160.0
+    sweep_rows = [dict(case="eta1", run="a", failed=False, runout_error=0.01, reference=True)]
+    datasets = {"a": None}
+    speed_vs_error.against_ladders(sweep_rows, datasets, {})            # no ladder: unchanged
+    assert sweep_rows[0]["reference"] is True and "reference_value" not in sweep_rows[0]

@@ -71,6 +71,12 @@ from study.validation import reference_paths, validation_runs  # noqa: E402
 from study import peer_deposits  # noqa: E402
 
 SWEEP_RUNS = part_runs("speed_vs_error", sweep_runs)
+from study.speed_vs_error import ladder_cases  # noqa: E402
+try:
+    #: the sweep's cases that take their errors against a mesh ladder of their name
+    SWEEP_LADDER_CASES = ladder_cases(study_part("speed_vs_error"), study_part("mesh_ladders")) if SWEEP_RUNS else []
+except ParameterError as err:
+    raise WorkflowError(f"invalid configuration, nothing was run: {err}")
 from study.mesh_ladders import ladder_runs  # noqa: E402
 LADDER_RUNS = part_runs("mesh_ladders", lambda section: ladder_runs(section, scenarios=SCENARIOS))
 HARD_RUNS = part_runs("hard_cases", hard_case_runs)

@@ -26,6 +26,7 @@ rule speed_vs_error:
     """Error of r_f, h_f, t_f and h(x) against wall time for every run of the sweep; Pareto front; report section."""
     input:
         nc=expand("results/speed_vs_error/{run}/collapse.nc", run=SWEEP_RUNS),
+        ladders=["results/mesh_ladders/table.csv"] if SWEEP_LADDER_CASES else [],
     output:
         csv="results/speed_vs_error/table.csv",
         nc="results/speed_vs_error/table.nc",
@@ -34,6 +35,7 @@ rule speed_vs_error:
     params:
         caption=STUDY_FIGURES["speed_vs_error"],
         section=json.dumps(config.get("speed_vs_error", {}), sort_keys=True),
+        ladders=lambda wildcards, input: " ".join(f"--ladder-table {path}" for path in input.ladders),
         dpi=DPI,
     log:
         log_of("speed_vs_error"),
@@ -45,4 +47,5 @@ rule speed_vs_error:
         **resources_of("figures"),
     shell:
         "python workflow/scripts/speed_vs_error.py --section-json {params.section:q} --csv {output.csv} "
-        "--nc {output.nc} --figure {output.png} --section {output.section} --dpi {params.dpi} {input.nc} > {log} 2>&1"
+        "--nc {output.nc} --figure {output.png} --section {output.section} --dpi {params.dpi} {params.ladders} "
+        "{input.nc} > {log} 2>&1"
