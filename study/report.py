@@ -15,7 +15,7 @@ from solver.io.archive import code_version, scenario_of
 from study.claims import CLAIMS, MASS_CLAIM, evaluate
 from study.figures import FIGURES
 from study.markdown import cell, header, percent, row
-from study.mesh_ladders import runout_error_bars
+from study.error_bars import runout_error_bars
 from study.paper_scheme import classify
 from study.selection import family, matching, scenario_label
 
@@ -52,7 +52,8 @@ def _metrics_table(datasets, names, reference=None, error_bars=None):
             bar = [(f"{error * 1e3:.1f} mm ({percent(error / r, 1, signed=False)}; {method})" if error == error
                     else method)]
         lines.append(row(name, f"{scenario_label(s)}, theta {s.theta:g}, h_min {s.h_min:g}, dt {s.dt:g}",
-                         f"{r:.4f}{vs}", *bar, f"{float(ds['final_height']):.4f}", f"{float(ds['front_stop_time']):.3f}",
+                         f"{r:.4f}{vs}", *bar, f"{float(ds['final_height']):.4f}",
+                         f"{float(ds['front_stop_time']):.3f}",
                          f"{float(ds['end_time']):.3f}", percent(float(ds["mass_drift"]), 3), int(ds["steps"]),
                          int(ds["total_iterations"]), f"{float(ds['wall_time']):.0f}"))
     return lines

@@ -7,9 +7,13 @@ override the base (mesh size, time step, ALG iterations, solver variant).
 A run is one case with the base and one level; runs with the same settings
 are one run, named after its settings.
 
-Errors are taken against the reference of each case, the finest level of the
-``reference`` sweep (the mesh sweep), whose own error is estimated by
-Richardson extrapolation from its last three levels:
+A case named like a case of the mesh ladders (:mod:`study.mesh_ladders`, the
+same entries) takes its errors against that ladder's limit, on the first
+quantity that converges there (:func:`against_ladders`,
+:mod:`study.error_bars`).  Otherwise errors are taken against the reference
+of each case, the finest level of the ``reference`` sweep (the mesh sweep),
+whose own error is estimated by Richardson extrapolation from its last three
+levels:
 ``p = ln(|f1 - f2| / |f2 - f3|) / ln(q)`` with ``q`` the refinement ratio of
 h_min, ``f* = f3 + (f3 - f2) / (q^p - 1)``, estimated error ``|f* - f3|``.
 """
@@ -23,8 +27,9 @@ import numpy as np
 from solver.errors import ParameterError
 from solver.io.archive import run_failed, scenario_of
 from study.markdown import cell, header, percent, row as table_row
-from study.mesh_ladders import QUANTITIES, deposit_measures, ladder_references, reference_quantity
-from study.sweeps import richardson, sweep_levels, sweep_runs
+from study.error_bars import ladder_references, reference_quantity
+from study.mesh_ladders import QUANTITIES, deposit_measures
+from study.sweeps import richardson, sweep_levels
 from study.sampling import final_surface
 from study.summaries import figure_link
 
@@ -112,7 +117,8 @@ def against_ladders(rows, datasets, references):
     ``quantity``, ``error`` (relative, against the limit), ``reference_value``, ``reference_error`` (the
     limit's own, relative), ``reference_trend`` and ``reference_method``; no run of the sweep is then the
     reference.  A run is compared with the limit only at the same state: both at rest, or both ended at the
-    same time (else its error is NaN and ``reference_method`` says why).  Rows of other cases keep their errors against the sweep's finest level (:func:`error_table`)."""
+    same time (else its error is NaN and ``reference_method`` says why).  Rows of other cases keep their
+    errors against the sweep's finest level (:func:`error_table`)."""
     measures = {}
     for row in rows:
         ref = references.get(row["case"])
@@ -237,7 +243,8 @@ def figure(rows, estimates, path, dpi=150):
             if measure == "error" and ladder:
                 first = case_rows[0]
                 ax.plot([first["reference_wall_time"]], [max(first["reference_error"], floor)], "k*", ms=14,
-                        label=f"the ladder's limit of {QUANTITIES[first['quantity']][0]} ({first['reference_trend']}), at its own "
+                        label=f"the ladder's limit of {QUANTITIES[first['quantity']][0]} "
+                              f"({first['reference_trend']}), at its own "
                               "error estimate and its finest run's wall time")
                 ax.set_ylabel(f"error of {QUANTITIES[first['quantity']][0]} against the ladder's limit")
             elif ref is not None:

@@ -12,7 +12,7 @@ import pytest
 import xarray as xr
 import yaml
 
-from study import mesh_ladders
+from study import error_bars
 from study.claims import CLAIMS, MASS_CLAIM
 from solver.fields import METRICS, NODE_FIELDS
 from study.figures import FIGURES, STUDY_FIGURES
@@ -175,7 +175,7 @@ def test_speed_against_error_table_figure_and_report_section(workdir):
     assert table["run"].nunique() == 7                      # the base level is shared by three sweeps
     finest = table[(table["sweep"] == "mesh") & (table["h_min"] == sweep["sweeps"]["mesh"][-1]["h_min"])]
     assert len(finest) == 1 and (finest["runout_error"] == 0).all() and not table["reference"].any()
-    assert table["quantity"].nunique() == 1 and table["quantity"].iloc[0] in mesh_ladders.ERROR_QUANTITIES
+    assert table["quantity"].nunique() == 1 and table["quantity"].iloc[0] in error_bars.ERROR_QUANTITIES
     assert np.isfinite(table["error"]).all() and (table["error"] >= 0).all()
     assert np.isfinite(table["reference_error"]).all() and (table["reference_error"] >= 0).all()
     assert not table["failed"].any()

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from solver.errors import ParameterError
-from study import mesh_ladders
+from study import error_bars, mesh_ladders
 
 SECTION = dict(cases={"eta1": {"law": "constant", "eta": 1.0}},
                base={"dt_control": "fixed", "t_max": 0.1},
@@ -121,15 +121,15 @@ def test_error_bars_by_richardson_or_the_change_to_the_finest_level():
     h = np.array([0.0132, 0.0066, 0.0033, 0.00165])
     converging = [dict(r, case="c") for r in rows_of(list(0.25 + 30.0 * h ** 2), h=tuple(h))]
     entry = next(e for e in mesh_ladders.convergence(converging) if e["quantity"] == "runout")
-    error, method = mesh_ladders.error_bar(entry, 0.0033)
+    error, method = error_bars.error_bar(entry, 0.0033)
     assert error == pytest.approx(30.0 * 0.0033 ** 2, rel=1e-9) and method.startswith("Richardson over h_min 6.6-1.65")
     diverging = rows_of([0.2719, 0.2704, 0.2674, 0.2614], h=tuple(h))
     entry = next(e for e in mesh_ladders.convergence(diverging) if e["quantity"] == "runout")
-    error, method = mesh_ladders.error_bar(entry, 0.0033)
+    error, method = error_bars.error_bar(entry, 0.0033)
     assert error == pytest.approx(0.006) and "lower bound" in method
-    error, method = mesh_ladders.error_bar(entry, 0.00165)
+    error, method = error_bars.error_bar(entry, 0.00165)
     assert error == pytest.approx(0.006) and "not a bound" in method
-    assert mesh_ladders.error_bar(entry, 0.002) is None
+    assert error_bars.error_bar(entry, 0.002) is None
 
 
 @pytest.mark.unit
@@ -137,11 +137,11 @@ def test_the_ladder_table_is_read_back_and_checked(tmp_path):
     import pandas as pd
     path = tmp_path / "table.csv"
     pd.DataFrame(rows_of([0.27, 0.268, 0.267])).to_csv(path, index=False)
-    rows = mesh_ladders.read_ladder_table(str(path))
+    rows = error_bars.read_ladder_table(str(path))
     assert [r["level"] for r in rows] == [0, 1, 2] and all(bool(r["ladder"]) for r in rows)
     pd.DataFrame(rows_of([0.27, 0.268, 0.267])).drop(columns=["runout"]).to_csv(path, index=False)
     with pytest.raises(ParameterError, match=r"--ladder-table.*missing: \['runout'\]"):
-        mesh_ladders.read_ladder_table(str(path))
+        error_bars.read_ladder_table(str(path))
 
 
 @pytest.mark.unit
@@ -151,5 +151,5 @@ def test_trends_and_the_error_bar_of_an_oscillating_ladder():
     rows = rows_of([0.2123, 0.2148, 0.2134])            # eta = 1's ladder to 3.3 mm: +2.5, then -1.4 mm
     entry = next(e for e in mesh_ladders.convergence(rows) if e["quantity"] == "runout")
     assert entry["trend"] == "oscillates" and entry["converges"] is False
-    error, method = mesh_ladders.error_bar(entry, 0.008)
+    error, method = error_bars.error_bar(entry, 0.008)
     assert error == pytest.approx(0.0014) and "alternate in sign" in method

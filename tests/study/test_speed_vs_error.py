@@ -147,15 +147,15 @@ def test_a_case_named_like_a_ladder_must_be_that_ladders_case():
 def test_errors_against_a_ladders_limit_on_the_first_quantity_that_converges():
     """r_f oscillates on the ladder, r(h > 1 mm) converges: the errors are on r(h > 1 mm), against its
     Richardson limit, with the limit's own error estimate; the ladder's rows come as the CSV gives them."""
-    from study import mesh_ladders
+    from study import error_bars, mesh_ladders
 
     h = (0.0132, 0.0066, 0.0033)
     limit = {"runout": [0.212, 0.215, 0.2134], "runout_h1mm": [0.2105, 0.2135, 0.2143]}
     rows = [dict(case="eta1", sweep="ladder", level=k, run=f"l{k}", ladder=True, h_min=h_min, failed=False,
                  wall_time=10.0 * 4 ** k, deposit_difference=float("nan"), end_time=0.6, stop_reason="at rest",
                  **{q: limit.get(q, [0.2, 0.2, 0.2])[k] for q in mesh_ladders.QUANTITIES}) for k, h_min in enumerate(h)]
-    references = mesh_ladders.ladder_references(rows)["eta1"]
-    assert mesh_ladders.reference_quantity(references) == "runout_h1mm"
+    references = error_bars.ladder_references(rows)["eta1"]
+    assert error_bars.reference_quantity(references) == "runout_h1mm"
     target = references["runout_h1mm"]
     # differences +3.0 then +0.8 mm (order 1.91): the limit 0.2143 + 0.0008 / (2^1.91 - 1)
     assert target["value"] == pytest.approx(0.2143 + 0.0008 / (2 ** math.log2(3.0 / 0.8) - 1), rel=1e-9)

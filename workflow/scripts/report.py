@@ -12,7 +12,7 @@ runtime.configure()
 from solver.io.archive import ArchiveError, open_results  # noqa: E402
 from study.outputs import REPORT_BYTES, check_outputs  # noqa: E402
 from solver.errors import ParameterError  # noqa: E402
-from study.mesh_ladders import read_ladder_table  # noqa: E402
+from study.error_bars import read_ladder_table  # noqa: E402
 from study.paper_scheme import read_peer_table  # noqa: E402
 from study.report import build_report  # noqa: E402
 

@@ -15,14 +15,14 @@ from solver import runtime  # first: thread variables, netCDF4 before dolfinx, l
 runtime.configure()
 
 from solver.errors import ParameterError  # noqa: E402
-from study import mesh_ladders, speed_vs_error, sweeps  # noqa: E402
+from study import error_bars, speed_vs_error, sweeps  # noqa: E402
 from study.summaries import summary_main  # noqa: E402
 
 
 def ladder_rows(path):
     """The rows of the ladders' table, or argparse's one-line refusal naming the file and the rule."""
     try:
-        return mesh_ladders.read_ladder_table(path)
+        return error_bars.read_ladder_table(path)
     except ParameterError as err:
         raise argparse.ArgumentTypeError(str(err)) from None
 
