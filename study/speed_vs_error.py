@@ -109,6 +109,28 @@ def ladder_cases(section, ladders, source="config: speed_vs_error"):
     return out
 
 
+def ladder_rows(section_json, paths):
+    """The ladder rows (:func:`study.mesh_ladders.ladder_table`) of the archived ladder runs ``paths`` of the
+    mesh ladders' section (JSON, as Snakemake passes it): the cases' ladders those runs make (the sweep's
+    cases need theirs only, not the whole ladders' study).  Raises ParameterError or ArchiveError."""
+    import json
+
+    from solver.io.archive import open_results
+    from study.mesh_ladders import ladder_runs, ladder_table
+
+    try:
+        section = json.loads(section_json)
+    except (TypeError, json.JSONDecodeError) as err:
+        raise ParameterError("--ladder-section-json", str(section_json)[:80], f"not valid JSON ({err})") from None
+    _, membership = ladder_runs(section, source="--ladder-section-json")
+    datasets = open_results(paths)
+    missing = sorted(name for name in datasets if name not in membership)
+    if missing:
+        raise ParameterError("--ladder-result", missing, "must be runs of the mesh ladders' section")
+    on_ladder = {name: [role for role in membership[name] if role[1] in section["ladder"]] for name in datasets}
+    return ladder_table(datasets, section, {name: roles for name, roles in on_ladder.items() if roles})
+
+
 def against_ladders(rows, datasets, references):
     """The errors of each row of a case with a ladder against the ladder's limit (in place; returns ``rows``).
 
@@ -362,8 +384,8 @@ def summarise(args, section, membership, datasets):
     """The summary of the sweep (:func:`study.summaries.summary_main`): the table, the figure at ``args.figure``,
     the report section, the table's title and its column attributes."""
     rows = error_table(datasets, section, membership)
-    if getattr(args, "ladder_table", None):          # the rows of the ladders' table (the script reads them)
-        against_ladders(rows, datasets, ladder_references(args.ladder_table))
+    if getattr(args, "ladder_result", None):
+        against_ladders(rows, datasets, ladder_references(ladder_rows(args.ladder_section_json, args.ladder_result)))
     orders = observed_orders(datasets, membership)
     estimates = reference_estimates(orders, section)
     figure(rows, estimates, args.figure, args.dpi)

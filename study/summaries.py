@@ -135,7 +135,11 @@ def summary_main(argv, description, section_name, reader, summarise, add_argumen
     except (ArchiveError, ParameterError, OSError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
-    rows, text, title, column_attrs = summarise(args, section, grouping, datasets)
+    try:                         # a part's own inputs (summarise reads them) are refused the same way
+        rows, text, title, column_attrs = summarise(args, section, grouping, datasets)
+    except (ArchiveError, ParameterError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
     write_summary(args, rows, title, text, column_attrs)
     print(text)
     return 0

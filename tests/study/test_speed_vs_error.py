@@ -164,3 +164,11 @@ def test_errors_against_a_ladders_limit_on_the_first_quantity_that_converges():
     datasets = {"a": None}
     speed_vs_error.against_ladders(sweep_rows, datasets, {})            # no ladder: unchanged
     assert sweep_rows[0]["reference"] is True and "reference_value" not in sweep_rows[0]
+
+
+@pytest.mark.unit
+def test_the_ladder_inputs_are_refused_naming_the_argument():
+    with pytest.raises(ParameterError, match="--ladder-section-json.*not valid JSON"):
+        speed_vs_error.ladder_rows("{not json", [])
+    with pytest.raises(ParameterError, match="--ladder-section-json: ladder"):
+        speed_vs_error.ladder_rows('{"cases": {"a": {}}, "sweeps": {"s": [{}]}}', [])

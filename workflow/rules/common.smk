@@ -1,6 +1,7 @@
 # Scenarios of the config and the helpers the rules share.
 import json
 import os
+import shlex
 import sys
 
 from snakemake.exceptions import WorkflowError
@@ -79,6 +80,10 @@ except ParameterError as err:
     raise WorkflowError(f"invalid configuration, nothing was run: {err}")
 from study.mesh_ladders import ladder_runs  # noqa: E402
 LADDER_RUNS = part_runs("mesh_ladders", lambda section: ladder_runs(section, scenarios=SCENARIOS))
+#: the runs on the ladders of the speed-against-error cases (their errors are against those ladders' limits)
+SWEEP_LADDER_RUNS = sorted(
+    name for name, roles in (ladder_runs(study_part("mesh_ladders"))[1].items() if SWEEP_LADDER_CASES else ())
+    if any(case in SWEEP_LADDER_CASES and sweep in study_part("mesh_ladders")["ladder"] for case, sweep, _ in roles))
 HARD_RUNS = part_runs("hard_cases", hard_case_runs)
 VALIDATION_RUNS = part_runs("validation", validation_runs)
 VALIDATION_REFERENCES = reference_paths(study_part("validation"))

@@ -26,7 +26,7 @@ rule speed_vs_error:
     """Error of r_f, h_f, t_f and h(x) against wall time for every run of the sweep; Pareto front; report section."""
     input:
         nc=expand("results/speed_vs_error/{run}/collapse.nc", run=SWEEP_RUNS),
-        ladders=["results/mesh_ladders/table.csv"] if SWEEP_LADDER_CASES else [],
+        ladders=expand("results/mesh_ladders/{ladder_run}/collapse.nc", ladder_run=SWEEP_LADDER_RUNS),
     output:
         csv="results/speed_vs_error/table.csv",
         nc="results/speed_vs_error/table.nc",
@@ -35,7 +35,10 @@ rule speed_vs_error:
     params:
         caption=STUDY_FIGURES["speed_vs_error"],
         section=json.dumps(config.get("speed_vs_error", {}), sort_keys=True),
-        ladders=lambda wildcards, input: " ".join(f"--ladder-table {path}" for path in input.ladders),
+        ladders=lambda wildcards, input: " ".join(
+            [f"--ladder-section-json {shlex.quote(json.dumps(config['mesh_ladders'], sort_keys=True))}"]
+            * bool(input.ladders)
+            + [f"--ladder-result {path}" for path in input.ladders]),
         dpi=DPI,
     log:
         log_of("speed_vs_error"),

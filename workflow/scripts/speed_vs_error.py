@@ -7,35 +7,26 @@
 The sweep (cases, base settings, levels) is read from the config's
 ``speed_vs_error`` section (study/speed_vs_error.py); every run of it must be given.
 """
-import argparse
 import sys
 
 from solver import runtime  # first: thread variables, netCDF4 before dolfinx, logging
 
 runtime.configure()
 
-from solver.errors import ParameterError  # noqa: E402
-from study import error_bars, speed_vs_error, sweeps  # noqa: E402
+from study import speed_vs_error, sweeps  # noqa: E402
 from study.summaries import summary_main  # noqa: E402
 
 
-def ladder_rows(path):
-    """The rows of the ladders' table, or argparse's one-line refusal naming the file and the rule."""
-    try:
-        return error_bars.read_ladder_table(path)
-    except ParameterError as err:
-        raise argparse.ArgumentTypeError(str(err)) from None
-
-
-def ladder_argument(parser):
-    parser.add_argument("--ladder-table", type=ladder_rows,
-                        help="the mesh ladders' table (results/mesh_ladders/table.csv): the cases with a ladder of "
-                             "their name take their errors against its limit")
+def ladder_arguments(parser):
+    parser.add_argument("--ladder-section-json", help="the mesh_ladders section as JSON (with --ladder-result)")
+    parser.add_argument("--ladder-result", action="append", default=[],
+                        help="a collapse.nc of the ladders of the sweep's cases (once per file): the cases with a "
+                             "ladder of their name take their errors against its limit")
 
 
 def main(argv=None):
     return summary_main(argv, __doc__.splitlines()[0], "speed_vs_error", sweeps.sweep_runs, speed_vs_error.summarise,
-                        ladder_argument)
+                        ladder_arguments)
 
 
 if __name__ == "__main__":
