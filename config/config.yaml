@@ -182,8 +182,9 @@ speed_vs_error:
 # Courant number held), so neither error is held fixed; the four laws at 0 deg go one level further. The
 # other sweeps separate the candidate causes at the three coarse levels: the time step (half the ladder's),
 # the tolerance (ten times tighter) and remeshing (every 0.1 s at every level, where the default remeshes
-# every 25 steps; or at a stricter triangle quality, 0.4 where the default is 0.25). h_max = 3 h_min, as
-# the hard cases.
+# every 25 steps: at 13.2 mm, with 4 ms steps, that is the ladder's own run, so this sweep changes the
+# two finer levels; or at a stricter triangle quality, 0.4 where the default is 0.25). h_max = 3 h_min,
+# as the hard cases.
 mesh_ladders:
   cases:
     mu_i_theta0: *mu_i_theta0

@@ -57,49 +57,20 @@ properties:
     additionalProperties: false
     required: [cases, sweeps, reference]
     properties:
-      cases:
-        description: base scenarios of the sweep (scenario keys), by name
-        type: object
-        minProperties: 1
-        propertyNames: {$ref: "#/$defs/scenario_name"}
-        additionalProperties: {$ref: "#/$defs/scenario"}
+      cases: {description: "base scenarios of the sweep (scenario keys), by name", $ref: "#/$defs/sweep_cases"}
       base: {description: "settings shared by every run of the sweep", $ref: "#/$defs/scenario"}
       reference: {type: string, description: "the sweep whose finest (last) level is each case's reference (Richardson over its last three levels)"}
-      sweeps:
-        description: "name -> list of levels (scenario keys), coarse to fine"
-        type: object
-        minProperties: 1
-        additionalProperties:
-          type: array
-          minItems: 1
-          items: {$ref: "#/$defs/scenario"}
+      sweeps: {$ref: "#/$defs/sweeps"}
   mesh_ladders:
     description: "mesh ladders (study/mesh_ladders.py): cases x sweeps of levels (coarse to fine) over a base, the shape of speed_vs_error; each case's ladder is its levels of the sweeps of `ladder`, in order, dividing h_min by one ratio at each of at least three levels; a case named like a scenario must be that scenario (its ladder gives the scenario's error bars)"
     type: object
     additionalProperties: false
     required: [cases, sweeps, ladder]
     properties:
-      cases:
-        description: base scenarios of the ladders (scenario keys), by name
-        type: object
-        minProperties: 1
-        propertyNames: {$ref: "#/$defs/scenario_name"}
-        additionalProperties: {$ref: "#/$defs/scenario"}
+      cases: {description: "base scenarios of the ladders (scenario keys), by name", $ref: "#/$defs/sweep_cases"}
       base: {description: "settings shared by every run of the ladders", $ref: "#/$defs/scenario"}
       ladder: {type: array, minItems: 1, uniqueItems: true, items: {type: string}, description: "the sweeps whose levels, in order, make each case's ladder"}
-      sweeps:
-        description: "name -> list of levels (scenario keys), coarse to fine; or {cases: [names], levels: [...]} to run a sweep for some cases only"
-        type: object
-        minProperties: 1
-        additionalProperties:
-          oneOf:
-            - {type: array, minItems: 1, items: {$ref: "#/$defs/scenario"}}
-            - type: object
-              additionalProperties: false
-              required: [cases, levels]
-              properties:
-                cases: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/scenario_name"}}
-                levels: {type: array, minItems: 1, items: {$ref: "#/$defs/scenario"}}
+      sweeps: {$ref: "#/$defs/sweeps"}
   hard_cases:
     description: "numerical stability on hard cases (study/hard_cases.py): each case on the base mesh and on the refined one"
     type: object
@@ -163,6 +134,24 @@ properties:
           additionalProperties: {$ref: "#/$defs/scenario"}
           description: "law name (as in the peer's file names) -> its scenario settings"
 $defs:
+  sweep_cases:
+    type: object
+    minProperties: 1
+    propertyNames: {$ref: "#/$defs/scenario_name"}
+    additionalProperties: {$ref: "#/$defs/scenario"}
+  sweeps:
+    description: "name -> list of levels (scenario keys), coarse to fine; or {cases: [names], levels: [...]} to run a sweep for some cases only (study/sweeps.py)"
+    type: object
+    minProperties: 1
+    additionalProperties:
+      oneOf:
+        - {type: array, minItems: 1, items: {$ref: "#/$defs/scenario"}}
+        - type: object
+          additionalProperties: false
+          required: [cases, levels]
+          properties:
+            cases: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/scenario_name"}}
+            levels: {type: array, minItems: 1, items: {$ref: "#/$defs/scenario"}}
   # a pattern is matched against the whole string (ECMA-262's `$`; solver.collapse.config checks with re.fullmatch,
   # since Python's `$` also matches before a trailing newline): keep every pattern anchored ^...$
   positive: {type: number, exclusiveMinimum: 0}

@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from solver.errors import ParameterError
-from study.mesh_ladders import QUANTITIES, convergence
+from study.mesh_ladders import QUANTITIES, THRESHOLDS, convergence, threshold_key
 
 
 def error_bar(entry, h_min):
@@ -34,6 +34,8 @@ def error_bar(entry, h_min):
     if entry["converges"] and np.isfinite(entry["order"]):
         return (abs(entry["extrapolated"] - values[k]),
                 f"Richardson over h_min {mm[-3]:g}-{mm[-1]:g} mm, observed order {entry['order']:.2f}")
+    if entry["converges"]:                 # the last two levels agree exactly: no order to extrapolate with
+        return (abs(values[-1] - values[k]), f"the last two levels (h_min {mm[-2]:g}, {mm[-1]:g} mm) agree")
     if entry["trend"] == "oscillates":
         return (max(abs(values[-1] - values[k]), abs(values[-2] - values[k])),
                 f"differences shrink but alternate in sign: the limit taken between h_min {mm[-2]:g} and "
@@ -46,7 +48,7 @@ def error_bar(entry, h_min):
 
 
 #: The quantities a study may take its errors on, in order of preference: the first whose ladder converges.
-ERROR_QUANTITIES = ("runout", "runout_h1mm", "runout_h2mm", "runout_h5mm")
+ERROR_QUANTITIES = ("runout", *(threshold_key(t) for t in THRESHOLDS))
 
 
 def ladder_references(rows):
@@ -64,6 +66,7 @@ def ladder_references(rows):
         out.setdefault(entry["case"], {})[entry["quantity"]] = dict(
             value=value, error=error, trend=entry["trend"], method=method, run=finest["run"],
             wall_time=float(finest["wall_time"]), end_time=float(finest["end_time"]),
+            residual_tol=float(finest.get("residual_tol", float("nan"))),
             at_rest=str(finest["stop_reason"]).startswith("at rest"))
     return out
 
@@ -94,6 +97,11 @@ def read_ladder_table(path):
         raise ParameterError("--ladder-table", path, f"must be a table of study.mesh_ladders.ladder_table (columns "
                                                      f"{', '.join(needed)}; ladder and failed True or False); "
                                                      f"missing: {missing}")
+    numbers = ("level", "h_min", "wall_time", "end_time", "deposit_difference", *QUANTITIES)
+    bad = [column for column in numbers if not pd.api.types.is_numeric_dtype(table[column])]
+    if bad or not (table["h_min"] > 0).all() or not (table["level"] >= 0).all():
+        raise ParameterError("--ladder-table", path, f"columns {', '.join(numbers)} must hold numbers, h_min > 0 and "
+                                                     f"level >= 0 (not numbers: {bad})")
     return table.to_dict("records")
 
 

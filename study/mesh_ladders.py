@@ -29,10 +29,10 @@ without its tip,
     e_k = \frac{\int_0^X |h_{k+1}(x) - h_k(x)|\,dx}{\int_0^X h_{k+1}(x)\,dx},
     \qquad X = \min(x_k(h > 5\,\mathrm{mm}),\ x_{k+1}(h > 5\,\mathrm{mm})).
 
-For a quantity with values f_1 ... f_n the differences are d_k = f_{k+1} - f_k
+For a quantity with values f_1 ... f_n the differences are ``d_k = f_{k+1} - f_k``
 and each pair of consecutive differences of one sign gives an observed order
-p_k = ln(|d_k| / |d_{k+1}|) / ln q; for e_k, itself a difference,
-p_k = ln(e_k / e_{k+1}) / ln q.  The ladder's last two differences give the
+``p_k = ln(|d_k| / |d_{k+1}|) / ln q``; for e_k, itself a difference,
+``p_k = ln(e_k / e_{k+1}) / ln q``.  The ladder's last two differences give the
 quantity's *trend* (:data:`TRENDS`): it converges when the last is smaller
 than the one before and of the same sign (its last order is positive), and
 then its Richardson estimate over the last three levels
@@ -48,12 +48,14 @@ from typing import Dict, List
 
 import numpy as np
 
+from solver.collapse.presets import PRESET_KEYS
+from solver.collapse.scenario import ALGORITHM_KEYS
 from solver.errors import ParameterError
 from solver.io.archive import run_failed, scenario_of, snapshot_meshes
-from solver.mesh.envelope import last_above, upper_envelope
+from solver.mesh.envelope import last_above, surface_distance, upper_envelope
 from solver.mesh.tags import BED
 from study.markdown import cell, header, percent, row as table_row
-from study.sweeps import richardson, sweep_levels, sweep_runs
+from study.sweeps import NAMED_SETTINGS, richardson, sweep_levels, sweep_runs
 from study.summaries import figure_link
 
 #: Thicknesses (m) whose furthest point along the bed is a runout r(h > t).
@@ -82,7 +84,7 @@ TRENDS = {"converges": "converge", "oscillates": "shrink but alternate in sign",
           "diverges": "do not shrink"}
 #: The deposit difference to the next coarser level: (symbol, long name, units).
 DEPOSIT_DIFFERENCE = ("e", "L1 difference of the final surface h(x) from the coarser level, without the tip "
-                           "(h < 5 mm), relative to the deposit area", "1")
+                           f"(h < {TIP_THICKNESS * 1e3:g} mm), relative to the deposit area", "1")
 
 
 def ladder_runs(section, source="config: mesh_ladders", scenarios=None):
@@ -95,15 +97,38 @@ def ladder_runs(section, source="config: mesh_ladders", scenarios=None):
         ladder_ratio([runs[name] for name in names], f"{source}: ladder {section['ladder']}: {case}")
     for case, name, scenario in case_scenarios(section, runs, membership, scenarios or {}):
         set_here = {key for level in [section.get("base") or {}, *all_levels(section)] for key in level}
-        expected = scenario.replace(**{key: getattr(runs[name], key) for key in set_here | {"snapshot_times"}},
-                                    name=name)
+        exempt = (set_here | {"snapshot_times"}) & LADDER_SETTINGS
+        expected = scenario.replace(**{key: getattr(runs[name], key) for key in exempt}, name=name)
         if expected != runs[name]:
             different = sorted(k for k, v in expected.as_dict().items() if runs[name].as_dict()[k] != v)
             raise ParameterError(f"{source}: cases: {case}", {k: getattr(runs[name], k) for k in different},
-                                 f"differs from the scenario '{case}' in settings the section does not set: a case "
+                                 f"differs from the scenario '{case}' in settings other than the mesh, the steps, "
+                                 "the numerics, t_max and bed_length (study.mesh_ladders.LADDER_SETTINGS): a case "
                                  "named like a scenario must be that scenario (its runouts' error bars are the "
                                  "scenario's); give it the scenario's settings (a YAML alias) or another name")
     return runs, membership
+
+
+def ladder_subsection(section, cases):
+    """The section reduced to the ladders of ``cases``: those cases, the sweeps of ``ladder`` (each limited to
+    those cases), nothing else; its runs are those cases' ladder runs, named as in the whole section."""
+    sweeps = {}
+    for sweep in section["ladder"]:
+        spec = section["sweeps"][sweep]
+        if isinstance(spec, dict):
+            kept = [case for case in spec["cases"] if case in cases]
+            if not kept:
+                continue
+            spec = {"cases": kept, "levels": spec["levels"]}
+        sweeps[sweep] = spec
+    return {"cases": {case: section["cases"][case] for case in cases}, "base": section.get("base") or {},
+            "ladder": [sweep for sweep in section["ladder"] if sweep in sweeps], "sweeps": sweeps}
+
+
+#: The settings a ladder may set over a scenario's (the mesh, the steps, the numerics; how long and how far the
+#: run goes, which leaves a deposit at rest unchanged): a case named like a scenario differs from it in these only.
+LADDER_SETTINGS = frozenset({"h_min", "h_max", "dt", "snapshot_times", "t_max", "bed_length", "numerics",
+                             *ALGORITHM_KEYS, *PRESET_KEYS, *NAMED_SETTINGS})
 
 
 def all_levels(section):
@@ -160,9 +185,8 @@ def deposit_difference(coarse_edges, fine_edges, tip=TIP_THICKNESS, spacing=DEPO
     end = min(last_above(coarse_edges, tip), last_above(fine_edges, tip))
     if not np.isfinite(end) or end <= 0:
         return float("nan")
-    x = np.linspace(0.0, end, max(int(math.ceil(end / spacing)), 2) + 1)
-    coarse, fine = upper_envelope(coarse_edges, x), upper_envelope(fine_edges, x)
-    return float(np.trapz(np.abs(fine - coarse), x) / np.trapz(fine, x))
+    difference, area = surface_distance(coarse_edges, fine_edges, spacing, end)
+    return difference / area
 
 
 def ladder_table(datasets, section, membership) -> List[Dict]:
@@ -236,7 +260,9 @@ def convergence(rows) -> List[Dict]:
         for quantity in (*QUANTITIES, "deposit_difference"):
             is_difference = quantity == "deposit_difference"
             values = [r[quantity] for r in (levels[1:] if is_difference else levels)]
-            p = [float("nan")] * max(len(values) - 1, 0) if failed else orders(values, ratio, is_difference)
+            p = orders(values, ratio, is_difference)
+            if failed:                     # a failed level: no order from any of them
+                p = [float("nan")] * len(p)
             differences = values if is_difference else list(np.diff(values))
             entry = dict(case=case, quantity=quantity, ratio=ratio, values=values, differences=differences,
                          orders=p, trend=None if failed or not p else trend(differences[-2], differences[-1]),
@@ -252,8 +278,8 @@ def convergence(rows) -> List[Dict]:
 
 def cause_changes(rows) -> List[Dict]:
     """At each level of the ladder that another sweep repeats with one setting changed: the change that
-    setting makes, |f_sweep - f_ref|, beside the mesh difference from that level to the next finer one,
-    |f_ref(next) - f_ref|, for each quantity (and e: the sweep's deposit against the ladder's at that level)."""
+    setting makes, ``|f_sweep - f_ref|``, beside the mesh difference from that level to the next finer one,
+    ``|f_ref(next) - f_ref|``, for each quantity (and e: the sweep's deposit against the ladder's at that level)."""
     out = []
     for case in dict.fromkeys(r["case"] for r in rows):
         reference = {r["h_min"]: r for r in rows if r["case"] == case and r["ladder"]}
@@ -265,7 +291,8 @@ def cause_changes(rows) -> List[Dict]:
             if r["run"] == ref["run"]:          # a level of the sweep that is the ladder's own run
                 continue
             entry = dict(case=case, sweep=r["sweep"], h_min=r["h_min"], run=r["run"], reference_run=ref["run"],
-                         failed=r["failed"] or ref["failed"], wall_ratio=r["wall_time"] / ref["wall_time"])
+                         failed=r["failed"] or ref["failed"],
+                         wall_ratio=r["wall_time"] / ref["wall_time"] if ref["wall_time"] > 0 else float("nan"))
             for quantity in QUANTITIES:
                 entry[quantity] = abs(r[quantity] - ref[quantity])
                 nxt = reference.get(finer.get(r["h_min"]))
@@ -322,7 +349,7 @@ def report_section(rows, entries, changes, figure_path=None):
              "Each case runs its ladder (h_min divided by a fixed ratio, the time step as the config "
              "sets it) and the sweeps that change one setting at some of its meshes. Runouts at a thickness are "
              "read off the final free surface's edges; e is the L1 difference of the final surface from the "
-             "coarser level's over x < x(h > 5 mm), relative to the deposit area there. An observed order comes "
+             f"coarser level's over x < x(h > {TIP_THICKNESS * 1e3:g} mm), relative to the deposit area there. An observed order comes "
              "from each pair of consecutive differences of one sign; a quantity converges on the ladder when its "
              "last difference is smaller than the one before and of the same sign (its last order is positive), "
              "and Richardson over the last three levels then gives the finest level's error estimate; when the "
@@ -363,49 +390,61 @@ def report_section(rows, entries, changes, figure_path=None):
         if case_changes:
             lines += ["", "The change each setting makes at a level, against the mesh difference from that level "
                       "to the next finer one (mm; e in per cent of the deposit):", ""]
-            lines += header("sweep", "h_min", "r_f: change / mesh", "r(h>2mm): change / mesh",
-                            "r(h>5mm): change / mesh", "e against the ladder's", "wall time ratio")
+            shown = ("runout", *(threshold_key(t) for t in THRESHOLDS[1:]))       # the thinnest is near r_f
+            lines += header("sweep", "h_min", *(f"{_symbol(q)}: change / mesh" for q in shown),
+                            "e against the ladder's", "wall time ratio")
             for c in case_changes:
                 if c["failed"]:
-                    lines.append(table_row(c["sweep"], f"{c['h_min'] * 1e3:g} mm", "failed", "-", "-", "-", "-"))
+                    lines.append(table_row(c["sweep"], f"{c['h_min'] * 1e3:g} mm", "failed",
+                                           *["-"] * (len(shown) + 1)))
                     continue
-                pairs = [f"{_mm(c[q])} / {_mm(c[q + '_mesh'])}" for q in ("runout", threshold_key(0.002),
-                                                                          threshold_key(0.005))]
+                pairs = [f"{_mm(c[q])} / {_mm(c[q + '_mesh'])}" for q in shown]
                 lines.append(table_row(c["sweep"], f"{c['h_min'] * 1e3:g} mm", *pairs,
                                        percent(c["deposit_difference"], 2, signed=False), f"{c['wall_ratio']:.2f}"))
     return "\n".join(lines) + "\n"
 
 
 def figure(rows, entries, datasets, path, dpi=150):
-    """Top: the differences between consecutive levels of each quantity against h_min (log-log), one panel per
-    case, with a slope of order 1; bottom: the final surfaces of the ladder near the tip, with the thresholds."""
+    """For each case (four to a row), above: the differences between consecutive levels of each quantity against
+    h_min (log-log, relative to the finest value; e itself), with a slope of order 1; below: the final surfaces of
+    the ladder near the tip, with the thicknesses of the runouts."""
     from study.plots import PAGE_WIDTH, plt, save      # matplotlib with the Agg backend, the study's type sizes
 
     cases = list(dict.fromkeys(e["case"] for e in entries))
-    fig, axes = plt.subplots(2, len(cases), figsize=(PAGE_WIDTH, 6.4), squeeze=False)
-    for j, case in enumerate(cases):
-        ax = axes[0, j]
+    columns = min(len(cases), 4)
+    pairs = -(-len(cases) // columns)
+    fig, axes = plt.subplots(2 * pairs, columns, figsize=(PAGE_WIDTH, 3.0 * 2 * pairs), squeeze=False)
+    for index in range(len(cases), pairs * columns):          # the empty places of the last row
+        for ax in axes[2 * (index // columns):2 * (index // columns) + 2, index % columns]:
+            ax.set_visible(False)
+    for index, case in enumerate(cases):
+        row, j = 2 * (index // columns), index % columns
+        ax = axes[row, j]
+        plotted = []
         for e in (e for e in entries if e["case"] == case):
             h = np.asarray(e["h_min"][1:]) * 1e3
             d = np.abs(np.asarray(e["differences"], float))
-            if e["quantity"] in QUANTITIES:
+            if e["quantity"] in QUANTITIES and e["values"][-1]:
                 d = d / abs(e["values"][-1])
             ok = np.isfinite(d) & (d > 0)
             style = "o-" if e["quantity"] != "deposit_difference" else "s--"
             ax.plot(h[ok], d[ok], style, label=_symbol(e["quantity"]))
-        finite = [abs(v) for e in entries if e["case"] == case for v in e["differences"] if np.isfinite(v) and v]
-        if finite:
+            plotted += list(d[ok])
+        if plotted:
             h = np.asarray(next(e for e in entries if e["case"] == case)["h_min"][1:]) * 1e3
-            ax.plot(h, max(finite) * h / h[0] / 2, "k:", lw=1, label="order 1")
+            ax.plot(h, max(plotted) * h / h[0] / 2, "k:", lw=1, label="order 1")
         ax.set_xscale("log")
         ax.set_yscale("log")
+        finer = [h * 1e3 for h in next(e for e in entries if e["case"] == case)["h_min"][1:]]
+        ax.set_xticks(finer, [f"{h:g}" for h in finer])
+        ax.set_xticks([], minor=True)
         ax.invert_xaxis()
         ax.set_xlabel("h_min of the finer level (mm)")
         ax.set_ylabel("|difference| / value (e: itself)")
         ax.set_title(case)
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize="x-small")
-        ax = axes[1, j]
+        ax = axes[row + 1, j]
         levels = sorted((r for r in rows if r["case"] == case and r["ladder"] and not r["failed"]),
                         key=lambda r: r["level"])
         if levels:

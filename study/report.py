@@ -36,7 +36,7 @@ FAMILIES = [
 
 def _metrics_table(datasets, names, reference=None, error_bars=None):
     """The metrics of the runs ``names``; with ``error_bars`` (``{name: (error, method)}``,
-    :func:`study.mesh_ladders.runout_error_bars`) a column of r_f's mesh error and how it was estimated."""
+    :func:`study.error_bars.runout_error_bars`) a column of r_f's mesh error and how it was estimated."""
     bars = error_bars is not None
     lines = header("scenario", "settings", "r_f (m)", *(["r_f mesh error (method)"] if bars else []), "h_f (m)",
                    "t_f (s)", "end (s)", "mass drift", "steps", "ALG its", "wall (s)")
@@ -49,8 +49,8 @@ def _metrics_table(datasets, names, reference=None, error_bars=None):
         bar = []
         if bars:
             error, method = error_bars.get(name, (float("nan"), "no mesh ladder of this scenario"))
-            bar = [(f"{error * 1e3:.1f} mm ({percent(error / r, 1, signed=False)}; {method})" if error == error
-                    else method)]
+            share = percent(error / r, 1, signed=False) if r else "n/a"
+            bar = [f"{error * 1e3:.1f} mm ({share}; {method})" if error == error else method]
         lines.append(row(name, f"{scenario_label(s)}, theta {s.theta:g}, h_min {s.h_min:g}, dt {s.dt:g}",
                          f"{r:.4f}{vs}", *bar, f"{float(ds['final_height']):.4f}",
                          f"{float(ds['front_stop_time']):.3f}",
@@ -139,8 +139,8 @@ def build_report(datasets, figure_dir, report_path, config_name="config", extra_
     if ladder_rows is not None:
         error_bars = runout_error_bars(ladder_rows, {name: scenario_of(ds) for name, ds in datasets.items()})
         lines += ["The mesh error of r_f comes from the mesh ladder of the same scenario (the section on mesh "
-                  "ladders): at the ladder's level of the run's h_min, with the time step refined with the mesh "
-                  "(the run itself takes Courant steps).", ""]
+                  "ladders): its estimate at the ladder's level of the run's h_min (matched on h_min alone; the "
+                  "ladder's steps, h_max and end time are its own).", ""]
     lines += _metrics_table(datasets, sorted(datasets), error_bars=error_bars)
     scenarios = {name: scenario_of(ds) for name, ds in datasets.items()}
     lines += ["", "## Families", "",

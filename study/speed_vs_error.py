@@ -9,7 +9,7 @@ are one run, named after its settings.
 
 A case named like a case of the mesh ladders (:mod:`study.mesh_ladders`, the
 same entries) takes its errors against that ladder's limit, on the first
-quantity that converges there (:func:`against_ladders`,
+quantity that converges there, else the first that oscillates, else r_f (:func:`against_ladders`,
 :mod:`study.error_bars`).  Otherwise errors are taken against the reference
 of each case, the finest level of the ``reference`` sweep (the mesh sweep),
 whose own error is estimated by Richardson extrapolation from its last three
@@ -28,7 +28,7 @@ from solver.errors import ParameterError
 from solver.io.archive import run_failed, scenario_of
 from study.markdown import cell, header, percent, row as table_row
 from study.error_bars import ladder_references, reference_quantity
-from study.mesh_ladders import QUANTITIES, deposit_measures
+from study.mesh_ladders import QUANTITIES, TRENDS, deposit_measures
 from study.sweeps import richardson, sweep_levels
 from study.sampling import final_surface
 from study.summaries import figure_link
@@ -88,7 +88,7 @@ def error_table(datasets, section, membership) -> List[Dict]:
                 # the error the study ranks runs by: r_f against the finest level, unless a ladder gives a limit
                 row.update(quantity="runout", error=row["runout_error"], reference_value=float("nan"),
                            reference_error=float("nan"), reference_trend="", reference_method="",
-                           reference_wall_time=float("nan"))
+                           reference_wall_time=float("nan"), reference_tolerance=float("nan"))
                 rows.append(row)
     return rows
 
@@ -127,15 +127,21 @@ def ladder_rows(section_json, paths):
     missing = sorted(name for name in datasets if name not in membership)
     if missing:
         raise ParameterError("--ladder-result", missing, "must be runs of the mesh ladders' section")
-    on_ladder = {name: [role for role in membership[name] if role[1] in section["ladder"]] for name in datasets}
-    return ladder_table(datasets, section, {name: roles for name, roles in on_ladder.items() if roles})
+    on_ladder = {name: [role for role in roles if role[1] in section["ladder"]] for name, roles in membership.items()}
+    given = {case for name in datasets for case, _, _ in on_ladder[name]}
+    absent = sorted(name for name, roles in on_ladder.items() if name not in datasets
+                    and any(case in given for case, _, _ in roles))
+    if absent:                # a ladder with a level missing would give orders of other levels, silently
+        raise ParameterError("--ladder-result", absent, "every run of a given case's ladder must be given")
+    return ladder_table(datasets, section, {name: roles for name, roles in on_ladder.items()
+                                            if roles and name in datasets})
 
 
 def against_ladders(rows, datasets, references):
     """The errors of each row of a case with a ladder against the ladder's limit (in place; returns ``rows``).
 
-    ``references``: :func:`study.mesh_ladders.ladder_references`.  The quantity is the case's
-    :func:`study.mesh_ladders.reference_quantity` (the first that converges on its ladder); a row gets
+    ``references``: :func:`study.error_bars.ladder_references`.  The quantity is the case's
+    :func:`study.error_bars.reference_quantity` (the first that converges on its ladder); a row gets
     ``quantity``, ``error`` (relative, against the limit), ``reference_value``, ``reference_error`` (the
     limit's own, relative), ``reference_trend`` and ``reference_method``; no run of the sweep is then the
     reference.  A run is compared with the limit only at the same state: both at rest, or both ended at the
@@ -160,7 +166,8 @@ def against_ladders(rows, datasets, references):
                    error=(float("nan") if row["failed"] or not same_state else
                           abs(value - target["value"]) / abs(target["value"])),
                    reference_error=target["error"] / abs(target["value"]), reference_trend=target["trend"],
-                   reference_method=method, reference_wall_time=target["wall_time"], reference=False)
+                   reference_method=method, reference_wall_time=target["wall_time"],
+                   reference_tolerance=target["residual_tol"], reference=False)
     return rows
 
 
@@ -306,8 +313,10 @@ def report_section(rows, estimates, figure_path=None, orders=None):
     """Markdown section of the reproduction report."""
     lines = ["## Speed against error", "",
              "Each run changes one setting of the base run (sweeps: coarse to fine). A case with a mesh ladder of "
-             "its name (the section on mesh ladders) takes its errors against that ladder's limit, on the first "
-             "quantity that converges there (r_f, then the runouts at 1, 2 and 5 mm); the others against the finest "
+             "its name (the section on mesh ladders) takes its errors against that ladder: on the first quantity "
+             "that converges there (r_f, then the runouts at the thicknesses of the ladders), against its Richardson "
+             "limit; failing that, on the first that oscillates, else r_f, against its finest level; the others "
+             "against the finest "
              "level of their reference sweep, whose own error is estimated by Richardson extrapolation from its "
              "three finest levels. The deposit error is against the sweep's finest level. Wall times on one core "
              "of the study machine (noisy: shared cores).", ""]
@@ -322,10 +331,13 @@ def report_section(rows, estimates, figure_path=None, orders=None):
         if first["reference_trend"]:
             best = cheapest_within(case_rows)
             symbol = QUANTITIES[first["quantity"]][0]
-            lines.append(f"Errors of {symbol} against the limit of its mesh ladder, "
-                         f"{first['reference_value']:.4f} m ({first['reference_method']}; its own error estimate "
+            what = ("the Richardson limit of its mesh ladder" if first["reference_trend"] == "converges" else
+                    f"the finest level of its mesh ladder ({symbol} {TRENDS[first['reference_trend']]} there)")
+            lines.append(f"Errors of {symbol} against {what}, {first['reference_value']:.4f} m "
+                         f"({first['reference_method']}; the ladder's runs at residual_tol "
+                         f"{first['reference_tolerance']:g}; the reference's own error estimate "
                          f"{_error(first['reference_error'])}).")
-            lines += ["", f"Least costly run with {symbol} within 1 % of the ladder's limit: " + (
+            lines += ["", f"Least costly run with {symbol} within 1 % of the ladder's reference: " + (
                 f"`{best['run']}` ({best['wall_time']:.3g} s, error {_error(best['error'])}, deposit error "
                 f"{_error(best['profile_error'])})." if best else "none.")]
             ref = None

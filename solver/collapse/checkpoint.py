@@ -42,12 +42,13 @@ from solver.errors import ParameterError
 from solver.fields import TIME_SERIES
 from solver.mesh.tags import BED, FREE_SURFACE, GATE, WALL
 
-#: Format of the checkpoint files (6: no solved multipliers, the extrapolated warm start removed, and the
+#: Format of the checkpoint files (7: the run event remesh_surface_change counted; 6: no solved multipliers, the
+#: extrapolated warm start removed, and the
 #: scenario keys residual_tol and increment_tol for tol; 5: an npz archive of arrays and JSON, with the
 #: scenario's SHA-256; 4 and
 #: before were pickles: 4 the optimality residuals in the series and the viscosity of the local augmentation;
 #: 3 the fields of RunState and SavedDomain; 2 a list of attributes).
-CHECKPOINT_VERSION = 6
+CHECKPOINT_VERSION = 7
 #: What the file says it is (so that another npz archive is not taken for a checkpoint).
 CHECKPOINT_FORMAT = "granular-collapse checkpoint"
 

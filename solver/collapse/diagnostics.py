@@ -19,9 +19,11 @@ import numpy as np
 from solver.alg.residuals import OPTIMALITY_RESIDUALS
 from solver.fields import CELL_FIELDS
 from solver.mesh import geometry
-from solver.mesh.envelope import X_TOLERANCE, upper_envelope
+from solver.mesh.envelope import upper_envelope
 
 FRONT_SPEED_WINDOW = 0.02
+#: An edge lies on the bed when both its ends are within this height of it (m).
+BED_TOLERANCE = 1e-9
 #: Points of the free-surface profile h(x) of a snapshot, along the whole bed.
 PROFILE_POINTS = 801
 
@@ -151,7 +153,7 @@ def surface_profile(mesh, x_grid):
     non-bed boundary edges of ``mesh`` at ``x_grid``."""
     facets = geometry.exterior_facets(mesh)
     ends = mesh.geometry.x[geometry.facet_nodes(mesh, facets), :2]
-    not_bed = ~np.all(np.abs(ends[:, :, 1]) < X_TOLERANCE, axis=1)
+    not_bed = ~np.all(np.abs(ends[:, :, 1]) < BED_TOLERANCE, axis=1)
     return upper_envelope(ends[not_bed], x_grid)
 
 

@@ -41,7 +41,7 @@ from petsc4py import PETSc
 
 from solver.alg.problem import ViscoplasticProblem
 from solver.mesh import generation, geometry, motion, transfer
-from solver.mesh.envelope import polygon_surface_edges, surface_change
+from solver.mesh.envelope import polygon_surface_edges, surface_distance
 from solver.mesh.landing import keep_area, land_overhangs, slide_contact_points
 from solver.mesh.tags import BED, FREE_SURFACE, GATE, WALL
 from solver.physics.boundary import FrictionlessSlip
@@ -124,7 +124,7 @@ class RemeshPolygon(NamedTuple):
     how many vertices were dropped to close notches, the vertices landed and the area they filled
     (:func:`~solver.mesh.landing.land_overhangs`), the area given back to keep the domain's
     (:func:`~solver.mesh.landing.keep_area`), and how far the new free surface is from the old one,
-    int |h_new - h_old| dx (m2, :func:`~solver.mesh.envelope.surface_change`)."""
+    ``int |h_new - h_old| dx`` (m2, :func:`~solver.mesh.envelope.surface_distance`)."""
 
     points: np.ndarray
     kinds: np.ndarray
@@ -402,8 +402,8 @@ class MaterialDomain:
         given_back = area - geometry.polygon_area(points)
         points = keep_area(points, kinds, area)
         # the remesh's change of the boundary's shape, which the area ledger does not see (a diagnostic)
-        change = surface_change(before, polygon_surface_edges(points, kinds, BED),
-                                SURFACE_CHANGE_SPACING * self.scenario.h_min)
+        change, _ = surface_distance(before, polygon_surface_edges(points, kinds, BED),
+                                     SURFACE_CHANGE_SPACING * self.scenario.h_min)
         return RemeshPolygon(points, kinds, size, closed, landing.landed, landing.filled_area, given_back, change)
 
     def _pressure_and_speed(self, locator, points):

@@ -63,9 +63,11 @@ def polygon_surface_edges(points, kinds, bed):
     return edges[np.asarray(kinds) != bed]
 
 
-def surface_change(edges_a, edges_b, spacing):
-    """The L1 distance ``int |h_a - h_b| dx`` (m2 per unit width) of two free surfaces given by their edges, on a
-    grid of ``spacing`` (m) over the bed to the further of their fronts (trapezoidal rule)."""
-    end = max(float(np.max(edges_a[..., 0], initial=0.0)), float(np.max(edges_b[..., 0], initial=0.0)))
+def surface_distance(edges_a, edges_b, spacing, end=None):
+    """``(int |h_a - h_b| dx, int h_b dx)`` (m2 per unit width) over ``[0, end]`` (m; default: to the further of
+    the two fronts) of two free surfaces given by their edges, on a grid of ``spacing`` (m), trapezoidal rule."""
+    if end is None:
+        end = max(float(np.max(edges_a[..., 0], initial=0.0)), float(np.max(edges_b[..., 0], initial=0.0)))
     x = np.linspace(0.0, end, max(int(np.ceil(end / spacing)), 1) + 1)
-    return float(np.trapz(np.abs(upper_envelope(edges_a, x) - upper_envelope(edges_b, x)), x))
+    a, b = upper_envelope(edges_a, x), upper_envelope(edges_b, x)
+    return float(np.trapz(np.abs(a - b), x)), float(np.trapz(b, x))

@@ -41,3 +41,17 @@ def test_an_overhang_and_a_detached_thin_layer():
     assert last_above(edges, 0.002) == pytest.approx(0.35, abs=1e-12)      # the 1 mm layer beyond is thinner
     assert last_above(edges, 0.0005) == pytest.approx(0.6, abs=1e-12)
     assert math.isnan(last_above(edges, 0.2))
+
+
+@pytest.mark.unit
+def test_the_distance_of_two_wedge_surfaces():
+    """h_a = 0.1 (1 - x/0.5), h_b = 0.1 (1 - x/0.6): int |h_b - h_a| dx and int h_b dx = 0.03 in closed form (the
+    trapezoidal rule on a 0.1 mm grid is exact but in the cell of h_a's tip at x = 0.5)."""
+    from solver.mesh.envelope import surface_distance
+    a, b = polyline([(0.0, 0.0), (0.0, 0.1), (0.5, 0.0)]), polyline([(0.0, 0.0), (0.0, 0.1), (0.6, 0.0)])
+    # |h_b - h_a| = 0.1 x (1/0.5 - 1/0.6) on [0, 0.5], then h_b on [0.5, 0.6]
+    expected = 0.1 * (2 - 1 / 0.6) * 0.5 ** 2 / 2 + 0.1 * (0.1 / 0.6) * 0.1 / 2
+    difference, area = surface_distance(a, b, 1e-4)
+    assert difference == pytest.approx(expected, rel=1e-6) and area == pytest.approx(0.03, rel=1e-9)
+    difference, area = surface_distance(a, b, 1e-4, end=0.25)
+    assert difference == pytest.approx(0.1 * (2 - 1 / 0.6) * 0.25 ** 2 / 2, rel=1e-6)

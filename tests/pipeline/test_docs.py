@@ -13,8 +13,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 DOCS = os.path.join(ROOT, "docs")
 README = os.path.join(ROOT, "README.md")
 #: the topic pages of docs/ (index.md's toctree)
-PAGES = ("index", "numerics", "step-solvers", "validation", "performance", "pipeline", "study", "robustness",
-         "layout", "measurements", "api")
+PAGES = ("index", "numerics", "step-solvers", "validation", "convergence", "well_posedness", "performance",
+         "pipeline", "study", "robustness", "layout", "measurements", "api")
 #: modules whose API pages must exist, and an object each page must document
 API_OBJECTS = {
     "solver.alg.problem": "solver.alg.problem.ViscoplasticProblem.solve",

@@ -153,3 +153,16 @@ def test_trends_and_the_error_bar_of_an_oscillating_ladder():
     assert entry["trend"] == "oscillates" and entry["converges"] is False
     error, method = error_bars.error_bar(entry, 0.008)
     assert error == pytest.approx(0.0014) and "alternate in sign" in method
+
+
+@pytest.mark.unit
+def test_the_ladders_of_some_cases_alone():
+    section = dict(SECTION, cases={"eta1": {"law": "constant", "eta": 1.0}, "mu_i": {"law": "mu_i"}},
+                   ladder=["ladder", "finest"],
+                   sweeps={**SECTION["sweeps"], "finest": {"cases": ["mu_i"], "levels": [
+                       {"h_min": 0.004, "h_max": 0.008, "dt": 0.0005}]}})
+    alone = mesh_ladders.ladder_subsection(section, ["eta1"])
+    assert list(alone["cases"]) == ["eta1"] and alone["ladder"] == ["ladder"] and list(alone["sweeps"]) == ["ladder"]
+    runs, _ = mesh_ladders.ladder_runs(alone)
+    whole, _ = mesh_ladders.ladder_runs(section)
+    assert len(runs) == 3 and all(whole[name] == run for name, run in runs.items())      # the same runs, by name

@@ -172,3 +172,16 @@ def test_the_ladder_inputs_are_refused_naming_the_argument():
         speed_vs_error.ladder_rows("{not json", [])
     with pytest.raises(ParameterError, match="--ladder-section-json: ladder"):
         speed_vs_error.ladder_rows('{"cases": {"a": {}}, "sweeps": {"s": [{}]}}', [])
+
+
+@pytest.mark.unit
+def test_a_run_is_compared_with_the_ladders_limit_only_at_the_same_end_state(monkeypatch):
+    target = dict(value=0.2, error=0.001, trend="converges", method="Richardson", run="l2", wall_time=100.0,
+                  end_time=0.6, at_rest=True, residual_tol=0.01)
+    monkeypatch.setattr(speed_vs_error, "deposit_measures", lambda ds: {"runout": ds})
+    rows = [dict(case="eta1", run=run, failed=False, end_time=end, stop_reason=reason, reference=True)
+            for run, end, reason in (("rest", 0.7, "at rest (max |u| < 0.005 m/s)"), ("cut", 0.4, "t_max = 0.4 s reached"))]
+    speed_vs_error.against_ladders(rows, {"rest": 0.202, "cut": 0.19}, {"eta1": {"runout": target}})
+    assert rows[0]["error"] == pytest.approx(0.01) and rows[0]["reference_error"] == pytest.approx(0.005)
+    assert rows[0]["reference"] is False and rows[0]["reference_tolerance"] == 0.01
+    assert math.isnan(rows[1]["error"]) and rows[1]["reference_method"].startswith("not comparable")

@@ -80,10 +80,10 @@ except ParameterError as err:
     raise WorkflowError(f"invalid configuration, nothing was run: {err}")
 from study.mesh_ladders import ladder_runs  # noqa: E402
 LADDER_RUNS = part_runs("mesh_ladders", lambda section: ladder_runs(section, scenarios=SCENARIOS))
-#: the runs on the ladders of the speed-against-error cases (their errors are against those ladders' limits)
-SWEEP_LADDER_RUNS = sorted(
-    name for name, roles in (ladder_runs(study_part("mesh_ladders"))[1].items() if SWEEP_LADDER_CASES else ())
-    if any(case in SWEEP_LADDER_CASES and sweep in study_part("mesh_ladders")["ladder"] for case, sweep, _ in roles))
+from study.mesh_ladders import ladder_subsection  # noqa: E402
+#: the ladders of the speed-against-error cases alone (their errors are against those ladders' limits), and their runs
+SWEEP_LADDERS = ladder_subsection(study_part("mesh_ladders"), SWEEP_LADDER_CASES) if SWEEP_LADDER_CASES else None
+SWEEP_LADDER_RUNS = list(ladder_runs(SWEEP_LADDERS)[0]) if SWEEP_LADDERS else []
 HARD_RUNS = part_runs("hard_cases", hard_case_runs)
 VALIDATION_RUNS = part_runs("validation", validation_runs)
 VALIDATION_REFERENCES = reference_paths(study_part("validation"))
@@ -187,7 +187,7 @@ config["code_version"] = code_version()
 
 
 #: the categories of the report's figures, in the order of its menu (which sorts them by name: hence numbered)
-REPORT_CATEGORIES = ("Paper figures", "Verification", "Speed against error", "Hard cases", "Validation")
+REPORT_CATEGORIES = ("Paper figures", "Verification", "Speed against error", "Convergence", "Hard cases", "Validation")
 
 
 def report_figure(path, category):

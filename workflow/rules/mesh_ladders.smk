@@ -18,7 +18,8 @@ rule simulate_ladder_run:
     conda:
         STUDY_ENV
     resources:
-        **resources_of("simulation"),
+        # the finest levels: 1.65 mm and 0.5 ms steps to rest took 50-60 min here; slower laws may take hours
+        **resources_of("simulation", runtime=600),
     shell:
         SIMULATE_RUN
 
@@ -30,7 +31,7 @@ rule mesh_ladders:
     output:
         csv="results/mesh_ladders/table.csv",
         nc="results/mesh_ladders/table.nc",
-        png=report_figure("paper_figures/mesh_ladders.png", "Speed against error"),
+        png=report_figure("paper_figures/mesh_ladders.png", "Convergence"),
         section="results/mesh_ladders/section.md",
     params:
         caption=STUDY_FIGURES["mesh_ladders"],

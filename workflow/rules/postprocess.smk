@@ -27,7 +27,7 @@ rule well_posedness:
     output:
         csv="results/well_posedness/table.csv",
         nc="results/well_posedness/table.nc",
-        png=report_figure("paper_figures/well_posedness.png", "Speed against error"),
+        png=report_figure("paper_figures/well_posedness.png", "Convergence"),
         section="results/well_posedness/section.md",
     params:
         caption=STUDY_FIGURES["well_posedness"],

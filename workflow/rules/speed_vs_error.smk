@@ -35,10 +35,9 @@ rule speed_vs_error:
     params:
         caption=STUDY_FIGURES["speed_vs_error"],
         section=json.dumps(config.get("speed_vs_error", {}), sort_keys=True),
-        ladders=lambda wildcards, input: " ".join(
-            [f"--ladder-section-json {shlex.quote(json.dumps(config['mesh_ladders'], sort_keys=True))}"]
-            * bool(input.ladders)
-            + [f"--ladder-result {path}" for path in input.ladders]),
+        ladders=" ".join(
+            [f"--ladder-section-json {shlex.quote(json.dumps(SWEEP_LADDERS, sort_keys=True))}"] if SWEEP_LADDERS else []
+            + [f"--ladder-result results/mesh_ladders/{name}/collapse.nc" for name in SWEEP_LADDER_RUNS]),
         dpi=DPI,
     log:
         log_of("speed_vs_error"),
