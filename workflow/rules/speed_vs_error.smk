@@ -36,7 +36,7 @@ rule speed_vs_error:
         caption=STUDY_FIGURES["speed_vs_error"],
         section=json.dumps(config.get("speed_vs_error", {}), sort_keys=True),
         ladders=" ".join(
-            [f"--ladder-section-json {shlex.quote(json.dumps(SWEEP_LADDERS, sort_keys=True))}"] if SWEEP_LADDERS else []
+            ([f"--ladder-section-json {shlex.quote(json.dumps(SWEEP_LADDERS, sort_keys=True))}"] if SWEEP_LADDERS else [])
             + [f"--ladder-result results/mesh_ladders/{name}/collapse.nc" for name in SWEEP_LADDER_RUNS]),
         dpi=DPI,
     log:
