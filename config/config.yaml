@@ -215,11 +215,17 @@ mesh_ladders:
         - {h_min: 0.0132, h_max: 0.0396, dt: 0.002}
         - {h_min: 0.0066, h_max: 0.0198, dt: 0.001}
         - {h_min: 0.0033, h_max: 0.0099, dt: 0.0005}
+    # at 3.3 mm with 1 ms steps the ALG does not reach residual_tol 1e-3 in 1 000 iterations within the first
+    # steps for the three constant viscosities (step 1 for eta = 10, 2 for eta = 1, 5 for eta = 0.1; measured
+    # 2026-12-21): that level is run for mu(I) alone
     tight_tolerance:
       cases: *laws
       levels:
         - {h_min: 0.0132, h_max: 0.0396, dt: 0.004, residual_tol: 0.001}
         - {h_min: 0.0066, h_max: 0.0198, dt: 0.002, residual_tol: 0.001}
+    tight_tolerance_3p3mm:
+      cases: [mu_i_theta0]
+      levels:
         - {h_min: 0.0033, h_max: 0.0099, dt: 0.001, residual_tol: 0.001}
     remesh_in_time:
       cases: *laws
