@@ -35,11 +35,12 @@ The O(1) terms are those of a Kelvin mode of the uniform simple shear ``u = (gam
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
 from solver.physics.parameters import TABLE1
+from solver.physics.rheology import RheologyParameters
 
 #: The laws: Coulomb (a reference), the Drucker–Prager fluid (eq. 18) and mu(I) with its floor (eq. 14).
 LAWS = ("coulomb", "constant", "mu_i")
@@ -51,19 +52,24 @@ ANGLES = np.linspace(0.0, np.pi, 720, endpoint=False)
 FLOWING = 0.1
 
 
+#: The defaults of the code's rheology (:class:`solver.physics.rheology.RheologyParameters`, their one owner).
+_CODE = {f.name: f.default for f in fields(RheologyParameters)}
+
+
 @dataclass(frozen=True)
 class Law:
-    """A rheology in the code's conventions, Table 1's values by default; ``rho`` is the bulk density (kg/m^3)."""
+    """A rheology in the code's conventions (the parameters of :class:`solver.physics.rheology.RheologyParameters`,
+    with its defaults, and the rate-independent ``coulomb`` law it has not); ``rho`` is the bulk density (kg/m^3)."""
 
-    law: str = "mu_i"
-    mu_s: float = TABLE1["mu_s"]
-    mu_2: float = TABLE1["mu_2"]
-    I0: float = TABLE1["I0"]
-    k: float = TABLE1["k"]
-    eta: float = 1.0
-    eta_min: float = TABLE1["eta_min"]
-    viscosity_floor: str = "rate"
-    kappa0: float = 0.0
+    law: str = _CODE["law"]
+    mu_s: float = _CODE["mu_s"]
+    mu_2: float = _CODE["mu_2"]
+    I0: float = _CODE["I0"]
+    k: float = _CODE["k"]
+    eta: float = _CODE["eta"]
+    eta_min: float = _CODE["eta_min"]
+    viscosity_floor: str = _CODE["viscosity_floor"]
+    kappa0: float = _CODE["kappa0"]
     rho: float = TABLE1["rho"]
 
     def __post_init__(self):
