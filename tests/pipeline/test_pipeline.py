@@ -187,7 +187,8 @@ def test_speed_against_error_table_figure_and_report_section(workdir):
     assert png_ok(workdir / "paper_figures/speed_vs_error.png")
     text = (workdir / "paper_figures/REPORT.md").read_text()
     assert "## Speed against error" in text and "](speed_vs_error.png)" in text
-    assert "against the limit of its mesh ladder" in text and "within 1 % of the ladder's limit: " in text
+    assert re.search(r"Errors of \S+ against the (Richardson limit|finest level) of its mesh ladder", text)
+    assert "within 1 % of the ladder's reference: " in text
     assert "| tolerance | residual tolerance residual_tol | 0.1 / 0.01 / 0.001 |" in text     # its observed order
 
 
@@ -210,6 +211,9 @@ def test_mesh_ladders_table_figure_and_report_section(workdir):
     assert "## Mesh ladders: which quantities converge" in text and "](mesh_ladders.png)" in text
     assert re.search(r"^\| r\(h>2mm\) \| [0-9.]+ / [0-9.]+ / [0-9.]+ \| ", text, re.M)
     assert "| half_step | 16 mm |" in text
+    # the metrics table's error bars: the quick scenario eta1_theta0 (h_min 15 mm) has no ladder level of its h_min
+    assert "| r_f mesh error (method) |" in text
+    assert re.search(r"^\| eta1_theta0 \| .* \| no ladder level at its h_min, or a failed level \|", text, re.M)
 
 
 def test_well_posedness_table_figure_and_report_section(workdir):
@@ -308,7 +312,7 @@ def test_a_new_scenario_is_one_config_entry(workdir, tmp_path):
     counts = job_counts(dry.stdout + dry.stderr)
     assert counts.pop("paper_figure") >= 6        # the figures of theta = 0 with mu(I) or constant eta
     assert counts == {"mesh_column": 2, "simulate_collapse": 2, "metrics_table": 1, "deposits_figure": 1,
-                      "reproduction_report": 1, "all": 1}
+                      "well_posedness": 1, "reproduction_report": 1, "all": 1}
 
 
 @pytest.mark.parametrize("change,words", [
