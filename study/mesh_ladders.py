@@ -189,11 +189,13 @@ def deposit_difference(coarse_edges, fine_edges, tip=TIP_THICKNESS, spacing=DEPO
     return difference / area
 
 
-def ladder_table(datasets, section, membership) -> List[Dict]:
+def ladder_table(datasets, section, membership, measures=None) -> List[Dict]:
     """One row per run of a case's ladder (``ladder`` True, ``level`` its place on the ladder) and per run of
     another sweep (``level`` its place in the sweep): its settings, cost, end, :data:`QUANTITIES` and
-    ``deposit_difference`` to the coarser level (nan at the first level, or next to a failed run)."""
-    measures = {name: deposit_measures(ds) for name, ds in datasets.items()}
+    ``deposit_difference`` to the coarser level (nan at the first level, or next to a failed run).
+    ``measures``: :func:`deposit_measures` of every run, if the caller has them already."""
+    if measures is None:
+        measures = {name: deposit_measures(ds) for name, ds in datasets.items()}
     sweep_of = {(name, case): sweep for name, roles in membership.items() for case, sweep, _ in roles
                 if sweep in section["ladder"]}
     sequences = [(case, None, names) for case, names in ladders(section, membership).items()]
@@ -301,11 +303,12 @@ def cause_changes(rows) -> List[Dict]:
     return out
 
 
-def changes_of_edges(datasets, changes):
-    """The deposit difference e of each sweep's run against the ladder's run at the same level (in place)."""
+def changes_of_edges(edges, changes):
+    """The deposit difference e of each sweep's run against the ladder's run at the same level (in place);
+    ``edges``: ``{run: its final surface's edges}`` (:func:`final_surface_edges`)."""
     for entry in changes:
-        entry["deposit_difference"] = (float("nan") if entry["failed"] else deposit_difference(
-            final_surface_edges(datasets[entry["reference_run"]]), final_surface_edges(datasets[entry["run"]])))
+        entry["deposit_difference"] = (float("nan") if entry["failed"] else
+                                       deposit_difference(edges[entry["reference_run"]], edges[entry["run"]]))
     return changes
 
 
@@ -404,7 +407,7 @@ def report_section(rows, entries, changes, figure_path=None):
     return "\n".join(lines) + "\n"
 
 
-def figure(rows, entries, datasets, path, dpi=150):
+def figure(rows, entries, datasets, edges, path, dpi=150):
     """For each case (four to a row), above: the differences between consecutive levels of each quantity against
     h_min (log-log, relative to the finest value; e itself), with a slope of order 1; below: the final surfaces of
     the ladder near the tip, with the thicknesses of the runouts."""
@@ -452,7 +455,7 @@ def figure(rows, entries, datasets, path, dpi=150):
             tips = [r[threshold_key(THRESHOLDS[-1])] + r0 for r in levels]
             x = np.linspace(min(tips) - 0.1, max(r["runout"] for r in levels) + r0 + 0.01, 600)
             for r in levels:
-                ax.plot(x, 1e3 * upper_envelope(final_surface_edges(datasets[r["run"]]), x),
+                ax.plot(x, 1e3 * upper_envelope(edges[r["run"]], x),
                         label=f"h_min {r['h_min'] * 1e3:g} mm")
             for t in THRESHOLDS:
                 ax.axhline(t * 1e3, color="grey", lw=0.6, ls=":")
@@ -467,10 +470,12 @@ def figure(rows, entries, datasets, path, dpi=150):
 def summarise(args, section, membership, datasets):
     """The summary of the ladders (:func:`study.summaries.summary_main`): the table, the figure at
     ``args.figure``, the report section, the table's title and its column attributes."""
-    rows = ladder_table(datasets, section, membership)
+    measures = {name: deposit_measures(ds) for name, ds in datasets.items()}     # each final state read once
+    edges = {name: measured["edges"] for name, measured in measures.items()}
+    rows = ladder_table(datasets, section, membership, measures)
     entries = convergence(rows)
-    changes = changes_of_edges(datasets, cause_changes(rows))
-    figure(rows, entries, datasets, args.figure, args.dpi)
+    changes = changes_of_edges(edges, cause_changes(rows))
+    figure(rows, entries, datasets, edges, args.figure, args.dpi)
     attrs = {name: dict(long_name=long_name, units=units) for name, (_, long_name, units) in QUANTITIES.items()}
     attrs["deposit_difference"] = dict(long_name=DEPOSIT_DIFFERENCE[1], units=DEPOSIT_DIFFERENCE[2])
     return (rows, report_section(rows, entries, changes, figure_link(args)),
