@@ -204,6 +204,8 @@ mesh_ladders:
     eta10_theta0_rest1mm: {<<: *eta10_theta0, rest_speed: 0.001}
   base: {dt_control: fixed, t_max: 2.5, bed_length: 2.0}
   ladder: [mesh_and_step, finest]
+  # the states stored by every run: the failing column (0.1 s), where the levels part (0.3 s)
+  snapshot_times: [0.1, 0.3]
   sweeps:
     mesh_and_step:
       - {h_min: 0.0132, h_max: 0.0396, dt: 0.004}

@@ -69,6 +69,7 @@ mesh_ladders:
     eta1_theta0: {law: constant, eta: 1.0}
   base: {dt_control: fixed, min_iterations: 20, t_max: 0.1}
   ladder: [mesh_and_step]
+  snapshot_times: [0.05]
   sweeps:
     mesh_and_step:
       - {h_min: 0.032, h_max: 0.064, dt: 0.004}

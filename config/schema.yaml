@@ -70,6 +70,9 @@ properties:
       cases: {description: "base scenarios of the ladders (scenario keys), by name", $ref: "#/$defs/sweep_cases"}
       base: {description: "settings shared by every run of the ladders", $ref: "#/$defs/scenario"}
       ladder: {type: array, minItems: 1, uniqueItems: true, items: {type: string}, description: "the sweeps whose levels, in order, make each case's ladder"}
+      # times (s) at which every run of the ladders stores its state (the scenario key's rule); the first is that
+      # of the maps of the dissipation (study/dissipation_maps.py); on fixed steps they change no value of a run
+      snapshot_times: {$ref: "#/$defs/scenario/properties/snapshot_times"}
       sweeps: {$ref: "#/$defs/sweeps"}
   hard_cases:
     description: "numerical stability on hard cases (study/hard_cases.py): each case on the base mesh and on the refined one"

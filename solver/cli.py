@@ -1,7 +1,9 @@
-"""Command line (``python -m solver``): run one collapse scenario from a config file.
+"""Command line (``python -m solver``): run one collapse scenario from a config file, and read an archive's
+energy budget.
 
     python -m solver run CONFIG.yaml [--scenario NAME] [--set key=value ...] [--out DIR] [--checkpoint FILE]
     python -m solver list CONFIG.yaml
+    python -m solver budget ARCHIVE.nc
 
 A config file is either one flat scenario mapping, or
 ``{defaults: {...}, scenarios: {name: {...}, ...}}`` where each scenario sets
@@ -15,6 +17,11 @@ paths (``--out``, ``--checkpoint``: writable, with room for the files).  Progres
 time series (CSV), the metrics (JSON) and the archive (NetCDF), all three or none;
 without ``--out`` the run writes nothing but its summary line.  If the outputs
 cannot be written at the end, the checkpoint stays, so a rerun resumes from it.
+
+``budget`` prints where gravity's work went in an archived run (:mod:`solver.collapse.energy`): at each
+stored state's time and at the end, the work, E_k, each dissipated energy, the kinetic energy the mesh's
+moves and remeshes changed and the unbalanced forces' work (J/m), and the area that holds half and 90 %
+of the internal dissipation rate (:func:`~solver.collapse.energy.dissipation_area`).
 """
 from __future__ import annotations
 
@@ -24,6 +31,8 @@ import math
 import os
 import sys
 import time
+
+import numpy as np
 
 from solver.errors import ParameterError
 from solver.collapse.config import add_checkpoint_arguments, check_checkpoint_arguments, load_config, select_scenario
@@ -100,6 +109,39 @@ def standard_json(value):
     return value
 
 
+def print_budget(path, stream=sys.stdout):
+    """``python -m solver budget``: the energy budget of the archive at ``path`` (see the module docstring);
+    returns the exit status (2, with one line naming the file, for an archive that cannot be read or was
+    written without the budget)."""
+    from solver.collapse import energy
+    from solver.io.archive import ArchiveError, open_result, snapshot_meshes
+    try:
+        ds = open_result(path)
+        if not energy.has_budget(ds):
+            raise ArchiveError(path, "gravity_power", "the run was archived without the energy budget (by a "
+                                                       "version of before 2026-12-21): run it again")
+    except ArchiveError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    b, t = energy.budget(ds), ds["time"].values
+    snapshots = {round(float(m["time"]), 9): m for m in snapshot_meshes(ds)}
+    columns = dict(gravity_work="work", kinetic="E_k", viscous_dissipation="viscous", plastic_dissipation="plastic",
+                   bed_friction_dissipation="bed", wall_friction_dissipation="wall",
+                   time_discretisation_dissipation="backward Euler", mesh_change="mesh", unbalanced="unbalanced")
+    print(f"{ds.attrs['scenario_name']}: {path}, energies in J/m; A50 / A90 the areas (cm^2) holding half / "
+          "90 % of the internal dissipation rate P_int (W/m)", file=stream)
+    print("t (s)  " + "  ".join(f"{label:>14s}" for label in columns.values()) + "        P_int    A50    A90",
+          file=stream)
+    for time_ in sorted(set(snapshots) | {round(float(t[-1]), 9)}):
+        i = min(int(np.searchsorted(t, time_ - 1e-9)), len(t) - 1)
+        line = f"{t[i]:6.3f} " + "  ".join(f"{b[name][i]:14.5f}" for name in columns)
+        if time_ in snapshots:
+            (a50, rate), (a90, _) = (energy.dissipation_area(snapshots[time_], f) for f in (0.5, 0.9))
+            line += f"  {rate:11.3f} {a50 * 1e4:6.1f} {a90 * 1e4:6.1f}"
+        print(line, file=stream)
+    return 0
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="python -m solver", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -113,7 +155,11 @@ def main(argv=None):
     add_checkpoint_arguments(run)
     listing = sub.add_parser("list", help="list the scenarios of a config file")
     listing.add_argument("config")
+    budget = sub.add_parser("budget", help="print the energy budget of an archived run (collapse.nc)")
+    budget.add_argument("archive")
     args = parser.parse_args(argv)
+    if args.command == "budget":
+        return print_budget(args.archive)
     try:
         overrides = dict(parse_assignment(a) for a in getattr(args, "set", []))
         scenarios = load_config(args.config, getattr(args, "scenario", None), overrides)

@@ -41,6 +41,20 @@ class Field(NamedTuple):
 #: The time since release (s), of the steps and of each stored state: CF's ``time``.
 TIME = Field("s", "time since release", "time")
 
+#: The rates of a step's energy budget (:mod:`solver.collapse.energy`), W per metre of channel width.
+POWER_SERIES: Dict[str, Field] = {
+    "gravity_power": Field("W m-1", "rate of work of gravity int rho f.u dx, per unit channel width"),
+    "viscous_dissipation": Field("W m-1", "viscous dissipation rate int 2 eta D:D dx, per unit channel width"),
+    "plastic_dissipation": Field("W m-1", "plastic dissipation rate int (sigma' - 2 eta D):D dx (the yield "
+                                          "stress's work), per unit channel width"),
+    "bed_friction_dissipation": Field("W m-1", "Coulomb friction dissipation rate at the bed -int sigma_T u_T ds, "
+                                               "per unit channel width"),
+    "wall_friction_dissipation": Field("W m-1", "Coulomb friction dissipation rate at the upper wall "
+                                                "-int sigma_T u_T ds, per unit channel width"),
+    "time_discretisation_dissipation": Field("W m-1", "backward Euler's numerical dissipation rate "
+                                                      "rho int |u - u_old|^2 dx / (2 dt), per unit channel width"),
+}
+
 #: Per-step diagnostics of a collapse run (one value per time step).
 TIME_SERIES: Dict[str, Field] = {
     "time": TIME,
@@ -60,6 +74,9 @@ TIME_SERIES: Dict[str, Field] = {
     "front_position": Field("m", "front position x_f from the upper wall"),
     "wall_thickness": Field("m", "thickness of the mass at the upper wall"),
     "kinetic_energy": Field("J m-1", "kinetic energy per unit channel width"),
+    "mesh_kinetic_energy_change": Field("J m-1", "change of the kinetic energy by the step's mesh move and "
+                                                 "remesh (E_k after them minus E_k at the solve), per unit "
+                                                 "channel width"),
     "potential_energy_released": Field("J m-1", "potential energy released since release, E_p(0) - E_p(t), "
                                                 "per unit channel width"),
     "max_speed": Field("m s-1", "maximum velocity norm"),
@@ -67,6 +84,7 @@ TIME_SERIES: Dict[str, Field] = {
     "gate_height": Field("m", "height of the gate's lower edge above the bed"),
     "remeshed": Field("1", "1 if the domain was remeshed after this step"),
     "wall_time": Field("s", "elapsed wall-clock time"),
+    **POWER_SERIES,
 }
 
 #: P1 fields at mesh vertices (UGRID location "node").

@@ -105,6 +105,9 @@ STUDY_FIGURES = {
     "mesh_ladders": "Mesh ladders: per case, the differences between consecutive levels of each measured quantity "
                     "against h_min (log-log, relative to the finest value; e the deposit's L1 difference), and the "
                     "final surfaces of the ladder near the tip with the thicknesses of the runouts r(h > t)",
+    "mesh_ladder_maps": "Where the flow dissipates on the mesh ladders: the density sigma':D of the internal "
+                        "dissipation at the ladders' first stored time, one row per case, one panel per level "
+                        "(coarse to fine), with the area that holds half of the dissipation",
     "well_posedness": "Where the runs are ill-posed: the share of the flowing kinetic energy in cells whose law "
                       "fails the Hadamard condition, against time, one curve per scenario, one panel per slope",
     "validation": "Validation against contact dynamics (Lagree, Staron & Popinet 2011) and Basilisk: per case, "

@@ -4,6 +4,8 @@ themselves, the change each setting makes at a level against the mesh difference
 differences and of the final tips."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from solver.io.archive import scenario_of
@@ -65,6 +67,34 @@ def _convergence_cells(e):
             if e["quantity"] != "deposit_difference" else "-", diffs, _orders(e), verdict, *richardson_cells)
 
 
+#: Column heads of the energy table, by :data:`solver.collapse.energy.SHARES` name.
+ENERGY_COLUMNS = dict(kinetic="E_k left", viscous_dissipation="viscous", plastic_dissipation="plastic",
+                      bed_friction_dissipation="bed friction", wall_friction_dissipation="wall friction",
+                      time_discretisation_dissipation="backward Euler",
+                      mesh_change="E_k changed by the mesh's moves and remeshes", unbalanced="unbalanced forces")
+#: The shares that may have either sign (the others are dissipations, >= 0).
+SIGNED_SHARES = ("mesh_change", "unbalanced")
+
+
+def _energy_table(levels):
+    """Where gravity's work went at each level (per cent of it), for the levels whose archives have the
+    energy budget (the rows' ``gravity_work`` and ``share_<name>``, :func:`solver.collapse.energy.final_shares`);
+    no lines if none has."""
+    works = [r.get("gravity_work", float("nan")) for r in levels]
+    if not any(math.isfinite(work) for work in works):
+        return []
+    lines = ["", "Where gravity's work went, to the end of each level's run (per cent of the work; "
+             "solver.collapse.energy):", ""]
+    lines += header("h_min", "gravity's work (J/m)", *ENERGY_COLUMNS.values())
+    for r, work in zip(levels, works):
+        cells = (["n/a: archived without the budget"] + ["-"] * len(ENERGY_COLUMNS)
+                 if not math.isfinite(work) else
+                 [f"{work:.4f}", *(percent(r[f"share_{name}"], 2, signed=name in SIGNED_SHARES)
+                                   for name in ENERGY_COLUMNS)])
+        lines.append(table_row(f"{r['h_min'] * 1e3:g} mm", *cells))
+    return lines
+
+
 def report_section(rows, entries, changes, figure_path=None, sweep_entries=()):
     """Markdown section of the reproduction report: the ladders, their orders, the causes; ``entries`` those of
     the ladders (:func:`convergence`), ``sweep_entries`` those of the sweeps that are ladders themselves."""
@@ -98,6 +128,7 @@ def report_section(rows, entries, changes, figure_path=None, sweep_entries=()):
         lines += header("quantity", "values at the levels", "differences", "observed orders", "trend",
                         "Richardson: extrapolated", "error of the finest level")
         lines += [table_row(*_convergence_cells(e)) for e in case_entries]
+        lines += _energy_table(levels)
         case_sweeps = [e for e in sweep_entries if e["case"] == case]
         if case_sweeps:
             lines += ["", "The sweeps that are ladders themselves, the ladder with one setting changed at every "

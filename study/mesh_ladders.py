@@ -50,6 +50,7 @@ from typing import Dict, List
 
 import numpy as np
 
+from solver.collapse.energy import final_shares
 from solver.collapse.presets import PRESET_KEYS
 from solver.collapse.scenario import ALGORITHM_KEYS
 from solver.errors import ParameterError
@@ -224,6 +225,9 @@ def ladder_table(datasets, section, membership, measures=None) -> List[Dict]:
                        end_time=float(ds["end_time"]), stop_reason=str(ds.attrs.get("stop_reason", "")),
                        failed=failed)
             row.update({q: float("nan") if failed else measures[name][q] for q in QUANTITIES})
+            # where gravity's work went (solver.collapse.energy.SHARES as fractions of it; nan without the budget)
+            row.update({key if key == "gravity_work" else f"share_{key}": value
+                        for key, value in final_shares(ds).items()})
             coarser = names[index - 1] if index else None
             row["deposit_difference"] = (
                 float("nan") if coarser is None or failed or run_failed(datasets[coarser]) else

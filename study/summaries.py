@@ -53,18 +53,21 @@ def add_summary_arguments(parser, section):
     parser.add_argument("--dpi", type=int, default=150)
 
 
+def read_section(args, section_name):
+    """``(section, source)``: the config section from ``args.config`` (a YAML file) or ``args.section_json``,
+    and where it came from (for the messages); raises ``ParameterError``."""
+    if args.config:
+        return load_yaml(args.config).get(section_name), f"{args.config}: {section_name}"
+    try:
+        return json.loads(args.section_json), "--section-json"
+    except json.JSONDecodeError as err:
+        raise ParameterError("--section-json", args.section_json[:80], f"not valid JSON ({err})") from None
+
+
 def summary_inputs(args, section_name, reader):
     """``(section, grouping, datasets)``: the section, the second value of ``reader(section)`` and
     ``{run: dataset}`` in the section's order; raises ``ParameterError`` or ``ArchiveError``."""
-    if args.config:
-        section = load_yaml(args.config).get(section_name)
-        source = f"{args.config}: {section_name}"
-    else:
-        try:
-            section = json.loads(args.section_json)
-        except json.JSONDecodeError as err:
-            raise ParameterError("--section-json", args.section_json[:80], f"not valid JSON ({err})") from None
-        source = "--section-json"
+    section, source = read_section(args, section_name)
     runs, grouping = reader(section, source=source)
     datasets = open_results(args.results)
     missing = sorted(set(runs) - set(datasets))

@@ -90,6 +90,8 @@ def sweep_runs(section, source="config: speed_vs_error", anchor="reference"):
         raise ParameterError(f"{source}: {anchor}", section[anchor], f"must be one of the sweeps {list(sweeps)}"
                              + (" (or a list of them)" if anchor != "reference" else ""))
     specs = {sweep: sweep_levels_and_cases(section, sweep, source) for sweep in sweeps}
+    # the states every run stores (a section may set them: the ladders' maps of the dissipation); none else
+    snapshot_times = list(section.get("snapshot_times") or [])
     runs, membership = {}, {}
     for case, entries in cases.items():
         for sweep, (levels, sweep_cases) in specs.items():
@@ -99,7 +101,7 @@ def sweep_runs(section, source="config: speed_vs_error", anchor="reference"):
                 level, level_cases = level_settings_and_cases(sweep, index, level, sweep_cases, source)
                 if case not in level_cases:
                     continue
-                settings = {**(entries or {}), **base, **level, "snapshot_times": []}
+                settings = {**(entries or {}), **base, **level, "snapshot_times": snapshot_times}
                 scenario = scenario_from_entries(source, f"{case}/{sweep}[{index}]", settings)
                 name = run_name(case, scenario)
                 scenario = scenario.replace(name=name)

@@ -123,6 +123,7 @@ class ViscoplasticProblem:
         self.mesh, self.facet_tags, self.rheology = mesh, facet_tags, rheology
         self.density = float(density)
         self.gravity = gravity
+        self.body_force = body_force
         self.settings = settings or AlgorithmSettings()
         #: where each solve reads omega_n of the Coulomb threshold (an object with a method omega_n())
         self.normal_stress_relaxation = (SettingsNormalStressRelaxation(self) if normal_stress_relaxation is None

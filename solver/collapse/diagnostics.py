@@ -71,10 +71,14 @@ def take_snapshot(domain, t, bed_length):
         surface_x=x_grid, surface_h=surface_profile(domain.mesh, x_grid))
 
 
-def step_record(domain, result, *, t, dt, remeshed, potential_energy0, gate_height, wall_time, linear_solves):
+def step_record(domain, result, *, t, dt, remeshed, potential_energy0, gate_height, wall_time, linear_solves,
+                powers):
     """The :data:`~solver.fields.TIME_SERIES` values of the step that ended at ``t``: ``result`` of its
-    solve, ``linear_solves`` its ``(factorisations, back-substitutions)``, the domain after its move (and
-    remesh, if ``remeshed``)."""
+    solve, ``linear_solves`` its ``(factorisations, back-substitutions)``, ``powers`` the rates of its energy
+    budget (:class:`~solver.collapse.energy.StepPowers`) and ``solved_kinetic_energy``, both taken before
+    the move; the domain after its move (and remesh, if ``remeshed``)."""
+    powers = dict(powers)
+    kinetic_energy = domain.kinetic_energy()
     x = domain.mesh.geometry.x
     on_wall = x[:, 0] <= domain.tolerance
     u = domain.problem.u.x.array.reshape(-1, 2)
@@ -88,11 +92,12 @@ def step_record(domain, result, *, t, dt, remeshed, potential_energy0, gate_heig
         **{f"residual_{name}": result.final_residuals[name] for name in OPTIMALITY_RESIDUALS},
         front_position=float(x[:, 0].max()),
         wall_thickness=float(x[on_wall, 1].max()) if on_wall.any() else 0.0,
-        kinetic_energy=domain.kinetic_energy(),
+        kinetic_energy=kinetic_energy,
+        mesh_kinetic_energy_change=kinetic_energy - powers.pop("solved_kinetic_energy"),
         potential_energy_released=potential_energy0 - domain.potential_energy(),
         max_speed=float(np.linalg.norm(u, axis=1).max()),
         area=domain.area(), gate_height=gate_height,
-        remeshed=int(remeshed), wall_time=wall_time)
+        remeshed=int(remeshed), wall_time=wall_time, **powers)
 
 
 def add_costs(totals, costs):

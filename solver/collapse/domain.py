@@ -40,6 +40,8 @@ from dolfinx import fem
 from petsc4py import PETSc
 
 from solver.alg.problem import ViscoplasticProblem
+from solver.alg.power import StepPowers
+from solver.collapse.energy import power_record
 from solver.mesh import generation, geometry, motion, transfer
 from solver.mesh.envelope import polygon_surface_edges, surface_distance
 from solver.mesh.landing import keep_area, land_overhangs, slide_contact_points
@@ -199,6 +201,7 @@ class MaterialDomain:
         self._potential_energy = fem.form(
             -rho * ufl.dot(fem.Constant(mesh, PETSc.ScalarType(tuple(gravity))), ufl.SpatialCoordinate(mesh))
             * ufl.dx)
+        self._powers = StepPowers(self.problem)
         self.motion = motion.BoundaryMotion(
             geometry.boundary_loop(mesh), mesh.geometry.x[:, :2], self.problem.V.tabulate_dof_coordinates()[:, :2],
             tolerance=self.tolerance)
@@ -249,6 +252,11 @@ class MaterialDomain:
     def kinetic_energy(self):
         """``E_k = int_Omega rho |u|^2 / 2 dx`` (J per metre of channel width)."""
         return float(fem.assemble_scalar(self._kinetic_energy))
+
+    def step_rates(self, dt):
+        """The rates of the energy budget (:data:`~solver.fields.POWER_SERIES`, W/m) of the step just solved
+        with the time step ``dt``: call before the step is accepted and the mesh moves."""
+        return power_record(self._powers.rates(dt))
 
     def potential_energy(self):
         """E_p = -int_Omega rho f.x dx (J per metre of channel width), f the gravity in slope coordinates."""

@@ -44,6 +44,34 @@ def test_list_and_run_with_outputs(config, tmp_path):
     import xarray as xr
     with xr.open_dataset(out / "collapse.nc") as ds:
         assert ds.attrs["scenario_name"] == "no_gate" and int(ds["steps"]) == 10
+    budget = run("budget", str(out / "collapse.nc"))
+    assert budget.returncode == 0, budget.stderr[-2000:]
+    lines = budget.stdout.splitlines()
+    assert lines[0].startswith("no_gate: ") and lines[1].split()[:4] == ["t", "(s)", "work", "E_k"]
+    last = lines[-1].split()       # the end: the final state is stored, so its areas are given
+    assert float(last[0]) == pytest.approx(0.02) and len(last) == 1 + 9 + 3
+    work, kinetic, dissipated, mesh, unbalanced = (float(last[1]), float(last[2]), sum(map(float, last[3:8])),
+                                                   float(last[8]), float(last[9]))
+    assert unbalanced == pytest.approx(work - kinetic - dissipated + mesh, abs=2e-5)
+    assert abs(unbalanced) < 0.01 * work
+
+
+def test_budget_refuses_an_archive_without_the_budget_naming_it(tmp_path):
+    from solver import runtime
+    runtime.configure()
+    from solver.collapse.scenario import Scenario
+    from solver.collapse.simulation import run_collapse
+    from solver.io.archive import result_dataset, write_atomic
+    result = run_collapse(Scenario(name="old", law="constant", h_min=0.02, h_max=0.04, dt=2e-3, dt_control="fixed",
+                                   t_max=0.004, snapshot_times=[]))
+    ds = result_dataset(result).drop_vars(["gravity_power", "viscous_dissipation"])
+    path = str(tmp_path / "old.nc")
+    write_atomic(ds, path)
+    refused = run("budget", path)
+    assert refused.returncode == 2 and refused.stdout == ""
+    assert refused.stderr.startswith(f"error: {path}") and "archived without the energy budget" in refused.stderr
+    missing = run("budget", str(tmp_path / "none.nc"))
+    assert missing.returncode == 2 and "result file does not exist" in missing.stderr
 
 
 @pytest.mark.parametrize("extra, message", [

@@ -207,8 +207,15 @@ def test_mesh_ladders_table_figure_and_report_section(workdir):
     dataset = xr.open_dataset(workdir / "results/mesh_ladders/table.nc")
     assert dataset["runout_h2mm"].attrs["units"] == "m"
     assert png_ok(workdir / "paper_figures/mesh_ladders.png")
+    assert png_ok(workdir / "paper_figures/mesh_ladder_maps.png")      # the runs stored their state at 0.05 s
+    # the energy budget of every run: its shares of gravity's work add up to it, to the unbalanced forces
+    shares = table[[c for c in table.columns if c.startswith("share_")]]
+    assert (table["gravity_work"] > 0).all() and shares.shape[1] == 8
+    assert np.allclose(shares.sum(axis=1) - 2 * shares["share_mesh_change"], 1.0, atol=1e-9)
+    assert (shares["share_unbalanced"].abs() < 0.01).all()
     text = (workdir / "paper_figures/REPORT.md").read_text()
     assert "## Mesh ladders: which quantities converge" in text and "](mesh_ladders.png)" in text
+    assert "Where gravity's work went, to the end of each level's run" in text
     assert re.search(r"^\| r\(h>2mm\) \| [0-9.]+ / [0-9.]+ / [0-9.]+ \| ", text, re.M)
     assert "| half_step | 16 mm |" in text
     # the metrics table's error bars: the quick scenario eta1_theta0 (h_min 15 mm) has no ladder level of its h_min

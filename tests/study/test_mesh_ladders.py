@@ -4,6 +4,7 @@ import math
 import numpy as np
 import pytest
 
+from solver.collapse import energy
 from solver.errors import ParameterError
 from study import error_bars, ladder_report, mesh_ladders
 
@@ -240,3 +241,28 @@ def test_the_ladders_of_some_cases_alone():
     runs, _ = mesh_ladders.ladder_runs(alone)
     whole, _ = mesh_ladders.ladder_runs(section)
     assert len(runs) == 3 and all(whole[name] == run for name, run in runs.items())      # the same runs, by name
+
+
+@pytest.mark.unit
+def test_the_energy_table_gives_each_level_the_shares_of_gravity_s_work():
+    """solver.collapse.energy.final_shares per level, in per cent of gravity's work; a level archived without
+    the budget says so, and a case none of whose levels has one gets no table."""
+    assert set(ladder_report.ENERGY_COLUMNS) == set(energy.SHARES)
+    rows = rows_of([0.27, 0.268, 0.267])
+    assert ladder_report._energy_table(rows) == []
+    nan = energy.final_shares({})
+    shares = dict(gravity_work=9.9, **{name: 0.0 for name in energy.SHARES})
+    shares.update(plastic_dissipation=0.8812, mesh_change=-0.0123)
+    for row, budget in zip(rows, (nan, shares, shares)):
+        row.update({key if key == "gravity_work" else f"share_{key}": value for key, value in budget.items()})
+    lines = ladder_report._energy_table(rows)
+    assert "| 32 mm | n/a: archived without the budget |" in lines[5]
+    assert lines[6].startswith("| 16 mm | 9.9000 |") and "| 88.12 % |" in lines[6] and "| -1.23 % |" in lines[6]
+
+
+@pytest.mark.unit
+def test_the_maps_are_drawn_at_the_first_stored_time_which_the_section_must_set():
+    from study import dissipation_maps
+    assert dissipation_maps.map_time({"snapshot_times": [0.3, 0.1]}) == 0.1
+    with pytest.raises(ParameterError, match="snapshot_times.*at least one time"):
+        dissipation_maps.map_time({"cases": {}}, "quick.yaml: mesh_ladders")

@@ -48,3 +48,26 @@ rule mesh_ladders:
     shell:
         "python workflow/scripts/mesh_ladders.py --section-json {params.section:q} --csv {output.csv} "
         "--nc {output.nc} --figure {output.png} --section {output.section} --dpi {params.dpi} {input.nc} > {log} 2>&1"
+
+
+rule mesh_ladder_maps:
+    """Where the flow dissipates on each ladder level, at the ladders' first stored time (the bands)."""
+    input:
+        nc=expand("results/mesh_ladders/{ladder_run}/collapse.nc", ladder_run=LADDER_RUNS),
+    output:
+        png=report_figure("paper_figures/mesh_ladder_maps.png", "Convergence"),
+    params:
+        caption=STUDY_FIGURES["mesh_ladder_maps"],
+        section=json.dumps(config.get("mesh_ladders", {}), sort_keys=True),
+        dpi=DPI,
+    log:
+        log_of("mesh_ladder_maps"),
+    benchmark:
+        benchmark_of("mesh_ladder_maps")
+    conda:
+        STUDY_ENV
+    resources:
+        **resources_of("figures"),
+    shell:
+        "python workflow/scripts/mesh_ladder_maps.py --section-json {params.section:q} --figure {output.png} "
+        "--dpi {params.dpi} {input.nc} > {log} 2>&1"
