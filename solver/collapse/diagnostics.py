@@ -72,12 +72,11 @@ def take_snapshot(domain, t, bed_length):
 
 
 def step_record(domain, result, *, t, dt, remeshed, potential_energy0, gate_height, wall_time, linear_solves,
-                powers):
+                powers, solved_kinetic_energy):
     """The :data:`~solver.fields.TIME_SERIES` values of the step that ended at ``t``: ``result`` of its
     solve, ``linear_solves`` its ``(factorisations, back-substitutions)``, ``powers`` the rates of its energy
-    budget (:class:`~solver.collapse.energy.StepPowers`) and ``solved_kinetic_energy``, both taken before
-    the move; the domain after its move (and remesh, if ``remeshed``)."""
-    powers = dict(powers)
+    budget (:meth:`~solver.collapse.domain.MaterialDomain.step_rates`) and ``solved_kinetic_energy`` its E_k,
+    both taken before the move; the domain after its move (and remesh, if ``remeshed``)."""
     kinetic_energy = domain.kinetic_energy()
     x = domain.mesh.geometry.x
     on_wall = x[:, 0] <= domain.tolerance
@@ -93,7 +92,7 @@ def step_record(domain, result, *, t, dt, remeshed, potential_energy0, gate_heig
         front_position=float(x[:, 0].max()),
         wall_thickness=float(x[on_wall, 1].max()) if on_wall.any() else 0.0,
         kinetic_energy=kinetic_energy,
-        mesh_kinetic_energy_change=kinetic_energy - powers.pop("solved_kinetic_energy"),
+        mesh_kinetic_energy_change=kinetic_energy - solved_kinetic_energy,
         potential_energy_released=potential_energy0 - domain.potential_energy(),
         max_speed=float(np.linalg.norm(u, axis=1).max()),
         area=domain.area(), gate_height=gate_height,

@@ -179,9 +179,9 @@ class CollapseSimulation:
             pending.pop(0)
             self.snapshots.append(self.snapshot())
 
-    def _record(self, result, remeshed, dt, linear_solves, powers):
+    def _record(self, result, remeshed, dt, linear_solves, powers, solved_kinetic_energy):
         values = step_record(self.domain, result, t=self.t, dt=dt, remeshed=remeshed, linear_solves=linear_solves,
-                             powers=powers,
+                             powers=powers, solved_kinetic_energy=solved_kinetic_energy,
                              potential_energy0=self.state.potential_energy0,
                              gate_height=self.gate.recorded_height(self.t),
                              wall_time=time.perf_counter() - self._wall_start)
@@ -282,7 +282,7 @@ class CollapseSimulation:
         state.total_iterations += result.iterations
         linear_solves = tuple(p.linear_algebra[k] - before[k] for k in ("factorisations", "back_substitutions"))
         # the budget's rates and E_k on the step's own mesh, before the move and a remesh change them
-        powers = dict(domain.step_rates(dt), solved_kinetic_energy=domain.kinetic_energy())
+        powers, solved_kinetic_energy = domain.step_rates(dt), domain.kinetic_energy()
         p.accept_step()
         self._take_due_snapshots()
         if abs(t_end - step_end) < 1e-9 * s.dt and self._is_last_step():
@@ -290,7 +290,7 @@ class CollapseSimulation:
             # the derived fields of the new problem unsolved)
             state.final_snapshot = self.snapshot()
         remeshed = self._move_mesh(dt)
-        values = self._record(result, remeshed, dt, linear_solves, powers)
+        values = self._record(result, remeshed, dt, linear_solves, powers, solved_kinetic_energy)
         if values["front_position"] >= s.bed_length - s.h_min:
             self._fail(f"the front (x_f = {values['front_position']:.4f} m) reached the end of the bed "
                        f"(bed_length = {s.bed_length} m); lengthen the bed")
