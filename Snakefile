@@ -75,8 +75,8 @@ rule all:
         "paper_figures/verification_layers.png",
         "results/verification/layers.csv",
         ["paper_figures/speed_vs_error.png", "results/speed_vs_error/table.nc"] if SWEEP_RUNS else [],
-        ["paper_figures/mesh_ladders.png", "paper_figures/mesh_ladder_maps.png", "results/mesh_ladders/table.nc"]
-        if LADDER_RUNS else [],
+        ["paper_figures/mesh_ladders.png", "results/mesh_ladders/table.nc"] if LADDER_RUNS else [],
+        ["paper_figures/mesh_ladder_maps.png"] if LADDER_MAPS else [],
         [] if PAPER_ONLY else ["paper_figures/well_posedness.png", "results/well_posedness/table.nc"],
         ["paper_figures/hard_cases.png", "results/hard_cases/table.nc"] if HARD_RUNS else [],
         ["paper_figures/validation.png", "results/validation/table.nc"] if VALIDATION_RUNS else [],

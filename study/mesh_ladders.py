@@ -116,7 +116,8 @@ def ladder_runs(section, source="config: mesh_ladders", scenarios=None):
 
 def ladder_subsection(section, cases):
     """The section reduced to the ladders of ``cases``: those cases, the sweeps of ``ladder`` (each limited to
-    those cases), nothing else; its runs are those cases' ladder runs, named as in the whole section."""
+    those cases), the stored times, nothing else; its runs are those cases' ladder runs, as in the whole
+    section."""
     sweeps = {}
     for sweep in section["ladder"]:
         levels, sweep_cases = sweep_levels_and_cases(section, sweep, "config: mesh_ladders")
@@ -128,7 +129,8 @@ def ladder_subsection(section, cases):
         if kept and levels:
             sweeps[sweep] = {"cases": kept, "levels": levels}
     return {"cases": {case: section["cases"][case] for case in cases}, "base": section.get("base") or {},
-            "ladder": [sweep for sweep in section["ladder"] if sweep in sweeps], "sweeps": sweeps}
+            "ladder": [sweep for sweep in section["ladder"] if sweep in sweeps], "sweeps": sweeps,
+            **({"snapshot_times": section["snapshot_times"]} if section.get("snapshot_times") else {})}
 
 
 #: The settings a ladder may set over a scenario's (the mesh, the steps, the numerics; how long and how far the

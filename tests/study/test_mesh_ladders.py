@@ -241,6 +241,10 @@ def test_the_ladders_of_some_cases_alone():
     runs, _ = mesh_ladders.ladder_runs(alone)
     whole, _ = mesh_ladders.ladder_runs(section)
     assert len(runs) == 3 and all(whole[name] == run for name, run in runs.items())      # the same runs, by name
+    stored = dict(section, snapshot_times=[0.05])              # the states the runs store are kept too
+    runs, _ = mesh_ladders.ladder_runs(mesh_ladders.ladder_subsection(stored, ["eta1"]))
+    whole, _ = mesh_ladders.ladder_runs(stored)
+    assert all(whole[name] == run and run.snapshot_times == (0.05,) for name, run in runs.items())
 
 
 @pytest.mark.unit

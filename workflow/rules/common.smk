@@ -80,6 +80,8 @@ except ParameterError as err:
     raise WorkflowError(f"invalid configuration, nothing was run: {err}")
 from study.mesh_ladders import ladder_runs  # noqa: E402
 LADDER_RUNS = part_runs("mesh_ladders", lambda section: ladder_runs(section, scenarios=SCENARIOS))
+#: the maps of the dissipation (rule mesh_ladder_maps) need the ladders to store states
+LADDER_MAPS = bool(LADDER_RUNS and study_part("mesh_ladders").get("snapshot_times"))
 from study.mesh_ladders import ladder_subsection  # noqa: E402
 #: the ladders of the speed-against-error cases alone (their errors are against those ladders' limits), and their runs
 SWEEP_LADDERS = ladder_subsection(study_part("mesh_ladders"), SWEEP_LADDER_CASES) if SWEEP_LADDER_CASES else None
