@@ -125,16 +125,14 @@ def print_budget(path, stream=sys.stdout):
         return 2
     b, t = energy.budget(ds), ds["time"].values
     snapshots = {round(float(m["time"]), 9): m for m in snapshot_meshes(ds)}
-    columns = dict(gravity_work="work", kinetic="E_k", viscous_dissipation="viscous", plastic_dissipation="plastic",
-                   bed_friction_dissipation="bed", wall_friction_dissipation="wall",
-                   time_discretisation_dissipation="backward Euler", mesh_change="mesh", unbalanced="unbalanced")
+    columns = ("gravity_work", *energy.SHARES)
     print(f"{ds.attrs['scenario_name']}: {path}, energies in J/m; A50 / A90 the areas (cm^2) holding half / "
           "90 % of the internal dissipation rate P_int (W/m)", file=stream)
-    print("t (s)  " + "  ".join(f"{label:>14s}" for label in columns.values()) + "        P_int    A50    A90",
-          file=stream)
+    print("t (s)  " + "  ".join(f"{energy.SHARE_LABELS[name]:>17s}" for name in columns)
+          + "        P_int    A50    A90", file=stream)
     for time_ in sorted(set(snapshots) | {round(float(t[-1]), 9)}):
         i = min(int(np.searchsorted(t, time_ - 1e-9)), len(t) - 1)
-        line = f"{t[i]:6.3f} " + "  ".join(f"{b[name][i]:14.5f}" for name in columns)
+        line = f"{t[i]:6.3f} " + "  ".join(f"{b[name][i]:17.5f}" for name in columns)
         if time_ in snapshots:
             (a50, rate), (a90, _) = (energy.dissipation_area(snapshots[time_], f) for f in (0.5, 0.9))
             line += f"  {rate:11.3f} {a50 * 1e4:6.1f} {a90 * 1e4:6.1f}"

@@ -14,10 +14,11 @@ from typing import Dict, List, Optional
 
 import numpy as np
 
-from solver.collapse.energy import dissipation_area
+from solver.collapse.energy import dissipation_area, dissipation_density
 from solver.errors import ParameterError
 from solver.io.archive import scenario_of, snapshot_meshes
 from study.mesh_ladders import ladders
+from study.sampling import nearest_state
 
 #: Decades of the colour scale below the largest density drawn.
 DECADES = 4
@@ -33,12 +34,12 @@ def map_time(section, source="config: mesh_ladders") -> float:
 
 
 def stored_state(ds, time) -> Optional[Dict]:
-    """The stored state of an archive at ``time`` (within half its step), or None."""
-    dt = scenario_of(ds).dt
-    for snapshot in snapshot_meshes(ds):
-        if abs(float(snapshot["time"]) - time) <= 0.5 * dt:
-            return snapshot
-    return None
+    """The stored state of an archive at ``time`` (the nearest, if within half its step), or None."""
+    snapshots = snapshot_meshes(ds)
+    if not snapshots:
+        return None
+    nearest = snapshots[nearest_state([s["time"] for s in snapshots], time)]
+    return nearest if abs(float(nearest["time"]) - time) <= 0.5 * scenario_of(ds).dt else None
 
 
 def panels(datasets, section, membership, time) -> Dict[str, List[tuple]]:
@@ -54,11 +55,6 @@ def panels(datasets, section, membership, time) -> Dict[str, List[tuple]]:
     return out
 
 
-def density(snapshot):
-    """The cells' dissipation density 2 ||sigma'|| ||D|| (W/m^3) of a stored state."""
-    return 2.0 * snapshot["face"]["stress_norm"] * snapshot["face"]["strain_rate_norm"]
-
-
 def figure(datasets, section, membership, path, dpi=150, source="config: mesh_ladders"):
     """Draw the maps (see the module docstring) to ``path``; returns ``{case: [(run, A50 in m^2), ...]}``."""
     from study.plots import PAGE_WIDTH, plt, save      # matplotlib with the Agg backend, the study's type sizes
@@ -70,7 +66,8 @@ def figure(datasets, section, membership, path, dpi=150, source="config: mesh_la
     columns = max(len(levels) for levels in found.values())
     fig, axes = plt.subplots(len(found), columns, figsize=(PAGE_WIDTH, 1.1 * len(found) + 0.7), squeeze=False,
                              layout="constrained")
-    top = max(float(np.max(density(snapshot), initial=1.0)) for levels in found.values() for *_, snapshot in levels)
+    top = max(float(np.max(dissipation_density(snapshot), initial=1.0))
+              for levels in found.values() for *_, snapshot in levels)
     vmax = np.log10(top)
     areas, image = {}, None
     for row, (case, levels) in enumerate(found.items()):
@@ -81,7 +78,7 @@ def figure(datasets, section, membership, path, dpi=150, source="config: mesh_la
                 ax.set_visible(False)
                 continue
             name, h_min, snapshot = levels[column]
-            values = np.log10(np.maximum(density(snapshot), 10.0 ** (vmax - DECADES)))
+            values = np.log10(np.maximum(dissipation_density(snapshot), 10.0 ** (vmax - DECADES)))
             image = ax.tripcolor(snapshot["x"], snapshot["y"], snapshot["triangles"], facecolors=values,
                                  vmin=vmax - DECADES, vmax=vmax, cmap="magma")
             half, _ = dissipation_area(snapshot, 0.5)

@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 
+from solver.collapse.energy import SHARE_LABELS, SHARES
 from solver.io.archive import scenario_of
 from solver.mesh.envelope import upper_envelope
 from study.markdown import cell, header, percent, row as table_row
@@ -67,11 +68,6 @@ def _convergence_cells(e):
             if e["quantity"] != "deposit_difference" else "-", diffs, _orders(e), verdict, *richardson_cells)
 
 
-#: Column heads of the energy table, by :data:`solver.collapse.energy.SHARES` name.
-ENERGY_COLUMNS = dict(kinetic="E_k left", viscous_dissipation="viscous", plastic_dissipation="plastic",
-                      bed_friction_dissipation="bed friction", wall_friction_dissipation="wall friction",
-                      time_discretisation_dissipation="backward Euler",
-                      mesh_change="E_k changed by the mesh's moves and remeshes", unbalanced="unbalanced forces")
 #: The shares that may have either sign (the others are dissipations, >= 0).
 SIGNED_SHARES = ("mesh_change", "unbalanced")
 
@@ -85,12 +81,11 @@ def _energy_table(levels):
         return []
     lines = ["", "Where gravity's work went, to the end of each level's run (per cent of the work; "
              "solver.collapse.energy):", ""]
-    lines += header("h_min", "gravity's work (J/m)", *ENERGY_COLUMNS.values())
+    lines += header("h_min", "gravity's work (J/m)", *(SHARE_LABELS[name] for name in SHARES))
     for r, work in zip(levels, works):
-        cells = (["n/a: archived without the budget"] + ["-"] * len(ENERGY_COLUMNS)
+        cells = (["n/a: archived without the budget"] + ["-"] * len(SHARES)
                  if not math.isfinite(work) else
-                 [f"{work:.4f}", *(percent(r[f"share_{name}"], 2, signed=name in SIGNED_SHARES)
-                                   for name in ENERGY_COLUMNS)])
+                 [f"{work:.4f}", *(percent(r[f"share_{name}"], 2, signed=name in SIGNED_SHARES) for name in SHARES)])
         lines.append(table_row(f"{r['h_min'] * 1e3:g} mm", *cells))
     return lines
 

@@ -39,6 +39,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from solver.mesh import geometry
 from solver.physics.parameters import TABLE1
 from solver.physics.rheology import RheologyParameters
 
@@ -312,9 +313,7 @@ def cell_means(triangles, node_values):
 
 def cell_areas(x, y, triangles):
     """Areas (m^2) of the triangles of a snapshot mesh."""
-    t = np.asarray(triangles)
-    x, y = np.asarray(x, dtype=float)[t], np.asarray(y, dtype=float)[t]
-    return 0.5 * np.abs((x[:, 1] - x[:, 0]) * (y[:, 2] - y[:, 0]) - (x[:, 2] - x[:, 0]) * (y[:, 1] - y[:, 0]))
+    return np.abs(geometry.signed_triangle_areas(np.column_stack([x, y]), triangles))
 
 
 def snapshot_well_posedness(p, strain_rate_norm, law, areas=None, flowing=FLOWING, h=None, speed=None):

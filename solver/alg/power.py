@@ -24,6 +24,8 @@ import ufl
 from dolfinx import fem
 from petsc4py import PETSc
 
+from solver.physics.constitutive import tensor_norm
+
 
 class Powers(NamedTuple):
     """The rates of a step (W per metre of width): ``gravity`` (int rho f.u), ``viscous`` and ``plastic``
@@ -63,8 +65,8 @@ class StepPowers:
         """The step's :class:`Powers` at its time step ``dt`` (s; ``None`` for a steady problem: no
         time discretisation)."""
         p = self.problem
-        fields = p.nodal_fields()
-        D, sigma, eta = fields["D"], fields["sigma_dev"], fields["viscosity"]
+        D, sigma, pressure = p.point_state()
+        eta = p.rheology.local_law(tensor_norm(D), pressure)[0]      # the viscosity at D, as the output's
         weights = p.dg1.weights
         internal = float(weights @ double_contraction(sigma, D))
         viscous = float(weights @ (2.0 * eta * double_contraction(D, D)))

@@ -401,13 +401,17 @@ class ViscoplasticProblem:
         """The right-hand side of (31) assembled from its UFL form (reference for the matrix version)."""
         return self.forms.assembled_rhs()
 
+    def point_state(self):
+        """``(D, sigma', p)`` at the points of the local step (:class:`~solver.alg.forms.DG1Projection`): the
+        deviator of D(u) and sigma' (n, 3), the pressure (n,)."""
+        return (self._D_nodes.x.array.reshape(-1, 3).copy(),
+                self.dg1.point_values(self.sigma_dev.x.array.reshape(-1, 3)), self.dg1.pressure(self.p.x.array))
+
     def nodal_fields(self):
         """Fields at the points of the local step (:class:`~solver.alg.forms.DG1Projection`, one per DG1
         dof): coordinates ``x`` (n, 2), ``D`` and ``sigma_dev`` (n, 3), ``pressure`` (n,) and the derived
         fields of :meth:`Rheology.derived_fields` (where the yield condition is imposed)."""
-        D = self._D_nodes.x.array.reshape(-1, 3).copy()
-        p = self.dg1.pressure(self.p.x.array)
-        sigma = self.dg1.point_values(self.sigma_dev.x.array.reshape(-1, 3))
+        D, sigma, p = self.point_state()
         xy = self.Qs.tabulate_dof_coordinates()[:, :2]
         x = np.column_stack([self.dg1.point_values(xy[:, 0]), self.dg1.point_values(xy[:, 1])])
         out = dict(x=x, D=D, pressure=p, sigma_dev=sigma)

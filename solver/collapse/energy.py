@@ -21,6 +21,7 @@ import numpy as np
 
 from solver.errors import require
 from solver.fields import POWER_SERIES
+from solver.mesh.geometry import signed_triangle_areas
 from solver.mesh.tags import BED, WALL
 
 #: The dissipation rates of :data:`~solver.fields.POWER_SERIES` (all but gravity's work).
@@ -68,6 +69,12 @@ def budget(ds):
     return out
 
 
+#: The names the tables and the command line give the parts of gravity's work (and the work itself).
+SHARE_LABELS = dict(gravity_work="work", kinetic="E_k", viscous_dissipation="viscous", plastic_dissipation="plastic",
+                    bed_friction_dissipation="bed friction", wall_friction_dissipation="wall friction",
+                    time_discretisation_dissipation="backward Euler", mesh_change="mesh's E_k change",
+                    unbalanced="unbalanced forces")
+
 #: The parts of gravity's work :func:`final_shares` gives: the kinetic energy left, the dissipations, the
 #: mesh's change and the remainder; kinetic + dissipations - mesh_change + unbalanced = 1.
 SHARES = ("kinetic", *DISSIPATIONS, "mesh_change", "unbalanced")
@@ -89,20 +96,24 @@ def final_shares(series):
     return dict(gravity_work=work, **{name: float(b[name][-1]) / work for name in SHARES})
 
 
+def dissipation_density(snapshot):
+    """The cells' internal dissipation density sigma':D = 2 ||sigma'|| ||D|| (W/m^3) of a stored state (one of
+    :func:`solver.io.archive.snapshot_meshes`: cell means of ``stress_norm`` and ``strain_rate_norm``), the
+    flowing law's (7), whose sigma' is coaxial with D."""
+    return 2.0 * snapshot["face"]["stress_norm"] * snapshot["face"]["strain_rate_norm"]
+
+
 def dissipation_area(snapshot, fraction):
     """The smallest area (m^2 per metre of width) of a stored state's cells that holds ``fraction`` of its
     internal dissipation rate, and that rate (W/m): ``(area, rate)``.
 
-    ``snapshot`` is one of :func:`solver.io.archive.snapshot_meshes` (cell means of ``stress_norm`` and
-    ``strain_rate_norm``); the density is ``sigma':D = 2 ||sigma'|| ||D||``, the flowing law's (7), whose
-    sigma' is coaxial with D.  A flow that localises into bands a few cells wide has this area shrink with
+    ``snapshot`` is one of :func:`solver.io.archive.snapshot_meshes`, its density
+    :func:`dissipation_density`.  A flow that localises into bands a few cells wide has this area shrink with
     the mesh; a resolved one keeps it.
     """
     require(0.0 < fraction <= 1.0, "fraction", fraction, "must be in (0, 1]")
-    corners = np.column_stack([snapshot["x"], snapshot["y"]])[snapshot["triangles"]]
-    edge1, edge2 = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]
-    area = 0.5 * np.abs(edge1[:, 0] * edge2[:, 1] - edge1[:, 1] * edge2[:, 0])
-    density = 2.0 * snapshot["face"]["stress_norm"] * snapshot["face"]["strain_rate_norm"]
+    area = np.abs(signed_triangle_areas(np.column_stack([snapshot["x"], snapshot["y"]]), snapshot["triangles"]))
+    density = dissipation_density(snapshot)
     order = np.argsort(-density, kind="stable")
     held = np.cumsum((density * area)[order])
     rate = float(held[-1]) if len(held) else 0.0

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import numpy as np
-from dolfinx.mesh import exterior_facet_indices
 from scipy.spatial import cKDTree
 
 from solver.errors import ParameterError
@@ -45,6 +44,9 @@ def facet_nodes(mesh, facets):
 
 
 def exterior_facets(mesh):
+    # imported here: the module's array helpers (triangle areas) serve post-processing without DOLFINx
+    from dolfinx.mesh import exterior_facet_indices
+
     tdim = mesh.topology.dim
     mesh.topology.create_connectivity(tdim - 1, tdim)
     return exterior_facet_indices(mesh.topology)
@@ -80,12 +82,17 @@ def distances_to_segments(points, starts, ends, candidates=8):
     return np.sqrt(((rel - s[..., None] * d) ** 2).sum(axis=2)).min(axis=1)
 
 
-def signed_areas(mesh, x=None):
-    """Signed area (m^2) of each triangle; ``x`` overrides the node coordinates (N, 2)."""
-    x = mesh.geometry.x[:, :2] if x is None else x
-    c = x[cell_nodes(mesh)]
+def signed_triangle_areas(points, triangles):
+    """Signed area (m^2) of each triangle of node coordinates ``points`` (N, 2) and node indices ``triangles``
+    (M, 3): positive counter-clockwise."""
+    c = np.asarray(points, dtype=float)[np.asarray(triangles)]
     e1, e2 = c[:, 1] - c[:, 0], c[:, 2] - c[:, 0]
     return 0.5 * (e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
+
+
+def signed_areas(mesh, x=None):
+    """Signed area (m^2) of each triangle; ``x`` overrides the node coordinates (N, 2)."""
+    return signed_triangle_areas(mesh.geometry.x[:, :2] if x is None else x, cell_nodes(mesh))
 
 
 def smallest_heights(mesh, x=None):

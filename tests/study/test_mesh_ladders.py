@@ -251,7 +251,7 @@ def test_the_ladders_of_some_cases_alone():
 def test_the_energy_table_gives_each_level_the_shares_of_gravity_s_work():
     """solver.collapse.energy.final_shares per level, in per cent of gravity's work; a level archived without
     the budget says so, and a case none of whose levels has one gets no table."""
-    assert set(ladder_report.ENERGY_COLUMNS) == set(energy.SHARES)
+    assert set(energy.SHARES) < set(energy.SHARE_LABELS)
     rows = rows_of([0.27, 0.268, 0.267])
     assert ladder_report._energy_table(rows) == []
     nan = energy.final_shares({})
