@@ -5,9 +5,12 @@ time ``s``, ``cpu_time``, peak memory ``max_rss``; workflow/rules/common.smk, ``
 modification time is when the job ended, so ``end - s`` is when it started. A part of the study is a file of
 rules in ``workflow/rules/``, and a job belongs to the part of its rule:
 
-- ``speed_vs_error``: the rules of ``speed_vs_error.smk`` (the runs of the sweeps, their summary);
+- ``paper_scheme``: the paper's numerical scheme on the claims' scenarios (rule ``simulate_paper_scheme``,
+  which lives in ``collapse.smk`` beside the default numerics' runs: the one rule named in ``RULE_PARTS``);
+- ``mesh_ladders``: the rules of ``mesh_ladders.smk`` (the ladders' runs, their table and maps);
+- ``speed_vs_error``: those of ``speed_vs_error.smk`` (the runs of the sweeps, their summary);
 - ``hard_cases``: those of ``hard_cases.smk``;
-- ``validation``: those of ``validation.smk``;
+- ``validation``: those of ``validation.smk`` (Lagree's case and the peer's no-slip deposits);
 - ``benchmarks``: those of ``benchmarks.smk`` (not part of ``all``);
 - ``paper``: every other job (the paper's scenarios, their figures, the metrics, the report, the
   verification layers).
@@ -27,18 +30,25 @@ import os
 import re
 import sys
 
-PARTS = ("paper", "speed_vs_error", "hard_cases", "validation", "benchmarks")
+PARTS = ("paper", "paper_scheme", "mesh_ladders", "speed_vs_error", "hard_cases", "validation", "benchmarks")
+#: Rules whose part is not their file's.
+RULE_PARTS = {"simulate_paper_scheme": "paper_scheme"}
+#: Parts that are a file of rules, ``workflow/rules/<part>.smk``.
+FILE_PARTS = ("mesh_ladders", "speed_vs_error", "hard_cases", "validation", "benchmarks")
+#: The files of rules whose jobs are the paper's part (``common.smk`` has no rule).
+PAPER_FILES = ("collapse", "figures", "postprocess", "verification", "common")
 RULES = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "workflow", "rules")
 
 
 @functools.lru_cache(maxsize=None)
 def rule_parts():
-    """``{rule: part}`` of the rules of each part beyond the paper's: those of ``workflow/rules/<part>.smk``."""
+    """``{rule: part}`` of the rules of each part beyond the paper's: those of ``workflow/rules/<part>.smk``, and
+    ``RULE_PARTS``."""
     out = {}
-    for part in PARTS[1:]:
+    for part in FILE_PARTS:
         with open(os.path.join(RULES, f"{part}.smk")) as handle:
             out.update({rule: part for rule in re.findall(r"^rule (\w+):", handle.read(), re.M)})
-    return out
+    return {**out, **RULE_PARTS}
 
 
 def part_of(relative_path):

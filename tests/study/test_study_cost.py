@@ -42,7 +42,21 @@ def test_records_are_summed_by_part_with_the_span_of_each(tmp_path):
     ("simulate_validation/validation_lagree2011_a142_0.tsv", "validation"), ("validation.tsv", "validation"),
     ("simulate_peer/peer_basilisk_noslip_mui.tsv", "validation"), ("peer_deposits.tsv", "validation"),
     ("hard_cases.tsv", "hard_cases"), ("benchmark_alg_core.tsv", "benchmarks"),
-    ("profile_collapse/mu_i.tsv", "benchmarks"),
+    ("profile_collapse/mu_i.tsv", "benchmarks"), ("simulate_paper_scheme/paper_mu_i_theta0.tsv", "paper_scheme"),
+    ("simulate_collapse/eta1_theta0.tsv", "paper"), ("simulate_ladder_run/ladder_mu_i_h1p65mm.tsv", "mesh_ladders"),
+    ("mesh_ladder_maps.tsv", "mesh_ladders"), ("verification_layers.tsv", "paper"),
 ])
 def test_a_record_belongs_to_the_part_whose_rule_file_has_its_rule(record, part):
     assert study_cost.part_of(record) == part
+
+
+@pytest.mark.unit
+def test_every_file_of_rules_is_a_part_or_the_papers_and_every_named_rule_exists():
+    files = {name[:-len(".smk")] for name in os.listdir(study_cost.RULES) if name.endswith(".smk")}
+    assert files == set(study_cost.FILE_PARTS) | set(study_cost.PAPER_FILES)
+    assert set(study_cost.PARTS) == {"paper", *study_cost.FILE_PARTS, *study_cost.RULE_PARTS.values()}
+    rules = set()
+    for name in files:
+        with open(os.path.join(study_cost.RULES, f"{name}.smk")) as handle:
+            rules |= {line.split()[1].rstrip(":") for line in handle if line.startswith("rule ")}
+    assert set(study_cost.RULE_PARTS) <= rules
