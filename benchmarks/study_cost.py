@@ -40,14 +40,17 @@ PAPER_FILES = ("collapse", "figures", "postprocess", "verification", "common")
 RULES = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "workflow", "rules")
 
 
+def rules_of(name):
+    """The names of the rules of ``workflow/rules/<name>.smk``."""
+    with open(os.path.join(RULES, f"{name}.smk")) as handle:
+        return re.findall(r"^rule (\w+):", handle.read(), re.M)
+
+
 @functools.lru_cache(maxsize=None)
 def rule_parts():
     """``{rule: part}`` of the rules of each part beyond the paper's: those of ``workflow/rules/<part>.smk``, and
     ``RULE_PARTS``."""
-    out = {}
-    for part in FILE_PARTS:
-        with open(os.path.join(RULES, f"{part}.smk")) as handle:
-            out.update({rule: part for rule in re.findall(r"^rule (\w+):", handle.read(), re.M)})
+    out = {rule: part for part in FILE_PARTS for rule in rules_of(part)}
     return {**out, **RULE_PARTS}
 
 

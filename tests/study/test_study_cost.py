@@ -55,8 +55,5 @@ def test_every_file_of_rules_is_a_part_or_the_papers_and_every_named_rule_exists
     files = {name[:-len(".smk")] for name in os.listdir(study_cost.RULES) if name.endswith(".smk")}
     assert files == set(study_cost.FILE_PARTS) | set(study_cost.PAPER_FILES)
     assert set(study_cost.PARTS) == {"paper", *study_cost.FILE_PARTS, *study_cost.RULE_PARTS.values()}
-    rules = set()
-    for name in files:
-        with open(os.path.join(study_cost.RULES, f"{name}.smk")) as handle:
-            rules |= {line.split()[1].rstrip(":") for line in handle if line.startswith("rule ")}
+    rules = {rule for name in files for rule in study_cost.rules_of(name)}
     assert set(study_cost.RULE_PARTS) <= rules
