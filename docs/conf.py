@@ -28,7 +28,8 @@ extensions = [
     "module_paths",          # every path and dotted module name in the pages, the README and docstrings exists
 ]
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
-exclude_patterns = ["_build", "_ext", "_templates"]
+exclude_patterns = ["_build", "_ext", "_templates",
+                    "whole_study_run"]  # a run's report and tables, copied unchanged: not pages
 templates_path = ["_templates"]
 myst_heading_anchors = 3     # GitHub's anchors of the headings: the same links work on GitHub and here
 myst_enable_extensions = ["dollarmath"]
