@@ -81,6 +81,28 @@ def claim_rows(datasets, mass=True):
     return out
 
 
+def left_out(scheme_datasets, peer_rows, ladder_rows):
+    """The sentence that names what this report lacks because its runs were not given, or None.
+
+    ``make paper`` runs the paper's scenarios alone: without the paper's scheme, the peer comparison and the
+    mesh ladders the report has no scheme column, no class of a failing claim by its evidence and no error bar
+    on r_f, and says so rather than leaving a reader to guess.
+    """
+    missing = []
+    if not scheme_datasets:
+        missing.append("the claims' column of the paper's scheme (no runs of it)")
+    if not scheme_datasets and not peer_rows:
+        missing.append("each failing claim's class by its evidence (neither the paper's scheme nor the peer table)")
+    elif not peer_rows:
+        missing.append("the independent code's evidence in the failing claims' classes (no peer table)")
+    if ladder_rows is None:
+        missing.append("the mesh error of each scenario's r_f (no mesh ladders' table)")
+    if not missing:
+        return None
+    return ("Left out of this report: " + "; ".join(missing) + ". The whole study (`make figures`, "
+            "`config/config.yaml`) runs them; the paper's scenarios alone (`make paper`) leave them out.")
+
+
 def build_report(datasets, figure_dir, report_path, config_name="config", extra_sections=(), scheme_datasets=None,
                  peer_rows=None, ladder_rows=None):
     """Write the report (Markdown) with the figures of ``figure_dir`` embedded.
@@ -109,6 +131,7 @@ def build_report(datasets, figure_dir, report_path, config_name="config", extra_
         f"**{counts['pass']} of {len(rows)} claims pass, {counts['fail']} fail, {counts['not run']} not run** "
         "(a claim is not run when a scenario it needs is not in the config).",
         "",
+        *([note, ""] if (note := left_out(scheme_datasets, peer_rows, ladder_rows)) else []),
         "## Claims",
         "",
         *header("#", "section", "the paper says", "this run gives", "pass if", "verdict",

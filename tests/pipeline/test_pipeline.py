@@ -282,6 +282,7 @@ def test_the_report_has_the_papers_scheme_column_and_classifies_the_failing_clai
     assert "[paper_scheme_eta1_theta0, paper_scheme_mu_i_theta0])" in eta1 or "paper_scheme_" in eta1
     failing = [line for line in text.splitlines() if line.startswith("- claim ")]
     assert failing and all("**Class: " in line for line in failing)
+    assert "Left out of this report" not in text                # the scheme, the peer table and the ladders given
 
 
 def test_verification_layers_table(workdir):
