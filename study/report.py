@@ -120,6 +120,7 @@ def build_report(datasets, figure_dir, report_path, config_name="config", extra_
     scheme = ({claim.key: (verdict, text) for claim, verdict, text in claim_rows(scheme_datasets, mass=False)}
               if scheme_datasets else {})
     counts = {v: sum(1 for _, verdict, _ in rows if verdict == v) for v in ("pass", "fail", "not run")}
+    missing = left_out(scheme_datasets, peer_rows, ladder_rows)
     when = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     lines = [
         "# Reproduction report: Ionescu, Mangeney, Bouchut & Roche (2015)",
@@ -131,7 +132,7 @@ def build_report(datasets, figure_dir, report_path, config_name="config", extra_
         f"**{counts['pass']} of {len(rows)} claims pass, {counts['fail']} fail, {counts['not run']} not run** "
         "(a claim is not run when a scenario it needs is not in the config).",
         "",
-        *([note, ""] if (note := left_out(scheme_datasets, peer_rows, ladder_rows)) else []),
+        *([missing, ""] if missing else []),
         "## Claims",
         "",
         *header("#", "section", "the paper says", "this run gives", "pass if", "verdict",
